@@ -1,0 +1,20 @@
+"""One Hydra config root for every command-line entry point.
+
+Each CLI is `python -m PACKAGE.MODULE key=value ...`; its primary config lives in
+suite/conf/NAME.yaml and pulls shared groups (house, convert, ...) from the same root, so a
+setting means the same thing in every command.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+import hydra
+
+CONF_DIR = str(Path(__file__).resolve().parent / "conf")
+
+
+def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
+    """`@hydra_main("generate")` wraps a function taking the composed config."""
+    return hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)
