@@ -63,6 +63,7 @@ class SceneMesh:
     face_object: np.ndarray    # (F,)
     face_material: np.ndarray  # (F,)
     materials: list[MaterialSpec]
+    face_segment: np.ndarray | None = None  # (F,) solid-part ids when the mesh has them
     objects: dict[int, ObjectSpec] = field(default_factory=dict)
 
 
@@ -99,7 +100,8 @@ def _load_ply_soup(path: Path) -> SceneMesh | None:
         if rgb is not None and (mat == k).any():
             c = tuple(float(x) / 255 for x in rgb[idx[mat == k][0, 0]])
         mats.append(MaterialSpec(f"mat{k}", (*c, 1.0)))
-    return SceneMesh(xyz[idx], uv, face["object_id"].astype(np.int64), mat, mats)
+    seg = face["segment_id"].astype(np.int64) if "segment_id" in face.dtype.names else None
+    return SceneMesh(xyz[idx], uv, face["object_id"].astype(np.int64), mat, mats, face_segment=seg)
 
 
 def _load_trimesh_soup(path: Path, up: str) -> SceneMesh:
@@ -274,10 +276,30 @@ def detect_floor(sm: SceneMesh, bin_m: float = 0.02) -> tuple[float, np.ndarray]
     floor_z = float(lo + (level + 0.5) * bin_m)
     mask = np.zeros(len(v), bool)
     mask[np.flatnonzero(up)[np.abs(z - floor_z) <= bin_m * 1.5]] = True
-    return float(np.median(v[mask, :, 2])), mask
+    zs, w = v[mask, :, 2].mean(1), area[mask]
+    k = np.argsort(zs)
+    median = zs[k][np.searchsorted(np.cumsum(w[k]), 0.5 * w.sum())]  # area-weighted: rugs do not move it
+    return float(median), mask
 
 
 # -- conversion --------------------------------------------------------------------------------
+
+def pieces_of(sm: SceneMesh, faces: np.ndarray) -> list[trimesh.Trimesh]:
+    """Solid pieces of one object: its segments when the mesh has segment ids (our PLY, like
+    MP3D's over-segmentation), else connected components split at non-manifold edges."""
+    def soup(f: np.ndarray) -> trimesh.Trimesh:
+        tri = sm.vertices[f]
+        return trimesh.Trimesh(tri.reshape(-1, 3), np.arange(len(tri) * 3).reshape(-1, 3), process=False)
+
+    if sm.face_segment is None:
+        return convex.split_pieces(soup(faces))
+    seg = sm.face_segment[faces]
+    order = np.argsort(seg, kind="stable")
+    out = []
+    for g in np.split(order, np.flatnonzero(np.diff(seg[order])) + 1):
+        out.extend(convex.split_pieces(soup(faces[g])))
+    return out
+
 
 def _content_hash(path: Path) -> str:
     h = hashlib.sha256()
@@ -313,12 +335,11 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
     bounds = np.flatnonzero(np.diff(sm.face_object[order])) + 1
     groups = np.split(order, bounds)
     obj_faces = {int(sm.face_object[g[0]]): g for g in groups if len(g)}
+    obj_pieces = {oid: pieces_of(sm, obj_faces[oid]) for oid in sorted(obj_faces)}
     for oid in sorted(obj_faces):
-        tri = sm.vertices[obj_faces[oid]]
-        m = trimesh.Trimesh(tri.reshape(-1, 3), np.arange(len(tri) * 3).reshape(-1, 3), process=False)
         is_floor = sm.objects[oid].category == "free_space" and bool(floor_mask[obj_faces[oid]].any()) \
             and sm.objects[oid].name in ("floor", "ground")
-        parts, rep = convex.decompose(m, cfg.collision, floor_z, cache_dir, stats, is_floor=is_floor)
+        parts, rep = convex.decompose(obj_pieces[oid], cfg.collision, floor_z, cache_dir, stats, is_floor=is_floor)
         reports[oid] = rep
         hulls.extend((oid, p) for p in parts)
     t_collision = time.perf_counter() - t0
@@ -333,11 +354,8 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
     ng.save(out / "navgrid.npz")
     pieces = []
     for oid in sorted(obj_faces):
-        tri = sm.vertices[obj_faces[oid]]
-        m = trimesh.Trimesh(tri.reshape(-1, 3), np.arange(len(tri) * 3).reshape(-1, 3), process=True)
         cid = class_id(sm.objects[oid].category)
-        for p in m.split(only_watertight=False):
-            pieces.append((np.asarray(p.vertices), cid, oid))
+        pieces.extend((np.asarray(p.vertices), cid, oid) for p in obj_pieces[oid])
     sem = {}
     for res in cfg.nav.semantic_resolutions:
         origin, shape = navgrid.grid_for(ng, float(res))

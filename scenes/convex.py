@@ -68,6 +68,33 @@ def coacd_parts(piece: trimesh.Trimesh, params: dict[str, Any], cache_dir: Path 
     return parts, False
 
 
+def split_pieces(mesh: trimesh.Trimesh) -> list[trimesh.Trimesh]:
+    """Connected pieces, joined only across manifold edges (shared by exactly two faces).
+
+    Two closed parts that merely touch along an edge (a toilet seat on its bowl) share a
+    non-manifold edge after vertices are merged; splitting there keeps each part closed, so
+    it is recognised as convex instead of being sent to CoACD as one broken piece."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
+    nf = len(m.faces)
+    if nf == 0:
+        return []
+    edges = m.edges_sorted
+    face_of = np.repeat(np.arange(nf), 3)
+    _, inv, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
+    sel = np.flatnonzero(counts[inv] == 2)
+    sel = sel[np.argsort(inv[sel], kind="stable")]
+    pairs = face_of[sel].reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(nf, nf))
+    n, labels = connected_components(graph, directed=False)
+    order = np.argsort(labels, kind="stable")
+    groups = np.split(order, np.flatnonzero(np.diff(labels[order])) + 1)
+    return [m.submesh([g], append=True) for g in groups]
+
+
 def _thicken(piece: trimesh.Trimesh, thickness: float) -> np.ndarray:
     """Vertices of a flat piece pushed out along its thin axis so its hull has volume."""
     v = np.asarray(piece.vertices, np.float64)
@@ -77,9 +104,9 @@ def _thicken(piece: trimesh.Trimesh, thickness: float) -> np.ndarray:
     return np.concatenate([v + n * thickness / 2, v - n * thickness / 2])
 
 
-def decompose(mesh: trimesh.Trimesh, cfg: Any, floor_z: float, cache_dir: Path | None,
+def decompose(pieces: list[trimesh.Trimesh], cfg: Any, floor_z: float, cache_dir: Path | None,
               stats: dict[str, int] | None = None, is_floor: bool = False) -> tuple[list[np.ndarray], list[PieceReport]]:
-    """Convex collision parts (vertex arrays, world frame) for one object's triangles.
+    """Convex collision parts (vertex arrays, world frame) for one object's solid pieces.
 
     Floors always collide: each floor piece becomes its hull extruded downwards, so the top
     surface the wheels roll on stays where the mesh has it. Anything else lying flat on the
@@ -87,8 +114,7 @@ def decompose(mesh: trimesh.Trimesh, cfg: Any, floor_z: float, cache_dir: Path |
     params = dict(cfg.coacd)
     parts: list[np.ndarray] = []
     reports: list[PieceReport] = []
-    merged = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
-    for piece in merged.split(only_watertight=False):
+    for piece in pieces:
         ext = piece.extents
         lo, hi = piece.bounds
         if is_floor:
@@ -100,40 +126,45 @@ def decompose(mesh: trimesh.Trimesh, cfg: Any, floor_z: float, cache_dir: Path |
         if ext.max() < float(cfg.min_piece) or lying:
             reports.append(PieceReport("skipped", 0, float("nan")))
             continue
-        if ext.min() < float(cfg.flat_thickness):
+        try:
+            hull = piece.convex_hull
+            hull_volume = float(hull.volume)
+        except Exception:  # qhull fails on coplanar input: an open flat surface
+            hull, hull_volume = None, 0.0
+        open_thin = not piece.is_watertight and ext.min() < float(cfg.flat_thickness)
+        if hull is None or hull_volume < 1e-7 or open_thin:
             parts.append(_thicken(piece, float(cfg.flat_thickness)))
             reports.append(PieceReport("flat", 1, float("nan")))
             continue
-        hull = piece.convex_hull
-        ratio = float(piece.volume / hull.volume) if piece.is_watertight and hull.volume > 0 else float("nan")
+        ratio = float(piece.volume / hull_volume) if piece.is_watertight else float("nan")
         if ratio >= float(cfg.hull_ratio):
             parts.append(np.asarray(hull.vertices, np.float64))
             reports.append(PieceReport("hull", 1, ratio))
             continue
-        pieces, hit = coacd_parts(piece, params, cache_dir)
+        convex_parts, hit = coacd_parts(piece, params, cache_dir)
         if stats is not None:
             stats["coacd_hits" if hit else "coacd_runs"] = stats.get("coacd_hits" if hit else "coacd_runs", 0) + 1
-        parts.extend(pieces)
-        reports.append(PieceReport("coacd", len(pieces), ratio))
+        parts.extend(convex_parts)
+        reports.append(PieceReport("coacd", len(convex_parts), ratio))
     return parts, reports
 
 
-def voxel_iou(mesh: trimesh.Trimesh, parts: list[np.ndarray], pitch: float = 0.02) -> float:
+def voxel_iou(pieces: list[trimesh.Trimesh], parts: list[np.ndarray], pitch: float = 0.02) -> float:
     """Volume IoU, on a voxel grid, between a mesh's solid and the union of convex parts.
 
     Pieces that are not watertight are voxelised by their hull, so the reference is the best a
     convex cover could do; parts are tested with half-space containment of voxel centres."""
     from scipy.spatial import ConvexHull, Delaunay
 
-    merged = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
-    lo, hi = merged.bounds
+    allv = np.concatenate([p.vertices for p in pieces])
+    lo, hi = allv.min(0), allv.max(0)
     if parts:
         allp = np.concatenate(parts)
         lo, hi = np.minimum(lo, allp.min(0)), np.maximum(hi, allp.max(0))
     axes = [np.arange(a + pitch / 2, b, pitch) for a, b in zip(lo - pitch, hi + pitch)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
     ref = np.zeros(len(grid), bool)
-    for piece in merged.split(only_watertight=False):
+    for piece in pieces:
         if piece.is_watertight:
             ref |= piece.contains(grid)
         elif len(piece.vertices) >= 4:

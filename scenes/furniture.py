@@ -1225,19 +1225,20 @@ def _staircase(variant, W, D, H, rng):
     n = max(2, int(round(H / 0.18)))
     rise, run = H / n, D / n
     with_wall = rng.random() < 0.5
-    sx0 = -W / 2 + (0.06 if with_wall else 0.0)
+    side = 0.06 if with_wall else 0.03
+    sx0 = -W / 2 + (side if with_wall else 0.0)
+    sx1 = W / 2 - (0.0 if with_wall else side)
     for i in range(n):
         y1 = D / 2 - i * run
-        b.box(sx0, W / 2, y1 - run, y1, 0, (i + 1) * rise, "body")
-    if with_wall:  # side stringer wall on the left, top following the pitch line
-        poly = [(D / 2, 0), (D / 2, rise + 0.1), (-D / 2 + run, H + 0.1), (-D / 2, H + 0.1), (-D / 2, 0)]
-        b.add(_prism_yz(poly, -W / 2, -W / 2 + 0.06), "accent")
-    else:  # handrail on the right
-        for i in (0, n - 1):
-            y = D / 2 - (i + 0.5) * run
-            b.box(W / 2 - 0.05, W / 2 - 0.01, y - 0.02, y + 0.02, (i + 1) * rise, (i + 1) * rise + 0.9, "accent")
-        yb, yt = D / 2 - 0.5 * run, D / 2 - (n - 0.5) * run
-        b.rod((W / 2 - 0.03, yb, rise + 0.9), (W / 2 - 0.03, yt, n * rise + 0.9), 0.025, "accent")
+        b.box(sx0, sx1, y1 - run, y1, 0, (i + 1) * rise, "body")
+    # side stringer under the pitch line, never above the top tread: a wall on the left, or a
+    # thin open-side stringer on the right
+    lip = min(0.1, 0.5 * rise) if with_wall else 0.0
+    poly = [(D / 2, 0), (D / 2, rise + lip), (-D / 2 + run, H), (-D / 2, H), (-D / 2, 0)]
+    if with_wall:
+        b.add(_prism_yz(poly, -W / 2, -W / 2 + side), "accent")
+    else:
+        b.add(_prism_yz(poly, W / 2 - side, W / 2), "accent")
     return b.parts
 
 
@@ -1379,9 +1380,9 @@ _SPECS: dict[str, _K] = {
         "office": _V((0.6, 0.6, 1.0), "office chair", "free"),
     }, ("wood", "fabric", "leather", "metal", "wicker"), _UPHOLSTERY + ("silver", "gold")),
     "sofa": _K("sofa", _sofa, {
-        "straight": _V((2.2, 0.93, 0.88), "sofa", "wall"),
-        "loveseat": _V((1.6, 0.9, 0.88), "loveseat", "wall", ("small",)),
-        "l_shaped": _V((2.6, 1.8, 0.88), "l-shaped sofa", "corner", ("l-shaped", "large")),
+        "straight": _V((2.4, 0.93, 0.92), "sofa", "wall"),
+        "loveseat": _V((1.6, 0.93, 0.92), "loveseat", "wall", ("small",)),
+        "l_shaped": _V((2.6, 1.8, 0.92), "l-shaped sofa", "corner", ("l-shaped", "large")),
     }, ("leather", "fabric"), _UPHOLSTERY),
     "bed": _K("bed", _bed, {
         "double": _V((1.75, 2.1, 1.0), "double bed", "wall", ("double", "large")),
@@ -1395,13 +1396,14 @@ _SPECS: dict[str, _K] = {
         "coffee_round": _V((0.9, 0.9, 0.45), "round coffee table", "free", ("round", "short")),
         "desk": _V((1.4, 0.6, 0.78), "desk", "wall"),
         "side": _V((0.5, 0.5, 0.55), "side table", "free", ("small",)),
-    }, ("wood", "glass", "marble", "metal", "stone"), _WOODS + ("silver", "gold")),
+    }, ("wood", "glass", "marble", "metal", "stone"), _WOODS + ("silver", "gold"),
+        round_variants=("dining_round", "coffee_round")),
     "cushion": _K("cushion", _cushion, {
         "square": _V((0.45, 0.15, 0.45), "cushion", "on_surface"),
         "lumbar": _V((0.5, 0.14, 0.3), "cushion", "on_surface", ("small",)),
     }, ("fabric", "leather"), _UPHOLSTERY + ("gold", "silver")),
     "plant": _K("plant", _plant, {
-        "potted": _V((0.45, 0.45, 1.1), "potted plant", "free"),
+        "potted": _V((0.4, 0.4, 1.1), "potted plant", "free"),
         "tabletop": _V((0.25, 0.25, 0.4), "small plant", "on_surface", ("small",)),
     }, ("foliage",), ("green",), round_variants=("potted", "tabletop")),
     "sink": _K("sink", _sink, {
@@ -1413,7 +1415,7 @@ _SPECS: dict[str, _K] = {
     }, ("ceramic",), ("white", "beige", "black", "grey")),
     "tv_monitor": _K("tv_monitor", _tv, {
         "tv": _V((1.2, 0.25, 0.76), "tv", "on_surface"),
-        "wall_tv": _V((1.3, 0.08, 0.75), "television", "wall_hung"),
+        "wall_tv": _V((1.2, 0.06, 0.7), "television", "wall_hung"),
         "monitor": _V((0.6, 0.2, 0.45), "computer monitor", "on_surface", ("small",)),
     }, ("plastic", "metal"), ("black", "silver", "grey", "white")),
     "tv_stand": _K("cabinet", _tv_stand, {
@@ -1503,7 +1505,7 @@ _SPECS: dict[str, _K] = {
         "standard": _V((0.9, 0.3, 1.8), "bookshelf", "wall", ("tall",)),
     }, ("wood",), _WOODS, landmark="bookshelf"),
     "floor_lamp": _K("other", _floor_lamp, {
-        "standard": _V((0.45, 0.45, 1.7), "floor lamp", "corner", ("tall",)),
+        "standard": _V((0.5, 0.5, 1.8), "floor lamp", "corner", ("tall",)),
         "tripod": _V((0.55, 0.55, 1.6), "floor lamp", "corner", ("tall",)),
     }, ("fabric", "metal"), ("white", "beige", "black", "gold", "grey"), landmark="floor lamp",
         round_variants=("standard", "tripod")),
@@ -1528,7 +1530,7 @@ _SPECS: dict[str, _K] = {
     }, ("ceramic", "glass", "metal"), ("white", "blue", "red", "green", "black", "gold", "yellow"),
         landmark="vase", round_variants=("bulb", "cylinder")),
     "curtain": _K("other", _curtain, {
-        "panel": _V((1.4, 0.08, 2.2), "curtain", "wall_hung", ("long",)),
+        "panel": _V((1.2, 0.08, 2.2), "curtain", "wall_hung", ("long",)),
     }, ("fabric",), ("white", "beige", "grey", "blue", "red", "green", "purple", "yellow"), landmark="curtain"),
     "door": _K("door", _door, {
         "panel": _V((0.9, 0.14, 2.1), "door", "wall"),
@@ -1627,7 +1629,7 @@ def build(kind: str, rng: np.random.Generator, variant: str | None = None,
     if size is None:
         j = rng.uniform(0.92, 1.08, size=3)
         if variant in spec.round_variants:
-            j[1] = j[0]
+            j[2 if v.placement == "wall_hung" else 1] = j[0]  # round mirrors are round in x-z
         W, D, H = (float(a * b) for a, b in zip(v.size, j))
         if kind == "plant" and variant == "potted":
             H = float(rng.uniform(0.7, 1.5))

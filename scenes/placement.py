@@ -249,6 +249,8 @@ class RoomFurnisher:
             (x, y), yaw = self._pose_on_wall(side, t, proto.size[1], offset + 0.005)
             if self._fits(proto, x, y, yaw, 0.05, front_clear=WALL_FRONT_CLEAR if proto.size[2] > 0.3 else 0.0):
                 return self._add(proto, x, y, 0.0, yaw, optional, body)
+        if not optional and (sides != "NSEW" or corner):
+            return self.wall(proto, optional, "NSEW", False, tries, body, offset)  # a must-have goes anywhere
         return None
 
     def free(self, proto: furniture.Prototype, optional: bool = True, tries: int = 40, body=None,
@@ -465,7 +467,7 @@ def dining(f: RoomFurnisher, table_optional: bool = False) -> None:
         if _maybe(f, 0.4):
             f.on(t, _proto(f, "vase"))
     if _maybe(f, 0.5):
-        f.wall(_proto(f, "kitchen_cabinet" if _maybe(f, 0.3) else "dresser"))
+        f.wall(_proto(f, "kitchen_cabinet", "pantry") if _maybe(f, 0.3) else _proto(f, "dresser"))
     _decor(f, pictures=1, plant=0.6)
 
 
@@ -476,7 +478,8 @@ def kitchen(f: RoomFurnisher) -> None:
     run = max(1.2, min(3.6, span - 1.7))
     variant = "l_shaped" if _maybe(f, 0.35) and min(r.w, r.h) > 3.0 else "straight"
     size = None if variant == "l_shaped" else (round(run, 2), 0.62, 0.92)
-    f.wall(_proto(f, "counter", variant, size=size), optional=False, sides=long_side, corner=variant == "l_shaped")
+    if f.wall(_proto(f, "counter", variant, size=size), optional=False, sides=long_side, corner=variant == "l_shaped") is None:
+        f.wall(_proto(f, "counter", "straight", size=(1.2, 0.62, 0.92)), optional=False)
     f.wall(_proto(f, "stove"), optional=False, sides=long_side)
     f.wall(_proto(f, "refrigerator"), optional=False, corner=True)
     if min(r.w, r.h) > 3.6 and _maybe(f, 0.6):
@@ -494,7 +497,7 @@ def kitchen(f: RoomFurnisher) -> None:
         dining(f, table_optional=True)
         return
     if _maybe(f, 0.4):
-        f.wall(_proto(f, "kitchen_cabinet"))
+        f.wall(_proto(f, "kitchen_cabinet", "pantry"))
     _decor(f, pictures=0, plant=0.5)
 
 
@@ -615,7 +618,7 @@ def laundry(f: RoomFurnisher) -> None:
         f.wall(_proto(f, "clothes", "pile"))
     f.hung(_proto(f, "towel"))
     if _maybe(f, 0.4):
-        f.wall(_proto(f, "kitchen_cabinet"))
+        f.wall(_proto(f, "kitchen_cabinet", "pantry"))
 
 
 RECIPES = {"living room": living, "dining room": dining, "kitchen": kitchen, "bedroom": bedroom,

@@ -38,6 +38,7 @@ class FaceSoup:
     object_id: np.ndarray     # (F,) int32
     material_id: np.ndarray   # (F,) int32
     category_id: np.ndarray   # (F,) uint8
+    segment_id: np.ndarray    # (F,) int32: one id per solid part, like MP3D's over-segmentation
 
     @property
     def n_faces(self) -> int:
@@ -46,8 +47,8 @@ class FaceSoup:
 
 def soup_from_parts(parts: list[tuple[trimesh.Trimesh, int, int, int]], tile_m: dict[int, float]) -> FaceSoup:
     """parts: (mesh, object id, material id, category id)."""
-    vs, uvs, oid, mid, cid = [], [], [], [], []
-    for mesh, o, m, c in parts:
+    vs, uvs, oid, mid, cid, sid = [], [], [], [], [], []
+    for k, (mesh, o, m, c) in enumerate(parts):
         tri = mesh.vertices[mesh.faces]
         uvs.append(box_uv(tri, mesh.face_normals, tile_m.get(m, 1.0)))
         vs.append(tri)
@@ -55,8 +56,9 @@ def soup_from_parts(parts: list[tuple[trimesh.Trimesh, int, int, int]], tile_m: 
         oid.append(np.full(n, o, np.int32))
         mid.append(np.full(n, m, np.int32))
         cid.append(np.full(n, c, np.uint8))
+        sid.append(np.full(n, k, np.int32))
     return FaceSoup(np.concatenate(vs).astype(np.float32), np.concatenate(uvs).astype(np.float32),
-                    np.concatenate(oid), np.concatenate(mid), np.concatenate(cid))
+                    np.concatenate(oid), np.concatenate(mid), np.concatenate(cid), np.concatenate(sid))
 
 
 def write_ply(path: Path, soup: FaceSoup, colours: dict[int, tuple[int, int, int]]) -> None:
@@ -74,11 +76,12 @@ def write_ply(path: Path, soup: FaceSoup, colours: dict[int, tuple[int, int, int
     rgb = np.repeat(lut[soup.material_id], 3, axis=0)
     vert["red"], vert["green"], vert["blue"] = rgb[:, 0], rgb[:, 1], rgb[:, 2]
     face = np.empty(f, dtype=[("vertex_indices", "i4", (3,)), ("object_id", "i4"), ("material_id", "i4"),
-                              ("category_id", "u1")])
+                              ("category_id", "u1"), ("segment_id", "i4")])
     face["vertex_indices"] = np.arange(f * 3, dtype=np.int32).reshape(f, 3)
     face["object_id"], face["material_id"], face["category_id"] = soup.object_id, soup.material_id, soup.category_id
+    face["segment_id"] = soup.segment_id
     ply = PlyData([PlyElement.describe(vert, "vertex"), PlyElement.describe(face, "face")], byte_order="<",
-                  comments=["mujoco-vln semantic mesh: per-face object_id, material_id, category_id"])
+                  comments=["mujoco-vln semantic mesh: per-face object_id, material_id, category_id, segment_id"])
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     ply.write(str(tmp))

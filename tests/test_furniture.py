@@ -236,7 +236,8 @@ def test_front_faces_plus_y(protos):
     # handles / knobs of fronts protrude towards +y
     for k, v in [("refrigerator", "two_door"), ("dresser", "dresser"), ("stove", "range"), ("wardrobe", "hinged")]:
         p = protos[(k, v, 0)]
-        metal = [q for q in p.parts if q.slot == "metal"]
+        top = max(q.mesh.bounds[1][2] for q in p.parts)
+        metal = [q for q in p.parts if q.slot == "metal" and q.mesh.bounds[1][2] < top - 0.05]
         assert metal and all(q.mesh.centroid[1] > 0 for q in metal), (k, v)
 
 
