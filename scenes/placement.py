@@ -37,6 +37,13 @@ FIXED_SLOTS = {"metal": ("metal", "silver"), "glass": ("glass", "white"), "ceram
                "screen": ("plastic", "black"), "mirror": ("metal", "silver")}
 
 
+# Narrower body materials for variants where the kind's list would read oddly ("metal armchair").
+PLAUSIBLE = {("chair", "armchair"): ("leather", "fabric", "wicker"),
+             ("chair", "office"): ("fabric", "leather"),
+             ("bed", "double"): ("wood", "fabric", "leather"),
+             ("bench", "solid"): ("wood", "stone")}
+
+
 @dataclass
 class Placed:
     obj: HouseObject
@@ -63,8 +70,9 @@ class Dresser:
     def attributes(self, proto: furniture.Prototype, avoid: tuple[str, str] | None = None,
                    differ: str = "any") -> tuple[str, str]:
         """(material kind, colour) for the body; different from `avoid` in colour and/or material."""
+        kinds = PLAUSIBLE.get((proto.kind, proto.variant), proto.materials)
         for _ in range(50):
-            kind = str(self.rng.choice(proto.materials))
+            kind = str(self.rng.choice(kinds))
             colour = str(self.rng.choice(proto.colours, p=colour_weights(proto.colours)))
             if avoid is None:
                 return kind, colour
@@ -392,6 +400,39 @@ def _maybe(f: RoomFurnisher, p: float) -> bool:
     return bool(f.rng.random() < p)
 
 
+def curtains(f: RoomFurnisher, p: float) -> None:
+    """Curtains hang either side of a window, against the wall."""
+    for axis, c, a, e, kind in f.wall_gaps:
+        if kind != "window" or not _maybe(f, p):
+            continue
+        side = {("x", f.rect.y0): "S", ("x", f.rect.y1): "N", ("y", f.rect.x0): "W", ("y", f.rect.x1): "E"}
+        key = next((v for (ax, cc), v in side.items() if ax == axis and abs(cc - c) < 0.1), None)
+        if key is None:
+            continue
+        proto = _proto(f, "curtain")
+        w = proto.size[0]
+        for t in (a - w / 2 - 0.02, e + w / 2 + 0.02):
+            (x, y), yaw = f._pose_on_wall(key, t, proto.size[1], 0.005)
+            if f._fits(proto, x, y, yaw, 0.0):
+                f._add(proto, x, y, 0.0, yaw, True)
+
+
+def staircase(f: RoomFurnisher, sides: str = "NSEW") -> None:
+    stairs = f.wall(_proto(f, "staircase"), sides=sides)
+    if stairs is None:
+        return
+    o = f.placed[stairs].obj
+    c, s = math.cos(o.yaw), math.sin(o.yaw)
+    # The railing runs along the stairs' open side (the run is the stairs' local y axis).
+    rail = _proto(f, "railing", size=(o.size[1], 0.05, 0.95))
+    for side in (1.0, -1.0):
+        lx = side * (o.size[0] / 2 + 0.04)
+        x, y = o.position[0] + c * lx, o.position[1] + s * lx
+        if f._fits(rail, x, y, o.yaw + math.pi / 2, 0.0, ignore={stairs}):
+            f._add(rail, x, y, 0.0, o.yaw + math.pi / 2, True)
+            return
+
+
 def _decor(f: RoomFurnisher, pictures: int = 1, plant: float = 0.5, lamp: float = 0.0, rug: float = 0.0,
            mirror: float = 0.0, shelf: float = 0.0) -> None:
     for _ in range(pictures):
@@ -441,6 +482,9 @@ def living(f: RoomFurnisher) -> None:
         f.wall(_proto(f, "treadmill" if _maybe(f, 0.5) else "exercise_bike"))
     if _maybe(f, 0.3):
         f.wall(_proto(f, "bench" if _maybe(f, 0.3) else "ottoman"))
+    if _maybe(f, 0.35):
+        staircase(f)
+    curtains(f, 0.5)
     _decor(f, pictures=1, plant=0.8, lamp=0.6, shelf=0.4)
 
 
@@ -534,6 +578,7 @@ def bedroom(f: RoomFurnisher) -> None:
         f.free(rug, clearance=0.0)
     if _maybe(f, 0.2):
         f.wall(_proto(f, "exercise_bike"))
+    curtains(f, 0.4)
     _decor(f, pictures=0, plant=0.4, lamp=0.3, mirror=0.4)
 
 
@@ -567,17 +612,8 @@ def bathroom(f: RoomFurnisher) -> None:
 
 def hallway(f: RoomFurnisher) -> None:
     r = f.rect
-    if max(r.w, r.h) > 5.0 and _maybe(f, 0.5):
-        sides = "SN" if r.w > r.h else "WE"
-        stairs = f.wall(_proto(f, "staircase"), sides=sides)
-        if stairs is not None:
-            o = f.placed[stairs].obj
-            c, s = math.cos(o.yaw), math.sin(o.yaw)
-            rail = _proto(f, "railing", size=(o.size[0], 0.05, 0.95))
-            ly = o.size[1] / 2 + 0.05
-            x, y = o.position[0] + c * 0 - s * ly, o.position[1] + s * 0 + c * ly
-            if f._fits(rail, x, y, o.yaw, 0.0, ignore={stairs}):
-                f._add(rail, x, y, 0.0, o.yaw, True)
+    if max(r.w, r.h) > 5.0 and _maybe(f, 0.6):
+        staircase(f, "SN" if r.w > r.h else "WE")
     if _maybe(f, 0.5):
         f.wall(_proto(f, "bench"))
     if _maybe(f, 0.4):
@@ -665,7 +701,8 @@ def place_pair(rng: np.random.Generator, furnishers: list[RoomFurnisher], plan: 
         a = place(proto, body=body_a, optional=False)
         if a is None:
             continue
-        targets = [f] + [furnishers[j] for j in plan.neighbours(f.room) if furnishers[j].type in rooms or not rooms]
+        linked = sorted({r for o in plan.doors_of(f.room) for r in o.rooms if r >= 0 and r != f.room})
+        targets = [f] + [furnishers[j] for j in linked if furnishers[j].type in rooms]
         for g in targets:
             b = (g.free if place == f.free else g.wall)(proto, body=body_b, optional=False)
             if b is not None:
