@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -92,7 +93,8 @@ def build_many(seeds: list[int], out: Path, cfg: DictConfig, workers: int = 2, p
                 errors.append((s, e))
             bar.update()
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # spawn, not fork: a fork after CoACD / BLAS / GL threads exist can deadlock the child.
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_build_one, s, str(out), cfg_yaml, chash): s for s in todo}
             for f in as_completed(futures):
                 try:

@@ -149,36 +149,35 @@ def decompose(pieces: list[trimesh.Trimesh], cfg: Any, floor_z: float, cache_dir
     return parts, reports
 
 
+def _inside_hull(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    from scipy.spatial import ConvexHull
+
+    try:
+        eq = ConvexHull(vertices).equations
+    except Exception:  # flat or degenerate: contains nothing
+        return np.zeros(len(points), bool)
+    return np.all(points @ eq[:, :3].T + eq[:, 3] <= 1e-9, axis=1)
+
+
 def voxel_iou(pieces: list[trimesh.Trimesh], parts: list[np.ndarray], pitch: float = 0.02) -> float:
-    """Volume IoU, on a voxel grid, between a mesh's solid and the union of convex parts.
-
-    Pieces that are not watertight are voxelised by their hull, so the reference is the best a
-    convex cover could do; parts are tested with half-space containment of voxel centres."""
-    from scipy.spatial import ConvexHull, Delaunay
-
-    allv = np.concatenate([p.vertices for p in pieces])
+    """Volume IoU, on a voxel grid of voxel centres, between an object's solid and the union of
+    its convex collision parts. Convex pieces are tested exactly by their hull's half-spaces,
+    concave closed pieces by a filled voxelisation at half the pitch, open pieces by their hull (the best any
+    convex cover could do)."""
+    allv = np.concatenate([p.vertices for p in pieces] + list(parts))
     lo, hi = allv.min(0), allv.max(0)
-    if parts:
-        allp = np.concatenate(parts)
-        lo, hi = np.minimum(lo, allp.min(0)), np.maximum(hi, allp.max(0))
     axes = [np.arange(a + pitch / 2, b, pitch) for a, b in zip(lo - pitch, hi + pitch)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
     ref = np.zeros(len(grid), bool)
     for piece in pieces:
-        if piece.is_watertight:
-            ref |= piece.contains(grid)
-        elif len(piece.vertices) >= 4:
-            try:
-                ref |= Delaunay(piece.vertices).find_simplex(grid) >= 0
-            except Exception:
-                pass
+        inside = _inside_hull(grid, piece.vertices)
+        if piece.is_watertight and piece.volume < 0.999 * piece.convex_hull.volume and inside.any():
+            sub = np.flatnonzero(inside)
+            solid = piece.voxelized(pitch / 2).fill()  # surface voxels + filled interior
+            inside[sub] = solid.is_filled(grid[sub])
+        ref |= inside
     got = np.zeros(len(grid), bool)
     for p in parts:
-        try:
-            hull = ConvexHull(p)
-        except Exception:
-            continue
-        eq = hull.equations
-        got |= np.all(grid @ eq[:, :3].T + eq[:, 3] <= 1e-9, axis=1)
+        got |= _inside_hull(grid, p)
     union = (ref | got).sum()
     return float((ref & got).sum() / union) if union else 1.0

@@ -1,6 +1,8 @@
 """Writing the MJCF scene: merged visual meshes, hidden convex collision geoms, textures, lights.
 
-Software rendering cost is dominated by draw calls, so visual triangles are merged into one
+Visual geoms are in group 1, translucent ones (glass) in group 2: MuJoCo draws translucent
+geoms without writing depth, so the depth image sees through glass as many real depth
+sensors do, while collision still blocks. Software rendering cost is dominated by draw calls, so visual triangles are merged into one
 mesh per (object, material); collision parts are inline convex meshes in geom group 3, which
 the default visual options hide. Near/far planes are set explicitly because MuJoCo scales
 them with `statistic/extent`: in a 20 m house the default near plane would clip a chair
@@ -120,7 +122,9 @@ def write_scene(out: Path, sm: Any, obj_faces: dict[int, np.ndarray], hulls: lis
             uv = sm.uv[sel] if sm.uv is not None else None
             write_obj(mdir / f"{name}.obj", sm.vertices[sel], uv)
             ET.SubElement(asset, "mesh", name=name, file=f"{name}.obj", inertia="shell")
-            ET.SubElement(world, "geom", name=name, attrib={"class": "visual"}, mesh=name, material=sm.materials[mk].name)
+            extra = {"group": "2"} if sm.materials[mk].rgba[3] < 1.0 else {}
+            ET.SubElement(world, "geom", name=name, attrib={"class": "visual", **extra}, mesh=name,
+                          material=sm.materials[mk].name)
             geom_objects.append([name, oid, cid])
             n_vis += 1
     counts: dict[int, int] = {}

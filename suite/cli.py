@@ -18,3 +18,11 @@ CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
     """`@hydra_main("generate")` wraps a function taking the composed config."""
     return hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)
+
+
+def compose_config(config_name: str, overrides: list[str] | tuple[str, ...] = ()) -> Any:
+    """The same config a CLI would see, for library use and tests (no Hydra run directory)."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        return compose(config_name=config_name, overrides=list(overrides))
