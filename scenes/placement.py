@@ -73,7 +73,8 @@ class Dresser:
         kinds = PLAUSIBLE.get((proto.kind, proto.variant), proto.materials)
         for _ in range(50):
             kind = str(self.rng.choice(kinds))
-            colour = str(self.rng.choice(proto.colours, p=colour_weights(proto.colours)))
+            fits = tuple(c for c in proto.colours if c in MATERIAL_COLOURS.get(kind, proto.colours)) or proto.colours
+            colour = str(self.rng.choice(fits, p=colour_weights(fits)))
             if avoid is None:
                 return kind, colour
             same_kind, same_colour = kind == avoid[0], colour == avoid[1]
@@ -660,27 +661,40 @@ def laundry(f: RoomFurnisher) -> None:
 RECIPES = {"living room": living, "dining room": dining, "kitchen": kitchen, "bedroom": bedroom,
            "bathroom": bathroom, "hallway": hallway, "office": office, "closet": closet, "laundry": laundry}
 
-# (kind, variant, room types) whose two instances differ only by colour / material.
+# (kind, variant, room types, weight) whose two instances differ only by colour / material.
+# Large, salient objects are favoured: an agent has to see the difference from a few metres.
 PAIR_TEMPLATES = (
-    ("chair", "armchair", ("living room", "office", "bedroom")),
-    ("sofa", "straight", ("living room",)),
-    ("table", "side", ("living room", "bedroom", "hallway")),
-    ("rug", None, ("living room", "bedroom", "dining room", "hallway")),
-    ("stool", "bar", ("kitchen",)),
-    ("dresser", None, ("bedroom",)),
-    ("bench", None, ("hallway", "living room")),
-    ("plant", None, ("living room", "hallway", "office", "dining room")),
-    ("chair", "dining", ("dining room", "office", "kitchen")),
+    ("chair", "armchair", ("living room", "office", "bedroom"), 3.0),
+    ("sofa", "straight", ("living room",), 2.0),
+    ("sofa", "loveseat", ("living room",), 1.0),
+    ("rug", None, ("living room", "bedroom", "dining room", "hallway"), 1.5),
+    ("bed", "single", ("bedroom",), 1.0),
+    ("dresser", None, ("bedroom",), 1.0),
+    ("bench", None, ("hallway", "living room"), 1.0),
+    ("stool", "bar", ("kitchen",), 0.7),
+    ("chair", "dining", ("dining room", "office", "kitchen"), 0.7),
+    ("table", "side", ("living room", "bedroom", "hallway"), 0.4),
+    ("plant", None, ("living room", "hallway", "office", "dining room"), 0.4),
 )
+# Colours that read naturally with a material ("brown wooden", "silver metal", not "silver wooden").
+MATERIAL_COLOURS = {
+    "wood": ("brown", "white", "black", "beige", "grey", "red"),
+    "metal": ("silver", "gold", "black", "white", "grey"),
+    "glass": ("white", "black", "blue", "green"),
+    "marble": ("white", "black", "grey", "beige", "green"),
+    "stone": ("grey", "beige", "white", "black", "brown"),
+    "wicker": ("brown", "beige", "white", "black"),
+}
 
 
 def place_pair(rng: np.random.Generator, furnishers: list[RoomFurnisher], plan: FloorPlan) -> tuple[int, int] | None:
     """Place two same-kind objects that differ by colour and/or material, in one or adjacent rooms.
 
     Returns ((room, index), (room, index)) into the furnishers' placed lists, or None if no fit."""
-    order = rng.permutation(len(PAIR_TEMPLATES))
+    w = np.array([t[3] for t in PAIR_TEMPLATES])
+    order = rng.choice(len(PAIR_TEMPLATES), size=len(PAIR_TEMPLATES), replace=False, p=w / w.sum())
     for k in order:
-        kind, variant, rooms = PAIR_TEMPLATES[int(k)]
+        kind, variant, rooms, _ = PAIR_TEMPLATES[int(k)]
         if kind not in furniture.KINDS:
             continue
         cands = [f for f in furnishers if f.type in rooms]

@@ -1,1 +1,8 @@
-"""suite."""
+"""suite: the benchmark (task, episodes, metrics, agents registry, CLIs)."""
+
+import os
+
+# Offscreen rendering needs an EGL (or OSMesa) context; GLFW needs a display. Default to EGL
+# when the user has not chosen, before anything imports mujoco.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
