@@ -205,3 +205,39 @@ def test_cli_reports_bad_input_in_one_line(tmp_path):
     assert "Traceback" not in r.stderr
     lines = [x for x in r.stderr.strip().splitlines() if x.strip() and "OpenGL_accelerate" not in x]
     assert len(lines) == 1 and "broken.obj" in lines[0], r.stderr
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".ply", ".gltf"])
+def test_other_formats_convert(tmp_path, coacd_cache, suffix):
+    """obj / plain ply (no per-face ids) / gltf go through the generic path."""
+    scene = unseen_room()
+    if suffix == ".gltf":
+        scene.export(tmp_path / "room.gltf")
+        up = "auto"
+    else:
+        merged = trimesh.util.concatenate([g for g in scene.dump()])
+        merged.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (1, 0, 0)))  # back to z-up
+        merged.export(tmp_path / f"room{suffix}")
+        up = "z"
+    cfg = compose_config("convert", [f"convert.up={up}"]).convert
+    summary = convert(tmp_path / f"room{suffix}", tmp_path / "scene", None, cfg)
+    assert abs(summary["floor_z"]) < 1e-3
+    ng = NavGrid.load(tmp_path / "scene" / "navgrid.npz")
+    assert 12 < ng.area(1) < 18.5
+    assert not ng.is_navigable(TABLE)
+
+
+def test_semantic_ply_carries_the_annotation_ids(house):
+    from plyfile import PlyData
+
+    ply = PlyData.read(str(house / "house.ply"))
+    face = ply["face"].data
+    ann = json.loads((house / "house.json").read_text())
+    ids = {o["id"] for o in ann["objects"]}
+    assert set(np.unique(face["object_id"]).tolist()) == ids
+    cats = {o["id"]: o["category"] for o in ann["objects"]}
+    from scenes.categories import CLASS_ID
+    for oid in list(ids)[:20]:
+        got = np.unique(face["category_id"][face["object_id"] == oid])
+        assert got.tolist() == [CLASS_ID[cats[oid]]]
+    assert {"s", "t", "red"} <= set(ply["vertex"].data.dtype.names)
