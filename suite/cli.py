@@ -11,6 +11,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 import hydra
+from omegaconf import OmegaConf
+
+# ${range:a,b} in configs: the integers a..b-1 (house seed lists of the paper-scale dataset).
+if not OmegaConf.has_resolver("range"):
+    OmegaConf.register_new_resolver("range", lambda a, b: list(range(int(a), int(b))))
 
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 

@@ -1,0 +1,353 @@
+"""The SQLite results store: every evaluation run and its per-episode metrics.
+
+One file (``data/results.sqlite`` by default) collects runs from many evaluations, which are
+often launched in parallel (one process per agent, split or seed). SQLite handles that well
+if used carefully, so this module:
+
+- opens a fresh short-lived connection per operation (nothing is shared across ``fork``),
+- puts the database in WAL mode (readers never block the single writer and vice versa),
+- sets ``busy_timeout`` so a writer waits for the lock instead of failing at once,
+- writes in short ``BEGIN IMMEDIATE`` transactions (taking the write lock up front avoids
+  the deferred-transaction lock-upgrade deadlock, which SQLite reports as an immediate
+  ``SQLITE_BUSY`` that the busy handler cannot wait out),
+- retries a transaction that still reports "locked"/"busy", with jittered backoff.
+
+Per-episode metrics and annotations are stored as JSON so that a new measure does not need
+a schema migration; :meth:`ResultsStore.episodes` expands them into DataFrame columns.
+Non-finite numbers (an unreachable goal gives ``NE = inf``) are kept: Python's JSON
+round-trips ``Infinity``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import sqlite3
+import time
+from contextlib import closing
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, TypeVar
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION"]
+
+#: Where results land unless a path is given (relative to the working directory).
+DEFAULT_PATH = Path("data") / "results.sqlite"
+
+#: Bump when the schema changes; a file written by a newer schema is refused.
+SCHEMA_VERSION = 1
+
+_BUSY_TIMEOUT_MS = 30_000
+_MAX_RETRIES = 20
+
+_RUN_COLUMNS = ("agent", "variant", "dataset", "split", "checkpoint_hash", "code_revision",
+                "seed")
+_FILTERABLE = ("run_id",) + _RUN_COLUMNS
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS schema_version (
+    version INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS runs (
+    run_id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    agent           TEXT NOT NULL,
+    variant         TEXT NOT NULL,
+    dataset         TEXT NOT NULL,
+    split           TEXT NOT NULL,
+    checkpoint_hash TEXT,
+    code_revision   TEXT,
+    seed            INTEGER NOT NULL,
+    config          TEXT NOT NULL,
+    started_at      TEXT NOT NULL,
+    finished_at     TEXT,
+    metrics         TEXT
+);
+CREATE INDEX IF NOT EXISTS runs_key ON runs (agent, variant, dataset, split);
+CREATE TABLE IF NOT EXISTS episodes (
+    run_id      INTEGER NOT NULL REFERENCES runs (run_id) ON DELETE CASCADE,
+    episode_id  TEXT NOT NULL,
+    metrics     TEXT NOT NULL,
+    annotations TEXT,
+    PRIMARY KEY (run_id, episode_id)
+);
+"""
+
+R = TypeVar("R")
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="microseconds")
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def _dumps(value: Any, what: str) -> str:
+    try:
+        return json.dumps(value, default=_json_default, sort_keys=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what}: cannot store as JSON: {exc}") from exc
+
+
+def _is_busy(exc: sqlite3.OperationalError) -> bool:
+    msg = str(exc).lower()
+    return "locked" in msg or "busy" in msg
+
+
+class ResultsStore:
+    """Runs and per-episode results in one SQLite file, safe for concurrent writers.
+
+    The object holds only the path, so it is cheap, picklable and can be created in each
+    worker process.
+    """
+
+    def __init__(self, path: str | Path = DEFAULT_PATH) -> None:
+        self.path = Path(path)
+        if self.path.exists() and not self.path.is_file():
+            raise ValueError(f"results store {self.path}: not a file")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._init_schema()
+
+    def __repr__(self) -> str:
+        return f"ResultsStore({str(self.path)!r})"
+
+    # -- connection handling ------------------------------------------------------------
+    def _connect(self) -> sqlite3.Connection:
+        # isolation_level=None: we issue BEGIN/COMMIT ourselves (Python's implicit
+        # transactions would start deferred ones).
+        conn = sqlite3.connect(self.path, timeout=_BUSY_TIMEOUT_MS / 1000,
+                               isolation_level=None)
+        conn.execute(f"PRAGMA busy_timeout = {_BUSY_TIMEOUT_MS}")
+        conn.execute("PRAGMA foreign_keys = ON")
+        # NORMAL is safe against application crashes in WAL mode and much faster than FULL.
+        conn.execute("PRAGMA synchronous = NORMAL")
+        return conn
+
+    def _retry(self, fn: Callable[[sqlite3.Connection], R], *, write: bool) -> R:
+        """Run ``fn`` in its own connection (and, if ``write``, an immediate transaction)."""
+        delay = 0.005
+        for attempt in range(_MAX_RETRIES):
+            try:
+                with closing(self._connect()) as conn:
+                    if not write:
+                        return fn(conn)
+                    conn.execute("BEGIN IMMEDIATE")
+                    try:
+                        result = fn(conn)
+                        conn.execute("COMMIT")
+                        return result
+                    except BaseException:
+                        if conn.in_transaction:
+                            conn.execute("ROLLBACK")
+                        raise
+            except sqlite3.OperationalError as exc:
+                if not _is_busy(exc) or attempt == _MAX_RETRIES - 1:
+                    raise
+                time.sleep(delay * (1 + random.random()))
+                delay = min(delay * 2, 1.0)
+            except sqlite3.DatabaseError as exc:
+                msg = str(exc).lower()
+                if "not a database" not in msg and "malformed" not in msg:
+                    raise
+                raise ValueError(
+                    f"results store {self.path}: not a valid SQLite database ({exc})") from exc
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _init_schema(self) -> None:
+        def wal(conn: sqlite3.Connection) -> None:
+            mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            if str(mode).lower() != "wal":  # e.g. a filesystem without shared memory
+                raise ValueError(f"results store {self.path}: cannot enable WAL mode "
+                                 f"(journal_mode is {mode!r})")
+
+        def setup(conn: sqlite3.Connection) -> None:
+            tables = {r[0] for r in conn.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if tables - {"sqlite_sequence"} and "schema_version" not in tables:
+                raise ValueError(
+                    f"results store {self.path}: SQLite file without a schema_version table "
+                    f"(tables: {', '.join(sorted(tables))}); not a results store")
+            for statement in _SCHEMA.split(";"):
+                if statement.strip():
+                    conn.execute(statement)
+            row = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()
+            if row[0] is None:
+                conn.execute("INSERT INTO schema_version (version) VALUES (?)",
+                             (SCHEMA_VERSION,))
+            elif row[0] > SCHEMA_VERSION:
+                raise ValueError(
+                    f"results store {self.path}: schema version {row[0]} is newer than this "
+                    f"code understands ({SCHEMA_VERSION}); upgrade the package")
+
+        self._retry(wal, write=False)
+        self._retry(setup, write=True)
+
+    # -- writing ------------------------------------------------------------------------
+    def start_run(self, *, agent: str, variant: str, dataset: str, split: str,
+                  checkpoint_hash: str | None, code_revision: str | None, seed: int,
+                  config: dict) -> int:
+        """Record the start of an evaluation run; returns its id.
+
+        Everything needed to reproduce the run (checkpoint hash, code revision, seed, full
+        config) is stored with it, so a leaderboard number can be traced back.
+        """
+        for name, value in (("agent", agent), ("variant", variant), ("dataset", dataset),
+                            ("split", split)):
+            if not isinstance(value, str) or not value:
+                raise ValueError(f"start_run: {name} must be a non-empty string, got {value!r}")
+        if int(seed) != seed:
+            raise ValueError(f"start_run: seed must be an integer, got {seed!r}")
+        config_json = _dumps(config, "start_run config")
+
+        def insert(conn: sqlite3.Connection) -> int:
+            cur = conn.execute(
+                "INSERT INTO runs (agent, variant, dataset, split, checkpoint_hash, "
+                "code_revision, seed, config, started_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (agent, variant, dataset, split, checkpoint_hash, code_revision, int(seed),
+                 config_json, _now()))
+            return int(cur.lastrowid)
+
+        return self._retry(insert, write=True)
+
+    def add_episodes(self, run_id: int, rows: list[dict]) -> None:
+        """Store per-episode results; a row for an existing (run, episode) replaces it.
+
+        Each row is ``{"episode_id": ..., <metric>: value, ..., "annotations": {...}}``
+        (``annotations`` optional, any JSON). Replacing lets a resumed evaluation re-write
+        episodes it had already done without duplicating them. All rows go in one
+        transaction: either all are stored or none.
+        """
+        prepared = []
+        for i, row in enumerate(rows):
+            if not isinstance(row, dict) or "episode_id" not in row:
+                raise ValueError(f"add_episodes: row {i} has no 'episode_id'")
+            metrics = {k: v for k, v in row.items() if k not in ("episode_id", "annotations")}
+            annotations = row.get("annotations")
+            prepared.append((
+                int(run_id), str(row["episode_id"]),
+                _dumps(metrics, f"add_episodes row {i} (episode {row['episode_id']!r})"),
+                None if annotations is None else _dumps(
+                    annotations, f"add_episodes row {i} annotations")))
+        if not prepared:
+            return
+
+        def insert(conn: sqlite3.Connection) -> None:
+            self._require_run(conn, run_id)
+            conn.executemany(
+                "INSERT OR REPLACE INTO episodes (run_id, episode_id, metrics, annotations) "
+                "VALUES (?, ?, ?, ?)", prepared)
+
+        self._retry(insert, write=True)
+
+    def finish_run(self, run_id: int, metrics: dict) -> None:
+        """Mark a run finished with its aggregate metrics (finish time recorded)."""
+        metrics_json = _dumps(metrics, "finish_run metrics")
+
+        def update(conn: sqlite3.Connection) -> None:
+            self._require_run(conn, run_id)
+            conn.execute("UPDATE runs SET finished_at = ?, metrics = ? WHERE run_id = ?",
+                         (_now(), metrics_json, int(run_id)))
+
+        self._retry(update, write=True)
+
+    def _require_run(self, conn: sqlite3.Connection, run_id: int) -> None:
+        if conn.execute("SELECT 1 FROM runs WHERE run_id = ?", (int(run_id),)).fetchone() is None:
+            raise KeyError(f"results store {self.path}: no run with id {run_id}")
+
+    # -- reading ------------------------------------------------------------------------
+    def runs(self, **filters: Any) -> pd.DataFrame:
+        """Runs matching ``filters`` (column=value; ``None`` matches NULL), oldest first.
+
+        Columns: run_id, agent, variant, dataset, split, checkpoint_hash, code_revision,
+        seed, config (dict), started_at, finished_at, metrics (dict or None), then one
+        column per aggregate metric key found in any run.
+        """
+        unknown = sorted(set(filters) - set(_FILTERABLE))
+        if unknown:
+            raise ValueError(f"runs: unknown filter(s) {', '.join(unknown)}; "
+                             f"allowed: {', '.join(_FILTERABLE)}")
+        where, params = [], []
+        for key, value in filters.items():
+            if value is None:
+                where.append(f"{key} IS NULL")
+            else:
+                where.append(f"{key} = ?")
+                params.append(value)
+        sql = "SELECT * FROM runs"
+        if where:
+            sql += " WHERE " + " AND ".join(where)
+        sql += " ORDER BY run_id"
+
+        def read(conn: sqlite3.Connection) -> list[dict]:
+            conn.row_factory = sqlite3.Row
+            return [dict(r) for r in conn.execute(sql, params)]
+
+        records = self._retry(read, write=False)
+        keys: list[str] = []
+        for rec in records:
+            # parse JSON before pandas sees the column (it would turn None into NaN)
+            rec["config"] = json.loads(rec["config"])
+            rec["metrics"] = None if rec["metrics"] is None else json.loads(rec["metrics"])
+            for k in rec["metrics"] or {}:
+                if k not in keys and k not in rec:
+                    keys.append(k)
+        base = ["run_id", *_RUN_COLUMNS, "config", "started_at", "finished_at", "metrics"]
+        df = pd.DataFrame({c: pd.Series([rec[c] for rec in records], dtype=object)
+                           for c in base})
+        for c in ("run_id", "seed"):
+            df[c] = df[c].astype("int64")
+        for k in keys:
+            df[k] = [math.nan if rec["metrics"] is None else rec["metrics"].get(k, math.nan)
+                     for rec in records]
+        return df
+
+    def episodes(self, run_id: int) -> pd.DataFrame:
+        """Per-episode rows of one run: episode_id, one column per metric, annotations."""
+        def read(conn: sqlite3.Connection) -> list[tuple]:
+            self._require_run(conn, run_id)
+            return conn.execute(
+                "SELECT episode_id, metrics, annotations FROM episodes WHERE run_id = ? "
+                "ORDER BY rowid", (int(run_id),)).fetchall()
+
+        rows = self._retry(read, write=False)
+        records = []
+        for episode_id, metrics, annotations in rows:
+            rec = {"episode_id": episode_id}
+            rec.update(json.loads(metrics))
+            rec["annotations"] = None if annotations is None else json.loads(annotations)
+            records.append(rec)
+        df = pd.DataFrame(records)
+        if df.empty:
+            df = pd.DataFrame(columns=["episode_id", "annotations"])
+        cols = ["episode_id"] + [c for c in df.columns if c not in ("episode_id", "annotations")]
+        return df[cols + ["annotations"]]
+
+    def latest_run(self, agent: str, variant: str, dataset: str, split: str, *,
+                   finished_only: bool = True) -> int | None:
+        """Id of the most recently started run for this key, or ``None``.
+
+        By default only finished runs count, so a crashed or still-running evaluation never
+        shadows the last complete one in the tables.
+        """
+        sql = ("SELECT run_id FROM runs WHERE agent = ? AND variant = ? AND dataset = ? "
+               "AND split = ?")
+        if finished_only:
+            sql += " AND finished_at IS NOT NULL"
+        sql += " ORDER BY started_at DESC, run_id DESC LIMIT 1"
+
+        def read(conn: sqlite3.Connection) -> int | None:
+            row = conn.execute(sql, (agent, variant, dataset, split)).fetchone()
+            return None if row is None else int(row[0])
+
+        return self._retry(read, write=False)

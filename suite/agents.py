@@ -1,0 +1,162 @@
+"""The agent interface and the agent registry.
+
+An agent is anything that, given the observation of the current step, returns one of the
+four discrete actions (DESIGN.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
+2 TURN_LEFT (15 deg), 3 TURN_RIGHT (15 deg).
+
+Agents are found by name in :data:`AGENTS`:
+
+- in this repository with the :func:`register_agent` decorator in a module of the
+  ``baselines`` or ``agents`` package (those modules are imported by :func:`make_agent`
+  on first use, so ``import suite.agents`` stays cheap and there is no import cycle:
+  ``baselines.simple`` imports this module, never the other way round at import time);
+- from a third-party package, without editing this repository, through the
+  ``suite.agents`` entry-point group::
+
+      [project.entry-points."suite.agents"]
+      myagent = "mypkg.agents:MyAgent"
+
+Unknown and duplicate names are errors that list the registered names.
+"""
+
+from __future__ import annotations
+
+import abc
+import importlib
+import pkgutil
+import threading
+import warnings
+from typing import Any, Callable, ClassVar, Protocol, Sequence
+
+from suite.registry import Registry, UnknownName
+
+__all__ = [
+    "STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT", "ACTIONS",
+    "Agent", "AGENTS", "register_agent", "make_agent", "agent_names", "EpisodeLike",
+]
+
+STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
+ACTIONS: tuple[int, ...] = (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)
+
+#: Packages whose top-level modules may register built-in agents.
+BUILTIN_AGENT_PACKAGES: tuple[str, ...] = ("baselines", "agents")
+
+
+class EpisodeLike(Protocol):
+    """What an agent may rely on in the episode the environment passes to ``reset``."""
+
+    episode_id: Any
+    instruction_text: str
+    instruction_tokens: Sequence[int]
+
+
+class Agent(abc.ABC):
+    """Base class for agents.
+
+    Lifecycle: ``reset(episode)`` at the start of every episode, then ``act(observation)``
+    once per step until the agent returns STOP or the step limit is reached. The observation
+    is a dict with ``rgb`` (224x224x3 uint8), ``depth`` (224x224x1 metres), ``instruction``
+    (token ids) and ``pose``.
+
+    One instance holds the state of one episode (recurrent state, a plan, an RNG). A
+    vectorised evaluator therefore creates **one agent instance per environment** and calls
+    ``act`` on each, unless the class sets :attr:`batched` to ``True``. The default
+    :meth:`act_batch` just loops ``act`` over the observations on this single instance,
+    which is only correct for agents without per-episode state; agents that batch a network
+    over environments override it (and set ``batched = True``), keeping per-environment
+    state indexed by position in the list.
+    """
+
+    #: True if one instance serves several environments through :meth:`act_batch`.
+    batched: ClassVar[bool] = False
+
+    def reset(self, episode: EpisodeLike) -> None:
+        """Start a new episode. The default only remembers it; override to clear state."""
+        self.episode = episode
+
+    @abc.abstractmethod
+    def act(self, observation: dict) -> int:
+        """The action (0-3) for this step."""
+
+    def act_batch(self, observations: list[dict]) -> list[int]:
+        """Actions for a batch of observations; by default one :meth:`act` call each."""
+        return [self.act(obs) for obs in observations]
+
+
+AGENTS: Registry[Callable[..., Agent]] = Registry("agent", entry_point_group="suite.agents")
+
+
+def register_agent(name: str) -> Callable[[Any], Any]:
+    """Class decorator: make the agent available as ``make_agent(name)``."""
+    return AGENTS.register(name)
+
+
+_builtin_lock = threading.Lock()
+_builtin_loaded = False
+_builtin_failures: dict[str, str] = {}
+
+
+def _load_builtin_agents() -> None:
+    """Import every top-level module of the built-in agent packages, once.
+
+    A module that fails to import (say a learned baseline whose optional dependency is
+    missing) must not make ``random`` unusable, so failures are collected and reported only
+    if the requested agent is then not found, or as a warning if it is.
+    """
+    global _builtin_loaded
+    if _builtin_loaded:
+        return
+    with _builtin_lock:
+        if _builtin_loaded:
+            return
+        for pkg_name in BUILTIN_AGENT_PACKAGES:
+            try:
+                pkg = importlib.import_module(pkg_name)
+            except ImportError as exc:
+                if getattr(exc, "name", None) == pkg_name:
+                    continue  # the package is simply not there (yet)
+                _builtin_failures[pkg_name] = f"{type(exc).__name__}: {exc}"
+                continue
+            for info in pkgutil.iter_modules(getattr(pkg, "__path__", [])):
+                if info.name.startswith("_"):
+                    continue
+                mod_name = f"{pkg_name}.{info.name}"
+                try:
+                    importlib.import_module(mod_name)
+                except Exception as exc:  # noqa: BLE001 - reported below
+                    _builtin_failures[mod_name] = f"{type(exc).__name__}: {exc}"
+        _builtin_loaded = True
+
+
+def agent_names() -> list[str]:
+    """All available agent names (built-in and entry points)."""
+    _load_builtin_agents()
+    return AGENTS.names()
+
+
+def make_agent(name: str, **kwargs: Any) -> Agent:
+    """Construct the agent registered as ``name`` with ``kwargs``.
+
+    The registered object may be an :class:`Agent` subclass or any factory returning an
+    object with ``reset`` and ``act``.
+    """
+    _load_builtin_agents()
+    try:
+        factory = AGENTS.get(name)
+    except UnknownName as exc:
+        if _builtin_failures:
+            failed = "; ".join(f"{m} ({e})" for m, e in sorted(_builtin_failures.items()))
+            raise UnknownName(f"{exc}. Modules that failed to import: {failed}") from None
+        raise
+    if _builtin_failures:
+        warnings.warn("some built-in agent modules failed to import: "
+                      + "; ".join(f"{m} ({e})" for m, e in sorted(_builtin_failures.items())),
+                      RuntimeWarning, stacklevel=2)
+    try:
+        agent = factory(**kwargs)
+    except TypeError as exc:
+        raise TypeError(f"agent {name!r}: bad arguments {sorted(kwargs)}: {exc}") from exc
+    if not (callable(getattr(agent, "act", None)) and callable(getattr(agent, "reset", None))):
+        raise TypeError(f"agent {name!r}: {factory!r} returned {type(agent).__name__}, "
+                        f"which has no reset()/act()")
+    return agent

@@ -1,0 +1,372 @@
+"""Differential-drive robot and the closed-loop controller behind VLN-CE's discrete actions.
+
+VLN-CE's actions (STOP, MOVE_FORWARD 0.25 m, TURN_LEFT / TURN_RIGHT 15 deg) are executed through
+the physics: the two wheel velocity servos are the only inputs, nothing is teleported and qpos is
+never written during an action. The controller tracks an *absolute* target pose that advances by
+exactly one action from the previous target (so errors do not accumulate over an episode); a
+trapezoidal feed-forward profile moves a reference pose from the old target to the new one and a
+pose-tracking law (longitudinal, lateral-through-heading and heading-hold feedback in the robot
+frame) turns the reference error into base speed / yaw rate, then into wheel speeds. The action
+ends once the profile is over and the base is within tolerance and nearly stopped, or at a step
+cap. A move whose reference runs away from the base (commanded vs. achieved motion) is "blocked":
+the wheels brake, the target is reset to the actual pose and the result says collided.
+
+Failures (tipping, sinking, launching, deep penetration, NaN / bad accelerations) never raise:
+they are reported as StepResult.failed with a reason, and stay reported until reset().
+
+All numbers (gains, tolerances, limits, timestep) come from suite/conf/robot/default.yaml.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+__all__ = ["ACTIONS", "ROBOT_XML", "PREFIX", "build_model", "default_config", "StepResult", "DiffDrive"]
+
+ACTIONS = {0: "STOP", 1: "MOVE_FORWARD", 2: "TURN_LEFT", 3: "TURN_RIGHT"}
+ROBOT_XML = Path(__file__).resolve().parent / "assets" / "robot.xml"
+PREFIX = "robot/"
+_SUPPORT = ("wheel_left", "wheel_right", "caster_front", "caster_back")   # geoms meant to touch the floor
+
+
+def default_config(overrides: list[str] | tuple[str, ...] = ()) -> Any:
+    """suite/conf/robot/default.yaml as an OmegaConf object, with dotted `key=value` overrides.
+
+    Loaded directly (not through Hydra) because the robot config is a group that other configs
+    pull in; tests and benchmarks need it stand-alone.
+    """
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.load(Path(__file__).resolve().parent / "conf" / "robot" / "default.yaml")
+    if overrides:
+        cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist(list(overrides)))
+    return cfg
+
+
+def build_model(scene_xml: str | Path, cfg: Any) -> mujoco.MjModel:
+    """House scene + robot in one model (the camera is then 'robot/eye').
+
+    The scene's spec is loaded and the robot's spec attached at the world origin with the prefix
+    'robot/', so one compiled model holds both (one MjData, one collision pass). Settings that
+    the controller relies on are applied here from cfg rather than hard-coded in the XML: the
+    timestep (the robot's, not the scene's 2 ms: the cost per action is dominated by physics
+    steps), implicitfast integration (stiff wheel servos stay stable), the wheel servo gain and
+    force limit (unlimited torque flips the base), the robot's contact stiffness, the camera's
+    height and fovy. The collision radius in cfg is checked against the chassis so the navgrid's
+    robot radius and the physical robot cannot silently disagree.
+    """
+    scene = mujoco.MjSpec.from_file(str(scene_xml))
+    robot = mujoco.MjSpec.from_file(str(cfg.xml or ROBOT_XML))
+    ph = cfg.physics
+    for act in robot.actuators:
+        act.gainprm[0] = float(ph.wheel_kv)
+        act.biasprm[2] = -float(ph.wheel_kv)
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-float(ph.wheel_force), float(ph.wheel_force)]
+    for g in robot.geoms:
+        support = g.name in _SUPPORT
+        g.solref = [float(v) for v in (ph.support_solref if support else ph.contact_solref)]
+    cam = robot.camera("eye")
+    cam.pos = [cam.pos[0], cam.pos[1], float(cfg.camera_height) - float(cfg.floor_z)]
+    cam.fovy = float(cfg.fovy)
+    site = robot.site("eye_site")
+    site.pos = list(cam.pos)
+    chassis = robot.geom("chassis")
+    if abs(chassis.size[0] - float(cfg.radius)) > 1e-9:
+        raise ValueError(f"robot chassis radius {chassis.size[0]} != cfg.radius {cfg.radius}")
+    frame = scene.worldbody.add_frame()
+    scene.attach(robot, prefix=PREFIX, frame=frame)
+    scene.option.timestep = float(ph.timestep)
+    scene.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    model = scene.compile()
+    model.opt.timestep = float(ph.timestep)
+    return model
+
+
+@dataclass
+class StepResult:
+    """Outcome of one action.
+
+    collided: the move was blocked (commanded vs. achieved motion) or the robot touched the house
+        with anything but its wheels / casters on the floor - VLN-CE's collision count.
+    failed: tipped over / sank / unstable; the episode must end as failed (never an exception, so
+        a benchmark run survives a bad scene or bad settings).
+    reason: human-readable cause of failure, e.g. "tipped: roll 31 deg", else None.
+    physics_steps: mj_step calls spent on this action (the cost driver).
+    """
+
+    collided: bool
+    failed: bool
+    reason: str | None
+    physics_steps: int
+
+
+def _wrap(a: float) -> float:
+    """Angle to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class _Profile:
+    """Trapezoidal (or triangular) velocity profile over a distance D >= 0: s(t), v(t)."""
+
+    __slots__ = ("D", "v", "a", "t1", "t2", "T")
+
+    def __init__(self, D: float, vmax: float, amax: float) -> None:
+        self.D, self.a = D, amax
+        if D <= 0.0:
+            self.v = self.t1 = self.t2 = self.T = 0.0
+            return
+        if D * amax < vmax * vmax:          # never reaches vmax
+            self.v = math.sqrt(D * amax)
+            self.t1 = self.t2 = self.v / amax
+        else:
+            self.v = vmax
+            self.t1 = vmax / amax
+            self.t2 = D / vmax
+        self.T = self.t1 + self.t2
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        if t >= self.T:
+            return self.D, 0.0
+        if t < self.t1:
+            return 0.5 * self.a * t * t, self.a * t
+        if t < self.t2:
+            return 0.5 * self.a * self.t1 * self.t1 + self.v * (t - self.t1), self.v
+        r = self.T - t
+        return self.D - 0.5 * self.a * r * r, self.a * r
+
+
+class DiffDrive:
+    """Closed-loop executor of VLN-CE's discrete actions on the robot in `model` / `data`."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: Any) -> None:
+        self.m, self.d, self.cfg = model, data, cfg
+        self.body = model.body(PREFIX + "base").id
+        jnt = model.body_jntadr[self.body]
+        self.qadr = int(model.jnt_qposadr[jnt])
+        self.vadr = int(model.jnt_dofadr[jnt])
+        self.wheel_q = [int(model.jnt_qposadr[model.joint(PREFIX + n).id]) for n in ("wheel_left", "wheel_right")]
+        self.act = [model.actuator(PREFIX + n).id for n in ("wheel_left", "wheel_right")]
+        wl, wr = model.geom(PREFIX + "wheel_left"), model.geom(PREFIX + "wheel_right")
+        self.wheel_r = float(wl.size[0])
+        # track from the wheel bodies' offsets in the base frame
+        self.track = float(model.body_pos[model.body(PREFIX + "wheel_left").id][1]
+                           - model.body_pos[model.body(PREFIX + "wheel_right").id][1])
+        robot_geoms = [i for i in range(model.ngeom) if model.geom_bodyid[i] in
+                       (self.body, wl.bodyid[0], wr.bodyid[0])]
+        self.is_robot = np.zeros(model.ngeom, dtype=bool)
+        self.is_robot[robot_geoms] = True
+        self.is_support = np.zeros(model.ngeom, dtype=bool)
+        self.is_support[[model.geom(PREFIX + n).id for n in _SUPPORT]] = True
+        ph = cfg.physics
+        self.dt = float(model.opt.timestep)
+        self.sub = int(ph.substeps)
+        self.fwd = float(cfg.forward_m)
+        self.turn = math.radians(float(cfg.turn_deg))
+        pr, g, dn, bl, fl = cfg.profile, cfg.gains, cfg.done, cfg.blocked, cfg.failure
+        self.v_max, self.a_max = float(pr.v_max), float(pr.a_max)
+        self.w_max, self.al_max = float(pr.w_max), float(pr.alpha_max)
+        self.kx, self.ky, self.kth = float(g.k_x), float(g.k_y), float(g.k_yaw)
+        self.v_lim, self.w_lim = float(g.v_limit), float(g.w_limit)
+        self.pos_tol, self.yaw_tol = float(dn.pos_tol), math.radians(float(dn.yaw_tol_deg))
+        self.v_tol, self.w_tol = float(dn.v_tol), float(dn.w_tol)
+        self.max_steps = int(dn.max_steps)
+        self.lag_m, self.lag_yaw = float(bl.lag_m), math.radians(float(bl.lag_yaw_deg))
+        self.brake_steps = int(bl.brake_steps)
+        self.tilt_cos = math.cos(math.radians(float(fl.tilt_deg)))
+        self.floor_z = float(cfg.floor_z)
+        self.z_lo = self.floor_z - float(fl.sink_m)
+        self.z_hi = self.floor_z + float(fl.rise_m)
+        self.speed_lim = float(fl.speed)
+        self.pen_fail = float(fl.penetration_m)
+        self.target = (0.0, 0.0, 0.0)
+        self.max_penetration = 0.0      # deepest robot contact seen during the last reset()/step()
+        self._failure: str | None = None
+        self._warn0 = 0
+
+    # -- state -----------------------------------------------------------------------------
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) of the base in the world (radians), from the free joint."""
+        q = self.d.qpos
+        a = self.qadr
+        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
+        return float(q[a]), float(q[a + 1]), math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+    def position(self) -> np.ndarray:
+        """(3,) position of the base origin, which is on the floor between the wheels."""
+        return self.d.qpos[self.qadr:self.qadr + 3].copy()
+
+    def _warnings(self) -> int:
+        w = self.d.warning
+        return int(w[mujoco.mjtWarning.mjWARN_BADQACC].number + w[mujoco.mjtWarning.mjWARN_BADQPOS].number
+                   + w[mujoco.mjtWarning.mjWARN_BADQVEL].number)
+
+    def _check_failure(self) -> str | None:
+        """Reason the state is unusable (tipped / sank / unstable), or None."""
+        d, a = self.d, self.qadr
+        if self._warnings() != self._warn0:
+            return "unstable: simulator reported bad qacc/qpos/qvel (state was reset by MuJoCo)"
+        q = d.qpos[a:a + 7]
+        v = d.qvel[self.vadr:self.vadr + 6]
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            return "unstable: qpos/qvel not finite"
+        zz = d.xmat[self.body][8]
+        if zz < self.tilt_cos:
+            return f"tipped: tilt {math.degrees(math.acos(max(-1.0, min(1.0, zz)))):.0f} deg"
+        if q[2] < self.z_lo:
+            return f"sank: z={q[2]:.3f}"
+        if q[2] > self.z_hi:
+            return f"launched: z={q[2]:.3f}"
+        sp = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if sp > self.speed_lim or abs(v[3]) + abs(v[4]) + abs(v[5]) > 10.0 * self.speed_lim:
+            return f"unstable: speed {sp:.1f} m/s"
+        return None
+
+    def _contacts(self) -> tuple[bool, float]:
+        """(touching the house with anything but wheels/casters on the floor, deepest robot contact)."""
+        d = self.d
+        n = d.ncon
+        if n == 0:
+            return False, 0.0
+        con = d.contact
+        g = con.geom[:n]
+        r1, r2 = self.is_robot[g[:, 0]], self.is_robot[g[:, 1]]
+        robot = r1 ^ r2
+        if not robot.any():
+            return False, 0.0
+        dist = con.dist[:n][robot]
+        pen = float(max(0.0, -dist.min()))
+        rg = np.where(r1, g[:, 0], g[:, 1])[robot]
+        floorlike = self.is_support[rg] & (np.abs(con.frame[:n, 2][robot]) > 0.9)
+        return bool((~floorlike).any()), pen
+
+    # -- reset -----------------------------------------------------------------------------
+
+    def reset(self, x: float, y: float, yaw: float) -> None:
+        """Put the base at (x, y, yaw) with the wheels on the floor, zero velocities, settle briefly.
+
+        Everything comes from mj_resetData plus this pose, so the same reset followed by the same
+        actions gives bit-identical trajectories. After the settle the target is the actual pose
+        (the settle moves the base by well under a millimetre). A state that is already bad (e.g.
+        the robot was put inside a wall) is remembered and returned by the next step() as failed.
+        """
+        m, d = self.m, self.d
+        mujoco.mj_resetData(m, d)
+        a = self.qadr
+        d.qpos[a:a + 3] = (x, y, self.floor_z)
+        d.qpos[a + 3:a + 7] = (math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0))
+        d.ctrl[self.act] = 0.0
+        self._warn0 = self._warnings()
+        self._failure = None
+        mujoco.mj_forward(m, d)
+        _, pen = self._contacts()
+        self.max_penetration = pen
+        steps = int(self.cfg.physics.settle_steps)
+        mujoco.mj_step(m, d, steps)
+        _, pen2 = self._contacts()
+        self.max_penetration = max(pen, pen2)
+        self._failure = self._check_failure()
+        if self._failure is None and self.max_penetration > self.pen_fail:
+            self._failure = f"stuck: penetration {self.max_penetration * 100:.1f} cm"
+        self.target = self.pose()
+
+    # -- actions -----------------------------------------------------------------------------
+
+    def step(self, action: int) -> StepResult:
+        """Execute one discrete action through the physics; see the module docstring."""
+        if action not in ACTIONS:
+            raise ValueError(f"unknown action {action!r}; valid actions: {ACTIONS}")
+        if self._failure is not None:
+            return StepResult(False, True, self._failure, 0)
+        if action == 0:                              # STOP: no motion, no physics
+            return StepResult(False, False, None, 0)
+        m, d = self.m, self.d
+        tx, ty, tyaw = self.target
+        if action == 1:
+            D, lin = self.fwd, True
+            prof = _Profile(D, self.v_max, self.a_max)
+            sgn = 1.0
+        else:
+            D, lin = self.turn, False
+            prof = _Profile(D, self.w_max, self.al_max)
+            sgn = 1.0 if action == 2 else -1.0
+        c0, s0 = math.cos(tyaw), math.sin(tyaw)
+        gx, gy = tx + (D * c0 if lin else 0.0), ty + (D * s0 if lin else 0.0)
+        gyaw = _wrap(tyaw + (0.0 if lin else sgn * D))
+        half, r = 0.5 * self.track, self.wheel_r
+        ctrl = d.ctrl
+        aL, aR = self.act
+        qa, va = self.qadr, self.vadr
+        qpos, qvel = d.qpos, d.qvel
+        dtc = self.dt * self.sub
+        steps, t = 0, 0.0
+        collided = blocked = False
+        pen = 0.0
+        failure = None
+        while steps < self.max_steps:
+            s, vr = prof(t)
+            if lin:
+                rx, ry, ryaw = tx + s * c0, ty + s * s0, tyaw
+                v_ref, w_ref = vr, 0.0
+            else:
+                rx, ry, ryaw = tx, ty, tyaw + sgn * s
+                v_ref, w_ref = 0.0, sgn * vr
+            x, y = qpos[qa], qpos[qa + 1]
+            w_, xq, yq, zq = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+            yaw = math.atan2(2.0 * (w_ * zq + xq * yq), 1.0 - 2.0 * (yq * yq + zq * zq))
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            dx, dy = rx - x, ry - y
+            ex = cy * dx + sy * dy
+            ey = -sy * dx + cy * dy
+            eth = _wrap(ryaw - yaw)
+            # blocked: the reference has run away from the base
+            if (lin and ex > self.lag_m) or (not lin and abs(eth) > self.lag_yaw):
+                blocked = True
+                break
+            if t >= prof.T:
+                vx, vy, wz = qvel[va], qvel[va + 1], qvel[va + 5]
+                if (abs(gx - x) < self.pos_tol and abs(gy - y) < self.pos_tol and abs(_wrap(gyaw - yaw)) < self.yaw_tol
+                        and vx * vx + vy * vy < self.v_tol * self.v_tol and abs(wz) < self.w_tol):
+                    break
+            v = v_ref * math.cos(eth) + self.kx * ex
+            w = w_ref + self.kth * eth + self.ky * v_ref * ey
+            v = max(-self.v_lim, min(self.v_lim, v))
+            w = max(-self.w_lim, min(self.w_lim, w))
+            ctrl[aL] = (v - w * half) / r
+            ctrl[aR] = (v + w * half) / r
+            mujoco.mj_step(m, d, self.sub)
+            steps += self.sub
+            t += dtc
+            hit, p = self._contacts()
+            collided |= hit
+            pen = max(pen, p)
+            failure = self._check_failure()
+            if failure is not None:
+                break
+        if blocked and failure is None:
+            ctrl[aL] = ctrl[aR] = 0.0
+            n = self.brake_steps
+            mujoco.mj_step(m, d, n)
+            steps += n
+            hit, p = self._contacts()
+            pen = max(pen, p)
+            failure = self._check_failure()
+        self.max_penetration = pen
+        if failure is None and pen > self.pen_fail:
+            failure = f"stuck: penetration {pen * 100:.1f} cm"
+        ctrl[aL] = ctrl[aR] = 0.0
+        if failure is not None:
+            self._failure = failure
+            return StepResult(collided or blocked, True, failure, steps)
+        if blocked:
+            self.target = self.pose()
+        else:
+            self.target = (gx, gy, gyaw)
+        return StepResult(collided or blocked, False, None, steps)
