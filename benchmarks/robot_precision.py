@@ -1,6 +1,8 @@
 """Precision and cost of the robot's discrete actions executed through the physics.
 
-    python benchmarks/robot_precision.py [SCENE_DIR ...] [--forward N] [--turn N] [--seed S]
+    python benchmarks/robot_precision.py [SCENE_DIR ...] [key=value ...] [--forward N] [--turn N] [--seed S]
+
+(key=value overrides the robot config, e.g. physics.substeps=3.)
 
 Without scene directories it generates 3 small houses into a temporary directory. From free
 poses sampled on each house's navgrid it runs random action sequences (MOVE_FORWARD only where the
@@ -55,7 +57,8 @@ def measure(scene_dir: Path, cfg, n_forward: int, n_turn: int, rng: np.random.Ge
     data = mujoco.MjData(model)
     robot = DiffDrive(model, data, cfg)
     out: dict[str, list[float]] = {k: [] for k in ("fwd_err_m", "lat_err_m", "fwd_yaw_deg", "turn_err_deg",
-                                                   "turn_disp_m", "ms", "steps", "fwd_ms", "turn_ms")}
+                                                   "turn_disp_m", "ms", "steps", "fwd_ms", "turn_ms",
+                                                   "fwd_steps", "turn_steps")}
     out["collided"] = []
     out["failed"] = []
     nf = nt = 0
@@ -97,26 +100,27 @@ def measure(scene_dir: Path, cfg, n_forward: int, n_turn: int, rng: np.random.Ge
                 out["lat_err_m"].append(abs(lat))
                 out["fwd_yaw_deg"].append(abs(math.degrees(_wrap(yaw1 - yaw0))))
                 out["fwd_ms"].append(dt)
+                out["fwd_steps"].append(res.physics_steps)
                 nf += 1
             else:
                 sgn = 1.0 if action == 2 else -1.0
                 out["turn_err_deg"].append(abs(math.degrees(_wrap(yaw1 - yaw0 - sgn * turn))))
                 out["turn_disp_m"].append(math.hypot(dx, dy))
                 out["turn_ms"].append(dt)
+                out["turn_steps"].append(res.physics_steps)
                 nt += 1
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scenes", nargs="*", type=Path)
+    ap.add_argument("scenes", nargs="*", help="scene directories, and robot-config overrides key=value")
     ap.add_argument("--forward", type=int, default=300, help="forward actions in total")
     ap.add_argument("--turn", type=int, default=300, help="turn actions in total")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("overrides", nargs="*", default=[], help=argparse.SUPPRESS)
-    args, extra = ap.parse_known_args(argv)
-    cfg = default_config([o for o in extra if "=" in o])
-    scenes = list(args.scenes)
+    args = ap.parse_args(argv)
+    cfg = default_config([a for a in args.scenes if "=" in a])
+    scenes = [Path(a) for a in args.scenes if "=" not in a]
     tmp = None
     if not scenes:
         from scenes.generate import generate
@@ -157,7 +161,8 @@ def main(argv: list[str] | None = None) -> int:
           f"(forward median {np.median(agg['fwd_ms']):.2f}, turn median {np.median(agg['turn_ms']):.2f})"
           f"  target median <= {TARGETS['median_ms']:g}  {'yes' if ok else 'NO'}")
     st = np.asarray(agg["steps"])
-    print(f"physics steps/action: median {np.median(st):.0f}  max {st.max():.0f}")
+    print(f"physics steps/action: median {np.median(st):.0f}  max {st.max():.0f}  (forward median "
+          f"{np.median(agg['fwd_steps']):.0f}, turn median {np.median(agg['turn_steps']):.0f}; cap {cfg.done.max_steps})")
     nfail, ncol = int(sum(agg["failed"])), int(sum(agg["collided"]))
     print(f"failed actions: {nfail}  collided actions: {ncol}  (free space: both should be 0)")
     ok_all &= nfail == 0 and ncol == 0

@@ -51,19 +51,18 @@ def shard_config(cfg: DictConfig) -> dict[str, Any]:
 
 def simulate_gt(env, episode: Episode, max_steps: int) -> dict[str, Any]:
     """Run the shortest-path expert in the simulator; its actions replay to its locations."""
-    env.reset(episode)
-    oracle = env.oracle()
+    from baselines.oracle import OracleAgent
+
+    ts = env.reset(episode)
+    agent = OracleAgent()
+    agent.bind(env)
+    agent.reset(env.current_episode)
     actions = []
-    for _ in range(max_steps):
-        a = oracle.shortest_path_action(env.pose())
+    while not ts.last() and len(actions) < max_steps:
+        a = agent.act(ts.observation)
         actions.append(a)
         ts = env.step(a)
-        res = env.task.trajectory
-        if a != 0 and len(res) >= 2 and res[-1] == res[-2]:
-            oracle.note_collision(env.pose())
-        oracle.tick()
-        if ts.last():
-            break
+    oracle = env.oracle()
     return {"locations": env.trajectory, "actions": actions, "forward_steps": int(sum(a == 1 for a in actions)),
             "success": bool(env.task.stopped and oracle.distance_to_goal(np.array(env.trajectory[-1][:2])) < 3.0)}
 
@@ -149,7 +148,9 @@ def build(cfg: DictConfig, progress: bool = True) -> Path:
     shard_dir.mkdir(parents=True, exist_ok=True)
     sc = shard_config(cfg)
     chash = _hash(sc)
-    env_cfg_yaml = OmegaConf.to_yaml(OmegaConf.merge(cfg.env, {"robot": cfg.robot}))
+    from suite.env import env_config
+
+    env_cfg_yaml = OmegaConf.to_yaml(env_config(cfg))
     jobs = []
     for group, house_seeds in groups.items():
         splits = [s for s in SPLITS if SPLIT_GROUP[s] == group]

@@ -65,7 +65,10 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
         raise MissingHouseError(f"house {scene_id!r} is missing: {d / 'scene.xml'} does not exist "
                                 f"(rebuild the dataset: python -m suite.build dataset=...)")
     model = robot_lib.build_model(d / "scene.xml", cfg.robot)
-    physics = dm_mujoco.Physics.from_model(model)
+    # Physics.from_model is broken with mujoco 4 in dm_control 1.0.52; MJB bytes round-trip exactly.
+    buf = np.empty(mujoco.mj_sizeModel(model), np.uint8)
+    mujoco.mj_saveModel(model, None, buf)
+    physics = dm_mujoco.Physics.from_byte_string(buf.tobytes())
     bot = robot_lib.DiffDrive(physics.model.ptr, physics.data.ptr, cfg.robot)
     renderer = None
     if render:
@@ -83,7 +86,8 @@ class VLNTask(control.Task):
     """One episode of instruction following; the task owns its random state."""
 
     def __init__(self, cfg: Any, random: np.random.RandomState | int | None = None) -> None:
-        super().__init__(random=random)
+        # The task owns its random state (dm_control convention).
+        self.random = random if isinstance(random, np.random.RandomState) else np.random.RandomState(random)
         self.cfg = cfg
         self.house: House | None = None
         self.episode: Episode | None = None
@@ -273,3 +277,14 @@ class VLNEnv(dm_env.Environment):
             if h.renderer is not None:
                 h.renderer.close()
         self._houses.clear()
+
+
+def env_config(cfg: Any, seed: int | None = None) -> Any:
+    """The env config a VLNEnv needs (task settings + robot) from a composed CLI config."""
+    from omegaconf import OmegaConf
+
+    d = OmegaConf.to_container(cfg.env, resolve=True)
+    d["robot"] = OmegaConf.to_container(cfg.robot, resolve=True)
+    if seed is not None:
+        d["seed"] = int(seed)
+    return OmegaConf.create(d)

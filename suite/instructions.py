@@ -32,7 +32,7 @@ import numpy as np
 from scenes.categories import COLOURS, MATERIAL_WORDS, SIZE_SHAPE_WORDS
 
 __all__ = ["Instruction", "describe", "tokenize", "resample_path", "referring_names", "STYLES",
-           "NAME_ALTERNATIVES", "ROOM_WORDS", "SALIENCE"]
+           "NAME_ALTERNATIVES", "ROOM_WORDS", "SALIENCE", "ambiguity_class"]
 
 STYLES = ("r2r", "envdrop", "rxr")
 
@@ -71,16 +71,19 @@ ROOM_WORDS: dict[str, tuple[tuple[str, float], ...]] = {
 
 # How readily a speaker picks an object as a landmark, by object kind (then category).
 SALIENCE: dict[str, float] = {
-    "staircase": 10.0, "table": 3.0, "bed": 3.0, "sofa": 3.0, "fireplace": 3.0, "piano": 2.5,
-    "counter": 2.2, "bathtub": 1.8, "sink": 1.6, "refrigerator": 1.5, "stove": 1.4,
-    "washing_machine": 1.2, "chair": 1.4, "picture": 1.1, "window": 1.0, "rug": 1.3,
-    "plant": 1.0, "tv_monitor": 1.0, "tv_stand": 0.6, "wardrobe": 0.9, "kitchen_cabinet": 0.9,
-    "toilet": 0.9, "shower": 0.9, "bench": 1.3, "stool": 0.7, "mirror": 0.9, "floor_lamp": 0.8,
-    "shelf": 0.8, "bookshelf": 0.9, "railing": 0.7, "vase": 0.4, "exercise_bike": 0.8,
-    "dresser": 0.35, "nightstand": 0.25, "curtain": 0.1, "cushion": 0.01, "towel": 0.02,
+    "staircase": 12.0, "table": 4.5, "bed": 1.6, "sofa": 5.0, "fireplace": 4.0, "piano": 2.5,
+    "counter": 2.0, "bathtub": 2.5, "sink": 2.0, "refrigerator": 1.2, "stove": 1.0,
+    "washing_machine": 1.0, "chair": 3.0, "picture": 0.5, "window": 0.6, "rug": 0.45,
+    "plant": 0.8, "tv_monitor": 0.5, "tv_stand": 0.3, "wardrobe": 0.9, "kitchen_cabinet": 0.9,
+    "toilet": 0.7, "shower": 1.2, "bench": 0.6, "stool": 0.5, "mirror": 0.6, "floor_lamp": 0.7,
+    "shelf": 0.6, "bookshelf": 0.6, "railing": 0.8, "vase": 0.4, "exercise_bike": 0.6,
+    "dresser": 0.12, "nightstand": 0.05, "curtain": 0.05, "cushion": 0.01, "towel": 0.02,
     "clothes": 0.02, "door": 0.6,
 }
-_NO_ATTRIBUTE_RULE = ("door", "structure")     # disambiguated by side / ordinal, not colour
+_NO_ATTRIBUTE_RULE = ("door", "structure")
+P_FREE_ATTRIBUTE = 0.03        # chance per mention of an attribute nobody needed
+NONE_WEIGHT = 0.25              # weight of "no landmark" against the near objects' saliences
+AMBIGUOUS_WEIGHT = 0.15         # speakers avoid landmarks that need disambiguation
 _COLOUR_WORDS = set(COLOURS)
 _MATERIALS = set(MATERIAL_WORDS.values())
 _ORDINALS = ("first", "second", "third", "fourth")
@@ -164,6 +167,13 @@ def _dist_to_poly_edges(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
 # House context
 # ----------------------------------------------------------------------------------------------
 
+def ambiguity_class(o: dict) -> str:
+    """The class two objects must share to be confusable: the category, except that the
+    catch-all classes ('other', 'free_space') use the object kind (a rug is not a mirror)."""
+    cat = str(o.get("category", ""))
+    return str(o.get("kind", cat)) if cat in ("other", "free_space") else cat
+
+
 class _House:
     """Pre-digested house: room polygons, adjacency, passages, landmark candidates."""
 
@@ -192,8 +202,17 @@ class _House:
             self.cands.append(o)
         self.by_cat: dict[str, list[dict]] = {}
         for o in self.cands:
-            self.by_cat.setdefault(o["category"], []).append(o)
+            self.by_cat.setdefault(ambiguity_class(o), []).append(o)
         self.door_objs = [o for o in self.cands if o["category"] == "door"]
+
+    def distractors(self, o: dict) -> list[dict]:
+        """Same-category objects in o's room or a room adjacent to it (doors/windows excluded)."""
+        if o.get("category") in _NO_ATTRIBUTE_RULE:
+            return []
+        r = int(o.get("room", -1))
+        near_rooms = {r} | self.adj.get(r, set())
+        return [q for q in self.by_cat.get(ambiguity_class(o), [])
+                if q["id"] != o["id"] and int(q.get("room", -1)) in near_rooms]
 
     def room_of(self, pts: np.ndarray) -> np.ndarray:
         pts = np.atleast_2d(pts)
@@ -443,6 +462,8 @@ class _Path:
             else:
                 side = "left" if cr > 0 else "right"
             w = base * (1.6 - d[i]) / 1.6
+            if H.distractors(o):
+                w *= AMBIGUOUS_WEIGHT
             out.append(_Near(o, float(self.s[i]), float(d[i]), side, float(w)))
         out.sort(key=lambda n: n.s)
         return out
@@ -469,12 +490,7 @@ class _Refer:
         self._cache: dict[int, str] = {}
 
     def distractors(self, o: dict) -> list[dict]:
-        if o.get("category") in _NO_ATTRIBUTE_RULE:
-            return []
-        r = int(o.get("room", -1))
-        near_rooms = {r} | self.H.adj.get(r, set())
-        return [q for q in self.H.by_cat.get(o["category"], [])
-                if q["id"] != o["id"] and int(q.get("room", -1)) in near_rooms]
+        return self.H.distractors(o)
 
     def __call__(self, o: dict, article: str = "the") -> str:
         oid = int(o["id"])
@@ -490,7 +506,7 @@ class _Refer:
     def _build(self, o: dict) -> str:
         rng = self.rng
         names = referring_names(o)
-        if len(names) > 1 and rng.random() < 0.55:
+        if len(names) > 1 and rng.random() < 0.65:
             name = names[1 + int(rng.integers(len(names) - 1))]
         else:
             name = names[0]
@@ -528,7 +544,7 @@ class _Refer:
                 use_c = True
             elif mat:
                 use_m = True
-        if shapes and rng.random() < 0.25:
+        if shapes and rng.random() < 0.1:
             use_s = shapes[int(rng.integers(len(shapes)))]
         words = []
         if use_s and use_s not in name:
@@ -570,8 +586,12 @@ def _turn_phrase(t: _Turn, rng: np.random.Generator, terse: bool) -> str:
         return "turn around"
     if terse:
         return f"turn {t.word}"
-    return _pick(rng, ((f"turn {t.word}", 0.78), (f"take a {t.word}", 0.08),
-                       (f"make a {t.word}", 0.06), (f"turn to your {t.word}", 0.08)))
+    if abs(t.angle) < math.radians(55):
+        return _pick(rng, ((f"bear {t.word}", 0.3), (f"veer {t.word}", 0.2),
+                           (f"turn slightly {t.word}", 0.2), (f"turn {t.word}", 0.3)))
+    return _pick(rng, ((f"turn {t.word}", 0.62), (f"take a {t.word}", 0.12),
+                       (f"make a {t.word}", 0.08), (f"turn to your {t.word}", 0.08),
+                       (f"go {t.word}", 0.1)))
 
 
 def _move_verb(rng: np.random.Generator) -> str:
@@ -584,13 +604,16 @@ def _landmarks_for_leg(P: _Path, s0: float, s1: float, used: set[int]) -> list[_
             and n.obj["category"] != "door"]
 
 
-def _choose(rng: np.random.Generator, cands: list[_Near]) -> _Near | None:
+def _choose(rng: np.random.Generator, cands: list[_Near], none_w: float = NONE_WEIGHT
+            ) -> _Near | None:
+    """A salience-weighted pick; ``none_w`` is the weight of mentioning nothing."""
     if not cands:
         return None
-    w = np.array([c.weight for c in cands], dtype=float)
-    if w.sum() <= 0:
+    w = np.array([c.weight for c in cands] + [none_w], dtype=float)
+    if w[:-1].sum() <= 0:
         return None
-    return cands[int(rng.choice(len(cands), p=w / w.sum()))]
+    k = int(rng.choice(len(w), p=w / w.sum()))
+    return cands[k] if k < len(cands) else None
 
 
 def _plan(H: _House, P: _Path, rng: np.random.Generator, ref: _Refer, terse: bool) -> list[_Clause]:
@@ -633,11 +656,11 @@ def _plan(H: _House, P: _Path, rng: np.random.Generator, ref: _Refer, terse: boo
                 clauses.append(_Clause(text, 8.5, s0, "turn"))
                 used.add(int(c.obj["id"]))
                 continue
-            if cx and u < 0.55:
+            if cx and u < 0.35:
                 c = cx[0]
                 crosses.remove(c)
                 room = _room_word(H, c.b, rng)
-                prep = _pick(rng, (("into", 0.7), ("and enter", 0.3)))
+                prep = _pick(rng, (("into", 0.4), ("and enter", 0.6)))
                 clauses.append(_Clause(f"{tp} {prep} the {room}", 8.0, s0, "turn"))
                 continue
             if lm and u < 0.8 and not terse:
@@ -645,9 +668,12 @@ def _plan(H: _House, P: _Path, rng: np.random.Generator, ref: _Refer, terse: boo
                 if n is not None:
                     used.add(int(n.obj["id"]))
                     prep = _pick(rng, (("at", 0.6), ("after", 0.25), ("before", 0.15)))
-                    clauses.append(_Clause(f"{tp} {prep} {ref(n.obj)}", 8.0, s0, "turn"))
+                    clauses.append(_Clause(f"{tp} {prep} {ref(n.obj)}", 5.5 + rng.uniform(-1, 2),
+                                           s0, "turn"))
                     continue
-            clauses.append(_Clause(tp, 7.5, s0, "turn"))
+            if cx and u < 0.65:
+                continue        # the crossing clause says where to go
+            clauses.append(_Clause(tp, 5.0 + rng.uniform(-1, 2), s0, "turn"))
         # Crossings inside the leg.
         leg_cross = [c for c in crosses if s0 - 0.2 < c.s <= s1 + 0.2]
         for c in leg_cross:
@@ -659,10 +685,17 @@ def _plan(H: _House, P: _Path, rng: np.random.Generator, ref: _Refer, terse: boo
         if n is not None:
             used.add(int(n.obj["id"]))
             clauses.append(_pass_clause(P, n, cands, rng, ref, used, terse))
+            rest = [c for c in cands if int(c.obj["id"]) not in used and abs(c.s - n.s) > 1.0]
+            n2 = _choose(rng, rest, none_w=2.0 * NONE_WEIGHT) if not terse else None
+            if n2 is not None:
+                used.add(int(n2.obj["id"]))
+                clauses.append(_pass_clause(P, n2, rest, rng, ref, used, terse))
         elif not leg_cross and s1 - s0 > 1.5:
             v = _move_verb(rng)
+            rid = int(P.rooms[min(int(np.searchsorted(P.s, s0)), len(P.rooms) - 1)])
+            along = "down" if H.rtype(rid) == "hallway" else "across"
             txt = _pick(rng, ((f"{v} straight", 0.5), (f"{v} forward", 0.3),
-                              (f"{v} down the {_room_word(H, int(P.rooms[np.searchsorted(P.s, s0)]), rng)}", 0.2)))
+                              (f"{v} {along} the {_room_word(H, rid, rng)}", 0.2)))
             clauses.append(_Clause(txt, 2.0, s0 + 0.01, "move"))
     return clauses + [_stop_clause(H, P, rng, ref, used, terse)]
 
@@ -675,16 +708,22 @@ def _cross_clause(H, P, c: _Cross, rng, ref: _Refer, terse: bool, first: bool) -
         gap = _pick(rng, (("doorway", 0.6), ("archway", 0.2), ("opening", 0.2)))
     else:
         gap = "door"
-    opts = [(f"exit the {ra}", 1.4 if first else 0.6), (f"walk into the {rb}", 1.5),
-            (f"enter the {rb}", 0.9), (f"{v} into the {rb}", 0.8),
-            (f"leave the {ra}", 0.3 if first else 0.05), (f"walk out of the {ra}", 0.4 if first else 0.1)]
+    opts = [(f"exit the {ra}", 1.4 if first else 0.6), (f"walk into the {rb}", 0.5),
+            (f"enter the {rb}", 0.9), (f"{v} into the {rb}", 0.25),
+            (f"leave the {ra}", 0.3 if first else 0.1), (f"walk out of the {ra}", 0.4 if first else 0.15),
+            (f"{v} towards the {rb}", 0.35), (f"{v} straight into the {rb}", 0.1),
+            (f"walk to the {rb}", 0.3), (f"continue to the {rb}", 0.1)]
     if c.door is not None:
-        opts += [(f"{v} through the {gap}", 0.8), (f"{v} through the {gap} into the {rb}", 1.2),
-                 (f"exit the {ra} through the {gap}", 0.4 if first else 0.1)]
-    if is_door and c.obj is not None and not terse and rng.random() < 0.3:
+        opts += [(f"{v} through the {gap}", 0.6), (f"{v} through the {gap} into the {rb}", 0.3),
+                 (f"exit the {ra} through the {gap}", 0.3 if first else 0.1),
+                 (f"{v} straight through the {gap}", 0.15)]
+    if is_door and c.obj is not None and not terse and rng.random() < 0.14:
         dref = ref(c.obj)
-        return _Clause(f"{v} through {dref} into the {rb}", 6.0, c.s, "cross")
-    return _Clause(_pick(rng, opts), 6.0, c.s, "cross")
+        txt = _pick(rng, ((f"{v} through {dref} into the {rb}", 0.3), (f"{v} through {dref}", 0.3),
+                          (f"enter the {rb} through {dref}", 0.2),
+                          (f"exit the {ra} through {dref}", 0.2)))
+        return _Clause(txt, 6.0 + rng.uniform(-1, 1), c.s, "cross")
+    return _Clause(_pick(rng, opts), 6.0 + rng.uniform(-1.5, 1), c.s, "cross")
 
 
 def _pass_clause(P, n: _Near, cands, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause:
@@ -694,20 +733,20 @@ def _pass_clause(P, n: _Near, cands, rng, ref: _Refer, used: set[int], terse: bo
              and abs(c.s - n.s) < 1.5 and int(c.obj["id"]) not in used]
     if terse:
         return _Clause(f"walk past {ref(n.obj)}", 4.0, n.s, "pass")
-    if other and rng.random() < 0.35:
+    if other and rng.random() < 0.15:
         o2 = other[0]
         used.add(int(o2.obj["id"]))
         return _Clause(f"{v} between {ref(n.obj)} and {ref(o2.obj)}", 4.5, n.s, "pass")
     ahead = [c for c in P.near if c.s > n.s + 1.5 and c.obj["category"] != "door"
              and int(c.obj["id"]) not in used]
     u = rng.random()
-    if u < 0.42:
+    if u < 0.33:
         return _Clause(f"{v} past {ref(n.obj)}", 4.0, n.s, "pass")
-    if u < 0.72:
+    if u < 0.63:
         return _Clause(_pick(rng, ((f"{v} past {ref(n.obj)} on your {side}", 0.45),
                                    (f"keep {ref(n.obj)} on your {side}", 0.25),
                                    (f"{v} with {ref(n.obj)} on your {side}", 0.3))), 4.0, n.s, "pass")
-    if u < 0.9 or not ahead:
+    if u < 0.9:
         return _Clause(_pick(rng, ((f"{v} towards {ref(n.obj)}", 0.8),
                                    (f"head towards {ref(n.obj)}", 0.2))), 3.5, n.s, "pass")
     return _Clause(f"{v} straight past {ref(n.obj)}", 3.5, n.s, "pass")
@@ -726,6 +765,8 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
             w = SALIENCE.get(o.get("kind", ""), SALIENCE.get(o["category"], 0.5))
             if o["category"] == "door":
                 w = 1.5
+            elif H.distractors(o):
+                w *= AMBIGUOUS_WEIGHT
             cands.append((o, d, w * (1.7 - d)))
     cands = [c for c in cands if int(c[0]["id"]) not in used] or cands
     recent_cross = [c for c in P.crosses if P.length - c.s < 1.6]
@@ -735,9 +776,10 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
         if verb == "__other":
             return _Clause(f"you are just inside the {room}", 10.0, P.length, "stop")
         return _Clause(f"{verb} just inside the {room}", 10.0, P.length, "stop")
-    if cands and u < 0.9:
-        w = np.array([c[2] for c in cands])
-        o, d, _ = cands[int(rng.choice(len(cands), p=w / w.sum()))]
+    w = np.array([c[2] for c in cands] + [NONE_WEIGHT])
+    k = int(rng.choice(len(w), p=w / w.sum())) if cands else -1
+    if 0 <= k < len(cands) and u < 0.95:
+        o, d, _ = cands[k]
         used.add(int(o["id"]))
         h = P.heads[-1]
         v = np.asarray(o["obb"]["centre"][:2], float) - end
@@ -746,18 +788,18 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
         if o.get("kind") == "staircase" and rng.random() < 0.5:
             rel = "at the bottom of"
         elif fw > abs(cr) and d < 1.2:
-            rel = _pick(rng, (("in front of", 0.45), ("at", 0.3), ("near", 0.25)))
+            rel = _pick(rng, (("in front of", 0.55), ("at", 0.35), ("near", 0.1)))
         elif fw < -abs(cr):
-            rel = "behind" if False else _pick(rng, (("near", 0.5), ("by", 0.5)))
-            if rng.random() < 0.35 and not terse:
+            rel = _pick(rng, (("near", 0.4), ("by", 0.3), ("at", 0.3)))
+            if rng.random() < 0.2 and not terse:
                 r = ref(o)
                 if verb == "__other":
                     return _Clause(f"stand with {r} behind you", 10.0, P.length, "stop")
                 return _Clause(f"{verb} with {r} behind you", 10.0, P.length, "stop")
         elif d < 0.8:
-            rel = _pick(rng, (("next to", 0.6), ("beside", 0.2), ("near", 0.2)))
+            rel = _pick(rng, (("next to", 0.45), ("beside", 0.2), ("near", 0.15), ("at", 0.2)))
         else:
-            rel = _pick(rng, (("near", 0.6), ("by", 0.2), ("at", 0.2)))
+            rel = _pick(rng, (("near", 0.4), ("by", 0.2), ("at", 0.4)))
         if terse:
             rel = "at" if rel not in ("in front of", "near") else rel
         r = ref(o)
@@ -766,7 +808,8 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
                            10.0, P.length, "stop")
         if verb == "wait" and rel == "at":
             rel = "by"
-        return _Clause(f"{verb} {rel} {r}", 10.0, P.length, "stop")
+        tail = f" in the {room}" if not terse and not recent_cross and rng.random() < 0.3 else ""
+        return _Clause(f"{verb} {rel} {r}{tail}", 10.0, P.length, "stop")
     if verb == "__other":
         return _Clause(_pick(rng, ((f"you are in the {room}", 0.5), (f"end in the {room}", 0.5))),
                        10.0, P.length, "stop")
@@ -786,7 +829,8 @@ def _join(clauses: list[str], rng: np.random.Generator, p_and: float, cap: bool,
           spaced: bool) -> str:
     sents: list[list[str]] = [[]]
     for i, c in enumerate(clauses):
-        if i > 0 and len(sents[-1]) < 3 and rng.random() < p_and:
+        p = p_and + (0.25 if c.split(" ", 1)[0] in ("turn", "stop", "bear", "veer", "make") else 0.0)
+        if i > 0 and len(sents[-1]) < 5 and rng.random() < (p if len(sents[-1]) < 3 else 0.4 * p):
             conj = _pick(rng, (("and", 0.7), ("then", 0.1), ("and then", 0.1), (", then", 0.1)))
             sents[-1].append(conj)
         elif i > 0:
@@ -818,11 +862,11 @@ def describe(house: dict, path: np.ndarray, rng: np.random.Generator, style: str
     if style == "rxr":
         return _describe_rxr(H, P, rng)
     terse = style == "envdrop"
-    ref = _Refer(H, rng, p_free=0.05 if terse else 0.135, terse=terse)
+    ref = _Refer(H, rng, p_free=0.03 if terse else P_FREE_ATTRIBUTE, terse=terse)
     clauses = _plan(H, P, rng, ref, terse)
     clauses.sort(key=lambda c: c.s)
     target = float(np.clip(rng.normal(16.0, 3.0), 10, 22)) if terse else \
-        float(np.clip(rng.normal(26.0, 7.0), 12, 44))
+        float(np.clip(rng.normal(31.0, 7.0), 15, 48))
     keep = list(clauses)
     # Drop low-priority clauses until the word budget is met (never the stop clause).
     while sum(_words(c.text) for c in keep) + 0.35 * len(keep) > target and len(keep) > 2:
@@ -835,7 +879,7 @@ def describe(house: dict, path: np.ndarray, rng: np.random.Generator, style: str
                                                         ("walk straight ahead", 0.3))),
                                            1.0, P.length, "move"))
     texts = [c.text for c in keep]
-    text = _join(texts, rng, p_and=0.62 if terse else 0.42, cap=not terse, spaced=terse)
+    text = _join(texts, rng, p_and=0.62 if terse else 0.65, cap=not terse, spaced=terse)
     # Keep only the references that survived in the text.
     ids, phrases = [], []
     for i, p in zip(ref.ids, ref.phrases):
@@ -884,6 +928,7 @@ def _describe_rxr(H: _House, P: _Path, rng: np.random.Generator) -> Instruction:
     sents.append(f"This path has {n_turns} turn{'s' if n_turns != 1 else ''} and is about "
                  f"{int(round(P.length / 0.75))} steps long.")
     used: set[int] = set()
+    done: set[int] = set()
     for li in range(len(bounds) - 1):
         s0, s1 = bounds[li], bounds[li + 1]
         if li > 0:
@@ -904,7 +949,8 @@ def _describe_rxr(H: _House, P: _Path, rng: np.random.Generator) -> Instruction:
         if sides:
             part += ", passing " + " and ".join(sides)
         sents.append(part + ".")
-        for c in [c for c in P.crosses if s0 - 0.2 < c.s <= s1 + 0.2]:
+        for c in [c for c in P.crosses if s0 - 0.2 < c.s <= s1 + 0.2 and id(c) not in done]:
+            done.add(id(c))
             gap = "doorway" if (c.door or {}).get("kind") == "opening" else "door"
             door = ref(c.obj) if c.obj is not None else f"the {gap}"
             ordinal = ""

@@ -66,18 +66,22 @@ class Oracle:
         field = self.ng.geodesic_field(target)
         c = self.cfg
         angles = np.linspace(-math.pi, math.pi, c.directions, endpoint=False)
-        here = self._field_at(field, xy)
-        best, best_v = None, here
-        for k, a in enumerate(angles):
-            if self._blocked.get(k, 0) > 0:
-                continue
-            p = xy + c.lookahead * np.array([math.cos(a), math.sin(a)])
-            if not self.ng.is_navigable(p):
-                continue
-            v = self._field_at(field, p)
-            if v < best_v - 1e-6 and self._free_segment(xy, p):
-                best, best_v = a, v
-        return best
+        here = self._field_at(field, self.ng.snap(xy) if not self.ng.is_navigable(xy) else xy)
+        # Shorter look-aheads rescue the follower in tight spots (door frames, corners).
+        for reach in (c.lookahead, c.lookahead * 0.6, c.lookahead * 0.3):
+            best, best_v = None, here
+            for k, a in enumerate(angles):
+                if self._blocked.get(k, 0) > 0:
+                    continue
+                p = xy + reach * np.array([math.cos(a), math.sin(a)])
+                if not self.ng.is_navigable(p):
+                    continue
+                v = self._field_at(field, p)
+                if v < best_v - 1e-6 and self._free_segment(xy, p):
+                    best, best_v = a, v
+            if best is not None:
+                return best
+        return None
 
     def _field_at(self, field: np.ndarray, xy: np.ndarray) -> float:
         ij = self.ng.world_to_cell(np.asarray(xy))
@@ -87,8 +91,9 @@ class Oracle:
         return float(field[ij[0], ij[1]])
 
     def _free_segment(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Free from just past a to b: the robot may stand a few cm off the eroded grid."""
         n = max(2, int(np.linalg.norm(b - a) / (self.ng.resolution / 2)) + 1)
-        pts = a[None] + (b - a)[None] * np.linspace(0, 1, n)[:, None]
+        pts = a[None] + (b - a)[None] * np.linspace(0, 1, n)[1:, None]
         return bool(np.all(self.ng.is_navigable(pts)))
 
     def action_towards(self, pose: tuple[float, float, float], target: np.ndarray, stop_at_target: bool = True) -> int:
@@ -98,8 +103,11 @@ class Oracle:
         if self.ng.geodesic_distance(xy, target) <= self.cfg.stop_distance:
             return STOP if stop_at_target else FORWARD
         heading = self._heading_to(xy, target)
-        if heading is None:  # nothing ahead improves: we are as close as the grid allows
-            return STOP if stop_at_target else LEFT
+        if heading is None:
+            # Nothing reachable improves: done if close, else turn in place to find a way.
+            if self.ng.geodesic_distance(xy, target) <= 1.0:
+                return STOP if stop_at_target else FORWARD
+            return LEFT
         err = _wrap(heading - yaw)
         if abs(err) <= self.cfg.turn_rad / 2 + 1e-6:
             return FORWARD

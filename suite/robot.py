@@ -173,6 +173,7 @@ class DiffDrive:
         self.v_max, self.a_max = float(pr.v_max), float(pr.a_max)
         self.w_max, self.al_max = float(pr.w_max), float(pr.alpha_max)
         self.kx, self.ky, self.kth = float(g.k_x), float(g.k_y), float(g.k_yaw)
+        self.kdv, self.kdw = float(g.kd_v), float(g.kd_yaw)
         self.v_lim, self.w_lim = float(g.v_limit), float(g.w_limit)
         self.pos_tol, self.yaw_tol = float(dn.pos_tol), math.radians(float(dn.yaw_tol_deg))
         self.v_tol, self.w_tol = float(dn.v_tol), float(dn.w_tol)
@@ -185,6 +186,8 @@ class DiffDrive:
         self.z_hi = self.floor_z + float(fl.rise_m)
         self.speed_lim = float(fl.speed)
         self.pen_fail = float(fl.penetration_m)
+        self.sens_chassis = int(model.sensor_adr[model.sensor(PREFIX + "hit_chassis").id])
+        self.sens_mast = int(model.sensor_adr[model.sensor(PREFIX + "hit_mast").id])
         self.target = (0.0, 0.0, 0.0)
         self.max_penetration = 0.0      # deepest robot contact seen during the last reset()/step()
         self._failure: str | None = None
@@ -303,59 +306,76 @@ class DiffDrive:
         half, r = 0.5 * self.track, self.wheel_r
         ctrl = d.ctrl
         aL, aR = self.act
-        qa, va = self.qadr, self.vadr
-        qpos, qvel = d.qpos, d.qvel
-        dtc = self.dt * self.sub
+        qa = self.qadr
+        qpos, qvel, sens, xmat = d.qpos, d.qvel, d.sensordata, d.xmat
+        va, body = self.vadr, self.body
+        sc, sm = self.sens_chassis, self.sens_mast
+        kx, ky, kth, v_lim, w_lim = self.kx, self.ky, self.kth, self.v_lim, self.w_lim
+        kdv, kdw = self.kdv, self.kdw
+        pos_tol, yaw_tol, v_tol2, w_tol = self.pos_tol, self.yaw_tol, self.v_tol ** 2, self.w_tol
+        lag_m, lag_yaw, z_lo, z_hi, tilt_cos = self.lag_m, self.lag_yaw, self.z_lo, self.z_hi, self.tilt_cos
+        sub, dtc, T = self.sub, self.dt * self.sub, prof.T
         steps, t = 0, 0.0
-        collided = blocked = False
+        collided = blocked = done = False
         pen = 0.0
         failure = None
+        # The loop body is plain float arithmetic on a few state entries: at ~15 us per mj_step,
+        # Python overhead per control update decides whether an action costs 2 or 5 ms.
         while steps < self.max_steps:
-            s, vr = prof(t)
+            s_, vr = prof(t)
             if lin:
-                rx, ry, ryaw = tx + s * c0, ty + s * s0, tyaw
+                rx, ry, ryaw = tx + s_ * c0, ty + s_ * s0, tyaw
                 v_ref, w_ref = vr, 0.0
             else:
-                rx, ry, ryaw = tx, ty, tyaw + sgn * s
+                rx, ry, ryaw = tx, ty, tyaw + sgn * s_
                 v_ref, w_ref = 0.0, sgn * vr
-            x, y = qpos[qa], qpos[qa + 1]
+            x, y, z = qpos[qa], qpos[qa + 1], qpos[qa + 2]
             w_, xq, yq, zq = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
             yaw = math.atan2(2.0 * (w_ * zq + xq * yq), 1.0 - 2.0 * (yq * yq + zq * zq))
+            if steps:
+                # failure checks on the state just reached (NaN fails every comparison -> not (a <= b))
+                zz = xmat[body, 8]
+                if not (z_lo <= z <= z_hi and zz >= tilt_cos and yaw == yaw):
+                    failure = self._check_failure() or f"unstable: state z={z:.3f} tilt-cos={zz:.3f}"
+                    break
+                if sens[sc] > 0.0 or sens[sm] > 0.0:
+                    collided = True
+                    pen = max(pen, -min(sens[sc + 1], sens[sm + 1]))
             cy, sy = math.cos(yaw), math.sin(yaw)
             dx, dy = rx - x, ry - y
             ex = cy * dx + sy * dy
-            ey = -sy * dx + cy * dy
-            eth = _wrap(ryaw - yaw)
-            # blocked: the reference has run away from the base
-            if (lin and ex > self.lag_m) or (not lin and abs(eth) > self.lag_yaw):
+            ey = cy * dy - sy * dx
+            eth = (ryaw - yaw + math.pi) % (2.0 * math.pi) - math.pi
+            # blocked: the reference has run away from the base (commanded vs. achieved motion)
+            if (lin and ex > lag_m) or (not lin and (eth > lag_yaw or eth < -lag_yaw)):
                 blocked = True
                 break
-            if t >= prof.T:
+            if t >= T:
                 vx, vy, wz = qvel[va], qvel[va + 1], qvel[va + 5]
-                if (abs(gx - x) < self.pos_tol and abs(gy - y) < self.pos_tol and abs(_wrap(gyaw - yaw)) < self.yaw_tol
-                        and vx * vx + vy * vy < self.v_tol * self.v_tol and abs(wz) < self.w_tol):
+                if (-pos_tol < ex < pos_tol and -yaw_tol < eth < yaw_tol and vx * vx + vy * vy < v_tol2
+                        and -w_tol < wz < w_tol):
+                    done = True
                     break
-            v = v_ref * math.cos(eth) + self.kx * ex
-            w = w_ref + self.kth * eth + self.ky * v_ref * ey
-            v = max(-self.v_lim, min(self.v_lim, v))
-            w = max(-self.w_lim, min(self.w_lim, w))
+            vx, vy, wz = qvel[va], qvel[va + 1], qvel[va + 5]
+            # P on the pose error plus damping on the base's velocity error: the wheel-floor
+            # contact is a (soft) spring between wheel rotation and base motion, and the damping
+            # keeps that spring from ringing around the target at the end of an action.
+            v = v_ref * math.cos(eth) + kx * ex + kdv * (v_ref - (cy * vx + sy * vy))
+            w = w_ref + kth * eth + ky * v_ref * ey + kdw * (w_ref - wz)
+            v = -v_lim if v < -v_lim else (v_lim if v > v_lim else v)
+            w = -w_lim if w < -w_lim else (w_lim if w > w_lim else w)
             ctrl[aL] = (v - w * half) / r
             ctrl[aR] = (v + w * half) / r
-            mujoco.mj_step(m, d, self.sub)
-            steps += self.sub
+            mujoco.mj_step(m, d, sub)
+            steps += sub
             t += dtc
+        if failure is None:
+            if blocked:
+                ctrl[aL] = ctrl[aR] = 0.0
+                mujoco.mj_step(m, d, self.brake_steps)
+                steps += self.brake_steps
             hit, p = self._contacts()
             collided |= hit
-            pen = max(pen, p)
-            failure = self._check_failure()
-            if failure is not None:
-                break
-        if blocked and failure is None:
-            ctrl[aL] = ctrl[aR] = 0.0
-            n = self.brake_steps
-            mujoco.mj_step(m, d, n)
-            steps += n
-            hit, p = self._contacts()
             pen = max(pen, p)
             failure = self._check_failure()
         self.max_penetration = pen
@@ -365,7 +385,9 @@ class DiffDrive:
         if failure is not None:
             self._failure = failure
             return StepResult(collided or blocked, True, failure, steps)
-        if blocked:
+        if blocked or (not done and collided):
+            # blocked, or pushed off course by the house until the step cap: a target the base
+            # did not reach would make the next action chase it, so restart from where it is
             self.target = self.pose()
         else:
             self.target = (gx, gy, gyaw)

@@ -1,26 +1,237 @@
-"""`python -m suite.run agent=NAME split=SPLIT [dataset=...]`: evaluate an agent on a split.
+"""`python -m suite.run agent=NAME split=SPLIT [dataset=r2r_mini] [episodes=N] [num_envs=K] [seed=S]`
 
-The benchmark task, episodes and agents arrive with the benchmark issue; until the dataset
-exists this command says exactly what to build first instead of failing obscurely.
+Evaluates an agent on a split: episodes run in K worker processes (houses grouped so each
+worker reuses its Physics), results stream back and are appended to `episodes.jsonl` as
+each episode finishes, so an interrupted run resumed with the same arguments skips what is
+done and ends with the same metrics. Writes `metrics.json` and records the run in the
+results store. The run folder is Hydra's run directory (`hydra.run.dir=PATH` picks it).
+If the dataset is not built yet, it is built first.
 """
 
 from __future__ import annotations
 
+import json
+import logging
+import multiprocessing
+import os
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
 from suite.cli import hydra_main
+
+log = logging.getLogger(__name__)
+
+
+class RunError(SystemExit):
+    """A user-facing error: printed as one line, exit status 2."""
+
+    def __init__(self, msg: str) -> None:
+        super().__init__(f"error: {msg}")
+
+
+def _git_revision() -> str | None:
+    try:
+        r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
+                           cwd=Path(__file__).resolve().parent)
+        return r.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def load_split(cfg: DictConfig):
+    """Episodes of the requested split, building the dataset first if needed."""
+    from suite.build import SPLITS, build, dataset_dir
+    from suite.episodes import EpisodeFileError, load
+
+    if cfg.split not in SPLITS:
+        raise RunError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
+    root = dataset_dir(cfg)
+    if not (root / "dataset.json").exists():
+        print(f"dataset {cfg.dataset.name!r} is not built yet: building it in {root} (once; later runs reuse it)",
+              file=sys.stderr)
+        build(cfg)
+    try:
+        episodes, _ = load(root / f"{cfg.split}.json.gz")
+    except EpisodeFileError as e:
+        raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
+    if cfg.episodes is not None:
+        episodes = episodes[: int(cfg.episodes)]
+    return root, episodes
+
+
+def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
+            seed: int, mode: str, queue) -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        for row in run_episodes(episodes, Path(scenes_dir), OmegaConf.create(env_yaml), agent, agent_args, seed, mode):
+            queue.put(("row", row))
+    except Exception as e:  # reported by the parent as one line
+        queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
+    queue.put(("done", wid))
+
+
+def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
+                 seed: int, mode: str = "eval"):
+    """Run episodes one by one; yields one result row per finished episode."""
+    from suite.agents import make_agent
+    from suite.env import VLNEnv
+
+    env = VLNEnv(episodes, scenes_dir, env_cfg)
+    agent = make_agent(agent_name, **agent_args)
+    if getattr(agent, "privileged", False):
+        agent.bind(env)
+    try:
+        for ep in episodes:
+            ts = env.reset(ep)
+            if hasattr(agent, "seed"):
+                agent.seed = seed
+            agent.reset(env.current_episode)
+            headings = [float(ts.observation["pose"][2])]
+            while not ts.last():
+                ts = env.step(agent.act(ts.observation))
+                headings.append(float(env.pose()[2]))
+            row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id}
+            if mode == "inference":
+                row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
+                                      for p, h in zip(env.trajectory, headings)]
+                row["predictions"][-1]["stop"] = bool(env.task.stopped)
+            else:
+                row.update(env.episode_result())
+                row["attribute_needed"] = ep.info.get("attribute_needed")
+            row["trajectory"] = env.trajectory
+            yield row
+    finally:
+        env.close()
+
+
+def _split_by_house(episodes: list, k: int) -> list[list]:
+    """Give each worker whole houses, balancing episode counts (greedy, deterministic)."""
+    by_house: dict[str, list] = {}
+    for e in episodes:
+        by_house.setdefault(e.scene_id, []).append(e)
+    buckets: list[list] = [[] for _ in range(k)]
+    for house in sorted(by_house, key=lambda h: (-len(by_house[h]), h)):
+        min(buckets, key=len).extend(by_house[house])
+    return [b for b in buckets if b]
+
+
+def _read_done(path: Path) -> dict[str, dict]:
+    done = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+                done[str(row["episode_id"])] = row
+            except (json.JSONDecodeError, KeyError):
+                continue  # a line cut by an interruption is redone
+    return done
+
+
+def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    from leaderboard.store import ResultsStore
+    from suite.agents import agent_names
+    from suite.metrics import aggregate
+    from suite.registry import UnknownName
+
+    names = agent_names()
+    if cfg.agent not in names:
+        raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
+    root, episodes = load_split(cfg)
+    mode = str(cfg.mode)
+    if mode not in ("eval", "inference"):
+        raise RunError(f"mode must be 'eval' or 'inference', got {mode!r}")
+    if mode == "eval" and episodes and episodes[0].goal is None:
+        raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
+                       f"predictions with python -m leaderboard.evaluate")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows_path = out_dir / "episodes.jsonl"
+    done = _read_done(rows_path)
+    todo = [e for e in episodes if e.episode_id not in done]
+    store = ResultsStore(Path(cfg.results_store))
+    run_file = out_dir / "run.json"
+    run_id = json.loads(run_file.read_text())["run_id"] if run_file.exists() and done else None
+    if run_id is None:
+        run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
+                                 split=str(cfg.split), checkpoint_hash=None, code_revision=_git_revision(),
+                                 seed=int(cfg.seed), config=OmegaConf.to_container(cfg, resolve=True))
+        run_file.write_text(json.dumps({"run_id": run_id}) + "\n")
+    scenes_dir = root / "scenes"
+    from suite.env import env_config
+
+    env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
+    agent_args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
+    bar = tqdm(total=len(episodes), initial=len(episodes) - len(todo), desc=f"{cfg.agent} {cfg.split}", unit="ep")
+    t0 = time.perf_counter()
+    with open(rows_path, "a") as f:
+        def record(row: dict) -> None:
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+            if mode == "eval":
+                store.add_episodes(run_id, [{k: v for k, v in row.items() if k != "trajectory"}])
+            bar.update()
+
+        k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
+        if k == 1:
+            for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
+                                    int(cfg.seed), mode):
+                record(row)
+        elif todo:
+            ctx = multiprocessing.get_context("spawn")
+            queue = ctx.Queue()
+            parts = _split_by_house(todo, k)
+            procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
+                                                       int(cfg.seed), mode, queue)) for i, p in enumerate(parts)]
+            for p in procs:
+                p.start()
+            running, errors = len(procs), []
+            while running:
+                kind, payload = queue.get()
+                if kind == "row":
+                    record(payload)
+                elif kind == "error":
+                    errors.append(payload)
+                else:
+                    running -= 1
+            for p in procs:
+                p.join()
+            if errors:
+                raise RunError("; ".join(errors) + f" (finished episodes are kept in {rows_path}; re-run to resume)")
+    bar.close()
+    wall = time.perf_counter() - t0
+    rows = _read_done(rows_path)
+    ordered = [rows[e.episode_id] for e in episodes if e.episode_id in rows]
+    if mode == "inference":
+        preds = {r["episode_id"]: r["predictions"] for r in ordered}
+        (out_dir / "predictions.json").write_text(json.dumps(preds) + "\n")
+        return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
+    metrics = aggregate(ordered)
+    tmp = out_dir / "metrics.json.tmp"
+    tmp.write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
+    tmp.replace(out_dir / "metrics.json")
+    store.finish_run(run_id, metrics)
+    metrics["_wall_s"] = wall
+    return metrics
 
 
 @hydra_main("run")
 def main(cfg: Any) -> None:
-    root = Path(cfg.data_dir) / "datasets" / str(cfg.dataset)
-    if not root.exists():
-        raise SystemExit(
-            f"dataset {cfg.dataset!r} is not built yet ({root} does not exist).\n"
-            f"The scenes stage is ready: python -m scenes.batch seeds=0-9 out={cfg.data_dir}/scenes builds houses;\n"
-            f"episodes, the task and agent={cfg.agent} evaluation arrive with the benchmark (suite) stage.")
-    raise SystemExit(f"evaluation of agent={cfg.agent} on split={cfg.split} is not implemented yet")
+    from hydra.core.hydra_config import HydraConfig
+
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    m = evaluate(cfg, out_dir)
+    if cfg.mode == "inference":
+        print(f"{cfg.agent} on {cfg.dataset.name}/{cfg.split}: {m['num_episodes']} episodes -> {m['predictions']}")
+        return
+    print(f"{cfg.agent} on {cfg.dataset.name}/{cfg.split} ({m['num_episodes']} episodes): "
+          + " ".join(f"{k} {m[k]:.3f}" for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW"))
+          + f" | steps {m['steps']:.1f} collisions {m['collisions']:.2f} -> {out_dir}")
 
 
 if __name__ == "__main__":

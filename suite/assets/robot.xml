@@ -61,4 +61,10 @@ between the two wheels; +x is forward, +y left. Everything fits inside a 0.1 m r
     <velocity name="wheel_left" joint="wheel_left" kv="1" forcerange="-1 1"/>
     <velocity name="wheel_right" joint="wheel_right" kv="1" forcerange="-1 1"/>
   </actuator>
+  <sensor>
+    <!-- contacts of the chassis / mast with anything (the house): count and deepest distance,
+         computed inside mj_step so the controller does not scan data.contact in Python -->
+    <contact name="hit_chassis" geom1="chassis" data="found dist" reduce="mindist" num="1"/>
+    <contact name="hit_mast" geom1="mast" data="found dist" reduce="mindist" num="1"/>
+  </sensor>
 </mujoco>

@@ -1,17 +1,27 @@
-# python -m suite.run agent=NAME split=SPLIT [dataset=...] [episodes=N] [num_envs=K]
+# python -m suite.run agent=NAME split=SPLIT [dataset=r2r_mini] [episodes=N] [num_envs=K] [seed=S]
 defaults:
+  - dataset: r2r_mini
+  - house: default
+  - convert: default
+  - env: default
+  - robot: default
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
 agent: wsmgmap
+agent_args: {}
+variant: default
 split: val_seen
-dataset: r2r_mini
-data_dir: data
 episodes: null
 num_envs: 1
+seed: 0
+mode: eval            # eval | inference (writes VLN-CE style predictions, for the test split)
+video: false
+data_dir: ${oc.env:SUITE_DATA_DIR,data}
+results_store: ${data_dir}/results.sqlite
 
 hydra:
-  output_subdir: null
   run:
-    dir: .
+    dir: outputs/runs/${dataset.name}/${split}/${agent}
+  output_subdir: .hydra

@@ -15,14 +15,14 @@ physics:
   timestep: 0.004         # s; overrides the scene's 2 ms (robot contacts are stable at 4 ms with implicitfast)
   substeps: 2             # physics steps per control update (python overhead vs. control bandwidth)
   wheel_kv: 0.5           # velocity-servo gain of each wheel (N m s / rad)
-  wheel_force: 0.6        # |torque| limit of each wheel actuator (N m): traction-limited, cannot flip the base
+  wheel_force: 0.3        # |torque| limit of each wheel actuator (N m): traction-limited, cannot flip the base
   contact_solref: [0.008, 1.0]   # chassis / mast: stiff contacts -> shallow penetration into walls
-  support_solref: [0.02, 1.0]    # wheels / casters on the floor: MuJoCo's default; stiffer ones chatter
+  support_solref: [0.01, 1.0]    # wheels / casters on the floor: stiff enough not to ring, soft enough not to chatter
   settle_steps: 25        # physics steps after reset (wheels held at zero speed)
 
 profile:                  # feed-forward trapezoidal velocity profile of the reference pose
   v_max: 1.2              # m/s
-  a_max: 6.0              # m/s^2  (tipping limit is ~9 m/s^2)
+  a_max: 3.5              # m/s^2  (tipping limit is ~9 m/s^2)
   w_max: 6.0              # rad/s
   alpha_max: 60.0         # rad/s^2
 
@@ -30,6 +30,8 @@ gains:                    # pose-tracking feedback (robot frame), added to the f
   k_x: 20.0               # 1/s   longitudinal
   k_y: 200.0              # 1/m^2 lateral (through heading, scaled by the reference speed)
   k_yaw: 25.0             # 1/s   heading hold
+  kd_v: 1.0               # -     damping on base speed error (contact compliance ringing)
+  kd_yaw: 1.0             # -     damping on yaw-rate error
   v_limit: 1.5            # m/s   clip of the commanded base speed
   w_limit: 8.0            # rad/s clip of the commanded yaw rate
 
