@@ -164,10 +164,12 @@ class VLNTask(control.Task):
 class VLNEnv(dm_env.Environment):
     """Episodes of a split, one after the other, as a dm_env.Environment."""
 
-    def __init__(self, episodes: list[Episode], scenes_dir: Path, cfg: Any, render: bool = True) -> None:
+    def __init__(self, episodes: list[Episode], scenes_dir: Path, cfg: Any, render: bool = True,
+                 gt: dict[str, dict] | None = None) -> None:
         if not episodes:
             raise ValueError("VLNEnv needs at least one episode")
         self.episodes = episodes
+        self.gt = gt or {}
         self.scenes_dir = Path(scenes_dir)
         self.cfg = cfg
         self.render = render
@@ -247,10 +249,24 @@ class VLNEnv(dm_env.Environment):
         ng = h.navgrid
 
         def geodesic(a, b) -> float:
-            return ng.geodesic_distance(np.asarray(a, float)[:2], np.asarray(b, float)[:2])
+            a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+            d = ng.geodesic_distance(a, b)
+            if np.isfinite(d):
+                return d
+            # Pushed off the grid into a pocket: measure from the nearest cell that reaches b.
+            field = ng.geodesic_field(b)
+            ij = np.argwhere(np.isfinite(field))
+            if len(ij) == 0:
+                return d
+            pts = ng.cell_to_world(ij)
+            k = int(np.argmin(np.linalg.norm(pts - a, axis=1)))
+            return float(field[tuple(ij[k])] + np.linalg.norm(pts[k] - a))
 
+        # nDTW's reference is the expert's dense GT trajectory, as in VLN-CE (the sparse
+        # reference_path only when no GT file is at hand).
+        ref = self.gt.get(e.episode_id, {}).get("locations") or e.reference_path
         rec = metrics.EpisodeRecord(
-            trajectory=np.asarray(t.trajectory, float), reference_path=np.asarray(e.reference_path, float),
+            trajectory=np.asarray(t.trajectory, float), reference_path=np.asarray(ref, float),
             goal=np.asarray(e.goal, float), geodesic=geodesic,
             d0=float(e.geodesic_distance) if e.geodesic_distance is not None else geodesic(e.start_position, e.goal),
             stopped=t.stopped, steps=t.steps, collisions=t.collisions,

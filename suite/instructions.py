@@ -686,7 +686,7 @@ def _plan(H: _House, P: _Path, rng: np.random.Generator, ref: _Refer, terse: boo
             used.add(int(n.obj["id"]))
             clauses.append(_pass_clause(P, n, cands, rng, ref, used, terse))
             rest = [c for c in cands if int(c.obj["id"]) not in used and abs(c.s - n.s) > 1.0]
-            n2 = _choose(rng, rest, none_w=2.0 * NONE_WEIGHT) if not terse else None
+            n2 = _choose(rng, rest, none_w=4.0 * NONE_WEIGHT) if not terse else None
             if n2 is not None:
                 used.add(int(n2.obj["id"]))
                 clauses.append(_pass_clause(P, n2, rest, rng, ref, used, terse))
@@ -714,8 +714,8 @@ def _cross_clause(H, P, c: _Cross, rng, ref: _Refer, terse: bool, first: bool) -
             (f"{v} towards the {rb}", 0.35), (f"{v} straight into the {rb}", 0.1),
             (f"walk to the {rb}", 0.3), (f"continue to the {rb}", 0.1)]
     if c.door is not None:
-        opts += [(f"{v} through the {gap}", 0.6), (f"{v} through the {gap} into the {rb}", 0.3),
-                 (f"exit the {ra} through the {gap}", 0.3 if first else 0.1),
+        opts += [(f"{v} through the {gap}", 0.45), (f"{v} through the {gap} into the {rb}", 0.2),
+                 (f"exit the {ra} through the {gap}", 0.2 if first else 0.05),
                  (f"{v} straight through the {gap}", 0.15)]
     if is_door and c.obj is not None and not terse and rng.random() < 0.14:
         dref = ref(c.obj)
@@ -740,13 +740,16 @@ def _pass_clause(P, n: _Near, cands, rng, ref: _Refer, used: set[int], terse: bo
     ahead = [c for c in P.near if c.s > n.s + 1.5 and c.obj["category"] != "door"
              and int(c.obj["id"]) not in used]
     u = rng.random()
-    if u < 0.33:
+    if u < 0.28:
         return _Clause(f"{v} past {ref(n.obj)}", 4.0, n.s, "pass")
-    if u < 0.63:
-        return _Clause(_pick(rng, ((f"{v} past {ref(n.obj)} on your {side}", 0.45),
-                                   (f"keep {ref(n.obj)} on your {side}", 0.25),
-                                   (f"{v} with {ref(n.obj)} on your {side}", 0.3))), 4.0, n.s, "pass")
-    if u < 0.9:
+    if u < 0.53:
+        return _Clause(_pick(rng, ((f"{v} past {ref(n.obj)} on your {side}", 0.3),
+                                   (f"keep {ref(n.obj)} on your {side}", 0.35),
+                                   (f"{v} with {ref(n.obj)} on your {side}", 0.35))), 4.0, n.s, "pass")
+    if u < 0.67:
+        return _Clause(_pick(rng, ((f"{v} by {ref(n.obj)}", 0.4), (f"{v} around {ref(n.obj)}", 0.3),
+                                   (f"{v} alongside {ref(n.obj)}", 0.3))), 3.5, n.s, "pass")
+    if u < 0.88:
         return _Clause(_pick(rng, ((f"{v} towards {ref(n.obj)}", 0.8),
                                    (f"head towards {ref(n.obj)}", 0.2))), 3.5, n.s, "pass")
     return _Clause(f"{v} straight past {ref(n.obj)}", 3.5, n.s, "pass")
@@ -790,7 +793,7 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
         elif fw > abs(cr) and d < 1.2:
             rel = _pick(rng, (("in front of", 0.55), ("at", 0.35), ("near", 0.1)))
         elif fw < -abs(cr):
-            rel = _pick(rng, (("near", 0.4), ("by", 0.3), ("at", 0.3)))
+            rel = _pick(rng, (("near", 0.25), ("by", 0.4), ("at", 0.35)))
             if rng.random() < 0.2 and not terse:
                 r = ref(o)
                 if verb == "__other":
@@ -799,7 +802,7 @@ def _stop_clause(H, P, rng, ref: _Refer, used: set[int], terse: bool) -> _Clause
         elif d < 0.8:
             rel = _pick(rng, (("next to", 0.45), ("beside", 0.2), ("near", 0.15), ("at", 0.2)))
         else:
-            rel = _pick(rng, (("near", 0.4), ("by", 0.2), ("at", 0.4)))
+            rel = _pick(rng, (("near", 0.3), ("by", 0.25), ("at", 0.45)))
         if terse:
             rel = "at" if rel not in ("in front of", "near") else rel
         r = ref(o)

@@ -25,8 +25,8 @@ def make(dataset: str = "r2r_mini", split: str = "val_seen", episodes: int | Non
 
         if not (dataset_dir(cfg) / "dataset.json").exists():
             raise FileNotFoundError(f"dataset {dataset!r} is not built: python -m suite.build dataset={dataset}")
-    root, eps = load_split(cfg)
-    return VLNEnv(eps, root / "scenes", env_config(cfg, int(cfg.seed)), render=render)
+    root, eps, gt = load_split(cfg)
+    return VLNEnv(eps, root / "scenes", env_config(cfg, int(cfg.seed)), render=render, gt=gt)
 
 
 def make_gym(**kwargs: Any):

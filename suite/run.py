@@ -48,7 +48,7 @@ def _git_revision() -> str | None:
 def load_split(cfg: DictConfig):
     """Episodes of the requested split, building the dataset first if needed."""
     from suite.build import SPLITS, build, dataset_dir
-    from suite.episodes import EpisodeFileError, load
+    from suite.episodes import EpisodeFileError, load, load_gt
 
     if cfg.split not in SPLITS:
         raise RunError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
@@ -63,14 +63,22 @@ def load_split(cfg: DictConfig):
         raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
     if cfg.episodes is not None:
         episodes = episodes[: int(cfg.episodes)]
-    return root, episodes
+    gt = {}
+    if episodes and episodes[0].goal is not None:
+        try:
+            gt = load_gt(root / f"{cfg.split}_gt.json.gz")
+        except EpisodeFileError as e:
+            raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
+    return root, episodes, {e.episode_id: {"locations": gt[e.episode_id]["locations"]} for e in episodes
+                            if e.episode_id in gt}
 
 
 def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
-            seed: int, mode: str, queue) -> None:
+            seed: int, mode: str, gt: dict, queue) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
-        for row in run_episodes(episodes, Path(scenes_dir), OmegaConf.create(env_yaml), agent, agent_args, seed, mode):
+        for row in run_episodes(episodes, Path(scenes_dir), OmegaConf.create(env_yaml), agent, agent_args, seed, mode,
+                                gt):
             queue.put(("row", row))
     except Exception as e:  # reported by the parent as one line
         queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
@@ -78,12 +86,12 @@ def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str
 
 
 def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
-                 seed: int, mode: str = "eval"):
+                 seed: int, mode: str = "eval", gt: dict | None = None):
     """Run episodes one by one; yields one result row per finished episode."""
     from suite.agents import make_agent
     from suite.env import VLNEnv
 
-    env = VLNEnv(episodes, scenes_dir, env_cfg)
+    env = VLNEnv(episodes, scenes_dir, env_cfg, gt=gt)
     agent = make_agent(agent_name, **agent_args)
     if getattr(agent, "privileged", False):
         agent.bind(env)
@@ -143,7 +151,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     names = agent_names()
     if cfg.agent not in names:
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
-    root, episodes = load_split(cfg)
+    root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)
     if mode not in ("eval", "inference"):
         raise RunError(f"mode must be 'eval' or 'inference', got {mode!r}")
@@ -180,14 +188,16 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
         if k == 1:
             for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
-                                    int(cfg.seed), mode):
+                                    int(cfg.seed), mode, gt):
                 record(row)
         elif todo:
             ctx = multiprocessing.get_context("spawn")
             queue = ctx.Queue()
             parts = _split_by_house(todo, k)
             procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
-                                                       int(cfg.seed), mode, queue)) for i, p in enumerate(parts)]
+                                                       int(cfg.seed), mode,
+                                                       {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
+                                                       queue)) for i, p in enumerate(parts)]
             for p in procs:
                 p.start()
             running, errors = len(procs), []
