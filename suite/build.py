@@ -24,8 +24,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from suite.episodes import (FRAME, Episode, Vocab, path_length, read_json_gz, sample_paths, sample_walks,
-                            viewpoint_graph, write_json_gz)
+from suite.episodes import (FRAME, Episode, Vocab, canonical_position, canonical_yaw, path_length, read_json_gz,
+                            sample_paths, sample_walks, viewpoint_graph, write_json_gz)
 
 log = logging.getLogger(__name__)
 SPLITS = ("train", "val_seen", "val_unseen", "test", "train_aug", "rxr_val_unseen")
@@ -100,13 +100,12 @@ def build_shard(house: str, scenes_dir: str, split_counts: dict[str, int], instr
             pts = graph.nodes[nodes]
             start, goal = pts[0], pts[-1]
             first = pts[1] - pts[0]
-            yaw = float(np.arctan2(first[1], first[0]) + rng.normal(0, np.radians(30)))
-            ref = [[float(x), float(y), ng.floor_z] for x, y in pts]
+            yaw = canonical_yaw(float(np.arctan2(first[1], first[0]) + rng.normal(0, np.radians(30))))
+            ref = [canonical_position((x, y, ng.floor_z)) for x, y in pts]
             geo = ng.geodesic_distance(start, goal)
             if not np.isfinite(geo):
                 continue
-            ep = Episode("0", 0, house, [float(start[0]), float(start[1]), ng.floor_z], yaw,
-                         [float(goal[0]), float(goal[1]), ng.floor_z], 3.0, float(geo), "", [], ref)
+            ep = Episode("0", 0, house, ref[0], yaw, ref[-1], 3.0, float(geo), "", [], ref)
             if env is None:
                 env = VLNEnv([ep], Path(scenes_dir), env_cfg, render=False)
             gt = simulate_gt(env, ep, int(env_cfg.max_steps))
@@ -120,7 +119,7 @@ def build_shard(house: str, scenes_dir: str, split_counts: dict[str, int], instr
                                "style": ins.style})
             if split != "rxr_val_unseen":
                 used.add((nodes[0], nodes[-1]))
-            out_split.append({"nodes": [int(k) for k in nodes], "start": ep.start_position, "yaw": round(yaw, 6),
+            out_split.append({"nodes": [int(k) for k in nodes], "start": ep.start_position, "yaw": yaw,
                               "goal": ep.goal, "geodesic": round(float(geo), 4), "reference_path": ref,
                               "path_length": round(path_length(pts), 4), "instructions": instrs,
                               "gt": {k: gt[k] for k in ("locations", "actions", "forward_steps")}})

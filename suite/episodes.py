@@ -29,6 +29,17 @@ class EpisodeFileError(ValueError):
     """A malformed episode file; the message names the file and the field."""
 
 
+def canonical_yaw(yaw: float) -> float:
+    """The yaw a reader recovers from the stored quaternion. Simulating from exactly this value
+    (and from positions rounded as stored) is what makes GT actions replay to GT locations."""
+    q = (round(math.sin(yaw / 2), 8), round(math.cos(yaw / 2), 8))
+    return 2 * math.atan2(q[0], q[1])
+
+
+def canonical_position(p) -> list[float]:
+    return [round(float(v), 4) for v in p]
+
+
 @dataclass
 class Episode:
     episode_id: str

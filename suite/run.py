@@ -158,9 +158,17 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     if mode == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
                        f"predictions with python -m leaderboard.evaluate")
+    missing = sorted({e.scene_id for e in episodes if not (root / "scenes" / e.scene_id / "scene.xml").exists()})
+    if missing:
+        raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
+                       f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
     out_dir.mkdir(parents=True, exist_ok=True)
     rows_path = out_dir / "episodes.jsonl"
     done = _read_done(rows_path)
+    if rows_path.exists():  # drop a line cut by an interruption before appending
+        tmp = rows_path.with_name("episodes.jsonl.tmp")
+        tmp.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
+        tmp.replace(rows_path)
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
     run_file = out_dir / "run.json"

@@ -1,0 +1,210 @@
+"""The benchmark end to end on a tiny dataset: build, GT replay, oracle, runner, resume, errors."""
+
+import filecmp
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from suite.cli import compose_config
+
+
+def _build(data_dir: Path):
+    from suite.build import build
+
+    cfg = compose_config("build", ["dataset=r2r_tiny", f"data_dir={data_dir}"])
+    return build(cfg, progress=False)
+
+
+@pytest.fixture(scope="session")
+def tiny(tmp_path_factory, coacd_cache) -> Path:
+    d = tmp_path_factory.mktemp("data")
+    _build(d)
+    return d
+
+
+def _cfg(tiny: Path, *over: str):
+    return compose_config("run", ["dataset=r2r_tiny", f"data_dir={tiny}", f"results_store={tiny}/results.sqlite", *over])
+
+
+def test_two_builds_are_byte_identical(tiny, tmp_path):
+    root_a = tiny / "datasets" / "r2r_tiny"
+    root_b = _build(tmp_path)
+    names = sorted(p.name for p in root_a.glob("*.json.gz"))
+    assert len(names) == 12  # six splits + six GT files
+    _, mismatch, errors = filecmp.cmpfiles(root_a, root_b, names + ["dataset.json"], shallow=False)
+    assert not mismatch and not errors
+    for house in (root_a / "scenes").glob("house_*[0-9]"):
+        for f in ("house.json", "scene.xml"):
+            assert filecmp.cmp(house / f, root_b / "scenes" / house.name / f, shallow=False)
+
+
+def test_test_split_hides_goals(tiny):
+    from suite.episodes import load, load_gt
+
+    root = tiny / "datasets" / "r2r_tiny"
+    eps, vocab = load(root / "test.json.gz")
+    assert eps and all(e.goal is None and e.reference_path is None for e in eps)
+    gt = load_gt(root / "test_gt.json.gz")
+    assert set(gt) == {e.episode_id for e in eps} and all("goal" in g for g in gt.values())
+    train, _ = load(root / "train.json.gz")
+    assert all(len(e.instruction_tokens) == 200 for e in train)
+    assert all(t < len(vocab.words) for e in train for t in e.instruction_tokens)
+
+
+def test_gt_actions_replay_to_gt_locations(tiny):
+    from suite.env import VLNEnv, env_config
+    from suite.episodes import load, load_gt
+
+    root = tiny / "datasets" / "r2r_tiny"
+    cfg = compose_config("build", ["dataset=r2r_tiny", f"data_dir={tiny}"])
+    worst = 0.0
+    for split in ("train", "val_seen", "val_unseen", "rxr_val_unseen"):
+        eps, _ = load(root / f"{split}.json.gz")
+        gt = load_gt(root / f"{split}_gt.json.gz")
+        env = VLNEnv(eps, root / "scenes", env_config(cfg), render=False)
+        for e in eps[::2]:
+            env.reset(e)
+            for a in gt[e.episode_id]["actions"]:
+                env.step(a)
+            got, want = np.asarray(env.trajectory), np.asarray(gt[e.episode_id]["locations"])
+            assert got.shape == want.shape
+            worst = max(worst, float(np.abs(got - want).max()))
+            assert gt[e.episode_id]["forward_steps"] == sum(a == 1 for a in gt[e.episode_id]["actions"])
+        env.close()
+    assert worst <= 0.05
+
+
+def test_oracle_and_random(tiny, tmp_path):
+    from suite.run import evaluate
+
+    for split in ("val_seen", "val_unseen"):
+        m = evaluate(_cfg(tiny, "agent=oracle", f"split={split}"), tmp_path / f"oracle_{split}")
+        assert m["SR"] >= 0.95 and m["SPL"] >= 0.85, m
+        assert m["nDTW"] >= 0.9
+    m = evaluate(_cfg(tiny, "agent=random", "split=val_unseen"), tmp_path / "random")
+    assert m["SR"] <= 0.05
+    metrics = json.loads((tmp_path / "random" / "metrics.json").read_text())
+    assert set(metrics) >= {"TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps", "collisions", "num_episodes"}
+    for k in ("OS", "SR", "SPL", "nDTW", "SDTW"):
+        assert 0.0 <= metrics[k] <= 1.0
+    lines = (tmp_path / "random" / "episodes.jsonl").read_text().splitlines()
+    row = json.loads(lines[0])
+    assert {"episode_id", "SR", "trajectory"} <= set(row) and len(row["trajectory"]) == row["steps"] + 1
+    from leaderboard.store import ResultsStore
+    runs = ResultsStore(tiny / "results.sqlite").runs(agent="random")
+    assert len(runs) >= 1
+
+
+def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
+    from suite.run import evaluate
+
+    full = evaluate(_cfg(tiny, "agent=random", "split=val_seen"), tmp_path / "full")
+    part = tmp_path / "part"
+    evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), part)
+    first = (part / "episodes.jsonl").read_text()
+    # Cut the last line in half, as a kill mid-write would.
+    (part / "episodes.jsonl").write_text(first + first.splitlines()[-1][:20])
+    resumed = evaluate(_cfg(tiny, "agent=random", "split=val_seen"), part)
+    assert (part / "episodes.jsonl").read_text().startswith(first)
+    for k in ("TL", "NE", "SR", "SPL", "nDTW", "steps", "num_episodes"):
+        assert resumed[k] == pytest.approx(full[k]), k
+
+
+def test_two_workers_give_the_same_metrics(tiny, tmp_path):
+    from suite.run import evaluate
+
+    one = evaluate(_cfg(tiny, "agent=random", "split=val_unseen", "num_envs=1"), tmp_path / "one")
+    two = evaluate(_cfg(tiny, "agent=random", "split=train", "num_envs=2", "episodes=12"), tmp_path / "two")
+    again = evaluate(_cfg(tiny, "agent=random", "split=train", "num_envs=1", "episodes=12"), tmp_path / "again")
+    assert two["num_episodes"] == 12
+    for k in ("TL", "NE", "SR", "nDTW", "steps"):
+        assert two[k] == pytest.approx(again[k]), k
+    assert one["num_episodes"] > 0
+
+
+def test_inference_mode_writes_predictions(tiny, tmp_path):
+    from suite.run import evaluate
+
+    m = evaluate(_cfg(tiny, "agent=handcrafted", "split=test", "mode=inference"), tmp_path / "inf")
+    preds = json.loads((tmp_path / "inf" / "predictions.json").read_text())
+    assert len(preds) == m["num_episodes"] > 0
+    first = next(iter(preds.values()))
+    assert {"position", "heading", "stop"} <= set(first[0]) and first[-1]["stop"] is True
+
+
+def test_make_gives_a_dm_env_with_the_documented_observations(tiny):
+    import dm_env
+
+    from suite.make import make
+
+    env = make(dataset="r2r_tiny", split="val_seen", overrides=[f"data_dir={tiny}"])
+    assert isinstance(env, dm_env.Environment)
+    ts = env.reset()
+    obs = ts.observation
+    assert obs["rgb"].shape == (224, 224, 3) and obs["rgb"].dtype == np.uint8
+    assert obs["depth"].shape == (224, 224, 1) and obs["depth"].dtype == np.float32
+    assert 0.0 <= obs["depth"].min() and obs["depth"].max() <= 10.0
+    assert obs["instruction"].shape == (200,) and obs["instruction"].dtype == np.int32
+    assert np.allclose(obs["pose"], 0.0, atol=1e-3)
+    ts = env.step(1)
+    assert ts.observation["pose"][0] == pytest.approx(0.25, abs=0.03) or env.task.collisions == 1
+    assert env.current_episode.instruction_text
+    assert not hasattr(env.current_episode, "goal")
+    ts = env.step(0)
+    assert ts.last()
+    env.close()
+
+
+def test_gymnasium_adapter(tiny):
+    from suite.make import make_gym
+
+    env = make_gym(dataset="r2r_tiny", split="val_seen", overrides=[f"data_dir={tiny}"])
+    obs, info = env.reset()
+    assert env.observation_space.contains(obs)
+    obs, r, term, trunc, info = env.step(0)
+    assert term and not trunc and "metrics" in info
+    env.close()
+
+
+def _cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "suite.run", *args], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, **(env or {})})
+
+
+def _one_line(stderr: str) -> str:
+    lines = [x for x in stderr.strip().splitlines() if x.strip() and "GLFW" not in x and "warnings.warn" not in x
+             and "OpenGL_accelerate" not in x]
+    assert len(lines) == 1, stderr
+    return lines[0]
+
+
+def test_cli_errors_are_one_clear_line(tiny, tmp_path):
+    base = [f"data_dir={tiny}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/x"]
+    r = _cli("agent=nope", "split=val_seen", *base)
+    assert r.returncode != 0 and "unknown agent 'nope'; registered:" in _one_line(r.stderr) and "oracle" in r.stderr
+    r = _cli("agent=random", "split=nope", *base)
+    assert r.returncode != 0 and "unknown split 'nope'" in _one_line(r.stderr)
+    r = _cli("agent=random", "split=val_seen", "dataset=nope", f"data_dir={tiny}")
+    assert r.returncode != 0 and "r2r_mini" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_corrupt_episode_file_and_missing_house(tiny, tmp_path):
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(tiny / "datasets", data / "datasets", symlinks=True)
+    root = data / "datasets" / "r2r_tiny"
+    (root / "val_seen.json.gz").write_bytes(b"garbage")
+    r = _cli("agent=random", "split=val_seen", f"data_dir={data}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/a")
+    line = _one_line(r.stderr)
+    assert r.returncode != 0 and "val_seen.json.gz" in line and "rebuild" in line
+    house = sorted((root / "scenes").glob("house_*[0-9]"))[0]
+    shutil.rmtree(house)
+    r = _cli("agent=random", "split=train", f"data_dir={data}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/b")
+    line = _one_line(r.stderr)
+    assert r.returncode != 0 and house.name in line and "missing" in line
