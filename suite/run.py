@@ -74,11 +74,11 @@ def load_split(cfg: DictConfig):
 
 
 def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
-            seed: int, mode: str, gt: dict, queue) -> None:
+            seed: int, mode: str, gt: dict, video_dir: str | None, queue) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         for row in run_episodes(episodes, Path(scenes_dir), OmegaConf.create(env_yaml), agent, agent_args, seed, mode,
-                                gt):
+                                gt, Path(video_dir) if video_dir else None):
             queue.put(("row", row))
     except Exception as e:  # reported by the parent as one line
         queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
@@ -86,7 +86,7 @@ def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str
 
 
 def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
-                 seed: int, mode: str = "eval", gt: dict | None = None):
+                 seed: int, mode: str = "eval", gt: dict | None = None, video_dir: Path | None = None):
     """Run episodes one by one; yields one result row per finished episode."""
     from suite.agents import make_agent
     from suite.env import VLNEnv
@@ -101,10 +101,21 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
             if hasattr(agent, "seed"):
                 agent.seed = seed
             agent.reset(env.current_episode)
-            headings = [float(ts.observation["pose"][2])]
+            headings = [float(env.pose()[2])]
+            video = None
+            if video_dir is not None:
+                from suite.video import EpisodeVideo
+
+                h = env.task.house
+                video = EpisodeVideo(h.semantic, h.semantic_origin, 0.12, ep.reference_path)
+                video.add(ts.observation["rgb"], env.trajectory)
             while not ts.last():
                 ts = env.step(agent.act(ts.observation))
                 headings.append(float(env.pose()[2]))
+                if video is not None:
+                    video.add(ts.observation["rgb"], env.trajectory)
+            if video is not None:
+                video.write(Path(video_dir) / f"{ep.episode_id}.mp4")
             row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id}
             if mode == "inference":
                 row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
@@ -183,6 +194,10 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
     env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
     agent_args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
+    video_dir = None
+    if cfg.video:
+        video_dir = out_dir / "videos"
+        video_dir.mkdir(exist_ok=True)
     bar = tqdm(total=len(episodes), initial=len(episodes) - len(todo), desc=f"{cfg.agent} {cfg.split}", unit="ep")
     t0 = time.perf_counter()
     with open(rows_path, "a") as f:
@@ -196,7 +211,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
         if k == 1:
             for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
-                                    int(cfg.seed), mode, gt):
+                                    int(cfg.seed), mode, gt, video_dir):
                 record(row)
         elif todo:
             ctx = multiprocessing.get_context("spawn")
@@ -205,7 +220,8 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
                                                        int(cfg.seed), mode,
                                                        {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
-                                                       queue)) for i, p in enumerate(parts)]
+                                                       str(video_dir) if video_dir else None, queue))
+                     for i, p in enumerate(parts)]
             for p in procs:
                 p.start()
             running, errors = len(procs), []
