@@ -29,6 +29,12 @@ from suite.cli import hydra_main
 log = logging.getLogger(__name__)
 
 
+# Agents of this project that are on the roadmap but not trained and registered yet.
+PLANNED_AGENTS = {"wsmgmap": "the WS-MGMap agent lands with its training stage",
+                  "seq2seq": "learned baselines land with the trainer", "cma": "learned baselines land with the trainer",
+                  "law": "learned baselines land with the trainer"}
+
+
 class RunError(SystemExit):
     """A user-facing error: printed as one line, exit status 2."""
 
@@ -161,6 +167,9 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
     names = agent_names()
     if cfg.agent not in names:
+        if cfg.agent in PLANNED_AGENTS:
+            raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
+                           f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
     root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)

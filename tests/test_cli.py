@@ -12,10 +12,10 @@ def _run(*args, timeout=300):
                           env={**os.environ, "MUJOCO_GL": "egl"})
 
 
-def test_main_job_says_what_to_build_first(tmp_path):
-    r = _run("suite.run", "agent=wsmgmap", "split=val_seen", f"data_dir={tmp_path}")
+def test_main_job_says_what_is_not_built_yet(tmp_path):
+    r = _run("suite.run", "agent=wsmgmap", "split=val_seen", f"data_dir={tmp_path}", f"hydra.run.dir={tmp_path}/r")
     assert r.returncode != 0
-    assert "not built yet" in r.stderr and "r2r_mini" in r.stderr
+    assert "'wsmgmap' is not built yet" in r.stderr and "agent=oracle" in r.stderr
 
 
 def test_preview_writes_labelled_pictures(house, tmp_path):
