@@ -45,7 +45,8 @@ def _hash(obj: Any) -> str:
 
 def shard_config(cfg: DictConfig) -> dict[str, Any]:
     d = OmegaConf.to_container(cfg.dataset, resolve=True)
-    return {"dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
+    # format: bump when shard contents change for the same settings (stale shards are rebuilt).
+    return {"format": 2, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
             "env": OmegaConf.to_container(cfg.env, resolve=True), "robot": OmegaConf.to_container(cfg.robot, resolve=True)}
 
 

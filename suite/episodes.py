@@ -29,11 +29,22 @@ class EpisodeFileError(ValueError):
     """A malformed episode file; the message names the file and the field."""
 
 
+def _quat_zw(yaw: float) -> tuple[float, float]:
+    return round(math.sin(yaw / 2), 8), round(math.cos(yaw / 2), 8)
+
+
 def canonical_yaw(yaw: float) -> float:
-    """The yaw a reader recovers from the stored quaternion. Simulating from exactly this value
-    (and from positions rounded as stored) is what makes GT actions replay to GT locations."""
-    q = (round(math.sin(yaw / 2), 8), round(math.cos(yaw / 2), 8))
-    return 2 * math.atan2(q[0], q[1])
+    """A yaw that survives the file round trip bit for bit: writing its rounded quaternion and
+    reading it back gives the same float. Simulating GT from exactly this value (and from
+    positions rounded as stored) is what makes GT actions replay to GT locations; the
+    simulation is chaotic enough that a 1e-9 rad difference can end metres away."""
+    for _ in range(20):
+        z, w = _quat_zw(yaw)
+        back = 2 * math.atan2(z, w)
+        if back == yaw:
+            return yaw
+        yaw = back
+    raise ValueError(f"yaw {yaw!r} has no stable quaternion round trip")
 
 
 def canonical_position(p) -> list[float]:
@@ -58,7 +69,7 @@ class Episode:
     @property
     def start_rotation(self) -> list[float]:
         """xyzw quaternion of the start heading about +z."""
-        return [0.0, 0.0, round(math.sin(self.start_yaw / 2), 8), round(math.cos(self.start_yaw / 2), 8)]
+        return [0.0, 0.0, *_quat_zw(self.start_yaw)]
 
     def to_json(self) -> dict[str, Any]:
         d = {

@@ -67,7 +67,7 @@ def test_gt_actions_replay_to_gt_locations(tiny):
         eps, _ = load(root / f"{split}.json.gz")
         gt = load_gt(root / f"{split}_gt.json.gz")
         env = VLNEnv(eps, root / "scenes", env_config(cfg), render=False)
-        for e in eps[::2]:
+        for e in eps:
             env.reset(e)
             for a in gt[e.episode_id]["actions"]:
                 env.step(a)

@@ -90,3 +90,16 @@ def test_viewpoint_graph_and_r2r_like_paths(house):
         assert 5.0 <= path_length(g.nodes[p]) <= 20.0
     walks = sample_walks(g, np.random.default_rng(2), 5)
     assert all(len(w) - 1 >= 6 for w in walks)
+
+
+def test_start_yaw_survives_the_file_round_trip(tmp_path):
+    """GT is simulated from the stored start; a yaw off by 1e-9 rad can end metres away."""
+    from suite.episodes import canonical_yaw
+
+    rng = np.random.default_rng(0)
+    yaws = [canonical_yaw(float(y)) for y in rng.uniform(-math.pi, math.pi, 500)]
+    eps = [Episode(str(i), i, "h", [0.0, 0.0, 0.0], y, [1.0, 1.0, 0.0], 3.0, 1.0, "x", [2], [[0, 0, 0], [1, 1, 0]])
+           for i, y in enumerate(yaws)]
+    save(tmp_path / "e.json.gz", eps, Vocab(["<PAD>", "<UNK>", "x"]))
+    got, _ = load(tmp_path / "e.json.gz")
+    assert [e.start_yaw for e in got] == yaws

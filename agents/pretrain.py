@@ -1,0 +1,265 @@
+"""Pretrain the suite's frozen encoders: ``python -m agents.pretrain encoder=unet|depth``.
+
+Read top to bottom (CleanRL style): render / load cached frames of the train houses, build
+the model, train with Adam + cosine schedule, evaluate on val_unseen-house frames, save.
+
+* ``encoder=unet``: 27-class segmentation from RGB against the simulator's segmentation
+  ground truth; trained on random crops (same pixel scale as 224x224 inference, ~4x cheaper
+  on CPU), evaluated on full frames; reports mIoU and per-class IoU; writes a preview PNG
+  (frame | GT | prediction) next to the checkpoint.
+* ``encoder=depth``: predicts the egocentric navigable patch in front of the camera (from
+  the nav grid, see agents/frames.py) from depth alone; reports accuracy and IoU of free cells.
+
+Resumable at epoch boundaries: ``<run_dir>/state.pt`` holds model, optimizer, scheduler and
+epoch; the per-epoch shuffling / crops come from a generator seeded by (seed, epoch), so a
+resumed run produces the same weights as an uninterrupted one. The released checkpoint
+(``out``) is fp16 weights + config + metrics, readable with ``torch.load(weights_only=True)``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from omegaconf import DictConfig, OmegaConf
+
+from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb,
+                             save_encoder)
+from agents.frames import split_frames
+from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
+from suite.cli import hydra_main
+
+REPORT_CLASSES = ("structure", "free_space", "door", "bed", "sofa", "table", "counter", "cabinet",
+                  "chest_of_drawers", "appliances")
+
+
+def pick_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def build_model(cfg: DictConfig) -> Encoder:
+    e = cfg.encoder
+    if e.name == "unet":
+        return SemanticUNet(width=e.width, dec_out=e.dec_out, num_classes=NUM_CLASSES, blocks=list(e.blocks))
+    if e.name == "depth":
+        return DepthEncoder(width=e.width, out_dim=e.out_dim, ego_cells=e.ego_cells, blocks=list(e.blocks))
+    raise ValueError(f"encoder.name must be unet or depth, not {e.name!r}")
+
+
+def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | None) -> dict[str, np.ndarray]:
+    e = cfg.encoder
+    return split_frames(cfg.data_dir, cfg.dataset.name, split, n_per_house, cfg.seed, cfg.frame_size,
+                        int(e.get("ego_cells", 32)), float(e.get("ego_res", 0.2)), max_houses, cfg.progress)
+
+
+def class_weights(seg: np.ndarray, power: float) -> torch.Tensor:
+    """CE weights ~ freq^-power, normalised to a pixel-weighted mean of 1; absent classes get
+    the largest present weight (they never occur in the loss anyway)."""
+    freq = np.bincount(seg.ravel(), minlength=NUM_CLASSES).astype(np.float64)
+    freq /= freq.sum()
+    w = np.where(freq > 0, np.maximum(freq, 1e-5) ** -power, 0.0)
+    w /= (w * freq).sum()
+    w[freq == 0] = w.max()
+    return torch.tensor(w, dtype=torch.float32)
+
+
+def unet_batch(frames: dict[str, np.ndarray], idx: np.ndarray, crop: int | None, rng: np.random.Generator,
+               device: torch.device, augment: bool) -> tuple[torch.Tensor, torch.Tensor]:
+    """(normalised rgb, class ids) for frames idx, random crop + horizontal flip when augmenting."""
+    rgb, seg = frames["rgb"][idx], frames["seg"][idx]
+    if augment:
+        H, W = seg.shape[1:]
+        if crop and crop < H:
+            out_r, out_s = [], []
+            for k in range(len(idx)):
+                i, j = rng.integers(0, H - crop + 1), rng.integers(0, W - crop + 1)
+                out_r.append(rgb[k, i:i + crop, j:j + crop])
+                out_s.append(seg[k, i:i + crop, j:j + crop])
+            rgb, seg = np.stack(out_r), np.stack(out_s)
+        flip = rng.random(len(idx)) < 0.5
+        rgb = np.where(flip[:, None, None, None], rgb[:, :, ::-1], rgb)
+        seg = np.where(flip[:, None, None], seg[:, :, ::-1], seg)
+    x = normalise_rgb(torch.from_numpy(np.ascontiguousarray(rgb)).to(device))
+    if augment:  # brightness / contrast jitter: lighting differs between houses
+        g = torch.from_numpy(rng.uniform(0.8, 1.2, (len(idx), 1, 1, 1)).astype(np.float32)).to(device)
+        b = torch.from_numpy(rng.uniform(-0.2, 0.2, (len(idx), 1, 1, 1)).astype(np.float32)).to(device)
+        x = x * g + b
+    return x, torch.from_numpy(np.ascontiguousarray(seg)).long().to(device)
+
+
+def depth_batch(frames: dict[str, np.ndarray], idx: np.ndarray, rng: np.random.Generator,
+                device: torch.device, augment: bool) -> tuple[torch.Tensor, torch.Tensor]:
+    """(normalised depth, free patch); a horizontal flip mirrors both the image and the patch."""
+    d, free = frames["depth"][idx].astype(np.float32), frames["free"][idx]
+    if augment:
+        flip = rng.random(len(idx)) < 0.5
+        d = np.where(flip[:, None, None], d[:, :, ::-1], d)
+        free = np.where(flip[:, None, None], free[:, :, ::-1], free)
+    x = normalise_depth(torch.from_numpy(np.ascontiguousarray(d)).to(device))
+    return x, torch.from_numpy(np.ascontiguousarray(free)).float().to(device)
+
+
+@torch.no_grad()
+def evaluate(model: Encoder, frames: dict[str, np.ndarray], kind: str, device: torch.device,
+             batch: int = 4) -> tuple[dict[str, Any], np.ndarray]:
+    """Metrics on full frames, plus predictions (class ids for unet, free bool for depth)."""
+    model.eval()
+    n = len(frames["poses"])
+    preds = []
+    conf = np.zeros((NUM_CLASSES, NUM_CLASSES), np.int64)
+    tp = fp = fn = correct = total = 0
+    for s in range(0, n, batch):
+        idx = np.arange(s, min(n, s + batch))
+        if kind == "unet":
+            x, y = unet_batch(frames, idx, None, None, device, augment=False)
+            p = model(x)["logits"].argmax(1)
+            conf += np.bincount((y * NUM_CLASSES + p).flatten().cpu().numpy(),
+                                minlength=NUM_CLASSES ** 2).reshape(NUM_CLASSES, NUM_CLASSES)
+            preds.append(p.to(torch.uint8).cpu().numpy())
+        else:
+            x, y = depth_batch(frames, idx, None, device, augment=False)
+            p = model(x)["free_logits"] > 0
+            t = y > 0.5
+            tp += int((p & t).sum()); fp += int((p & ~t).sum()); fn += int((~p & t).sum())
+            correct += int((p == t).sum()); total += t.numel()
+            preds.append(p.cpu().numpy())
+    if kind == "unet":
+        inter = np.diag(conf).astype(np.float64)
+        gt, pr = conf.sum(1), conf.sum(0)
+        union = gt + pr - inter
+        present = gt > 0
+        iou = np.where(union > 0, inter / np.maximum(union, 1), 0.0)
+        metrics = {"miou": float(iou[present].mean()), "pixel_acc": float(inter.sum() / conf.sum()),
+                   "classes_in_val": int(present.sum()),
+                   "iou": {CLASSES[c]: round(float(iou[c]), 4) for c in range(NUM_CLASSES) if present[c]},
+                   "val_pixel_share": {CLASSES[c]: round(float(gt[c] / gt.sum()), 4)
+                                       for c in range(NUM_CLASSES) if present[c]}}
+    else:
+        free_share = (tp + fn) / total
+        metrics = {"accuracy": correct / total, "free_iou": tp / max(1, tp + fp + fn),
+                   "majority_accuracy": max(free_share, 1 - free_share), "free_share": free_share}
+    return metrics, np.concatenate(preds)
+
+
+def colourise(ids: np.ndarray) -> np.ndarray:
+    return np.asarray(CLASS_COLOURS, np.uint8)[ids]
+
+
+def write_preview(path: Path, frames: dict[str, np.ndarray], pred: np.ndarray, rows: int) -> Path:
+    """frame | GT | prediction, ``rows`` val frames spread over the set."""
+    import cv2
+
+    pick = np.linspace(0, len(pred) - 1, rows).round().astype(int)
+    img = np.concatenate([np.concatenate([frames["rgb"][i], colourise(frames["seg"][i]), colourise(pred[i])], 1)
+                          for i in pick], 0)
+    cv2.imwrite(str(path), img[..., ::-1])
+    return path
+
+
+def pretrain(cfg: DictConfig) -> dict[str, Any]:
+    """Train (or resume) one encoder, evaluate it, save the release checkpoint; returns metrics."""
+    e = cfg.encoder
+    torch.set_num_threads(int(cfg.threads))
+    torch.manual_seed(int(cfg.seed))
+    device = pick_device(cfg.device)
+    run_dir = Path(cfg.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+    # 1. Frames (rendered once, cached under <data_dir>/frames/<dataset>/).
+    train = load_split(cfg, "train", int(e.frames_per_house), cfg.max_train_houses)
+    val = load_split(cfg, cfg.val_split, int(e.val_frames_per_house), None)
+    n_train = len(train["poses"])
+
+    # 2. Model, loss, optimizer, schedule.
+    model = build_model(cfg).to(device)
+    if e.name == "unet":
+        weights = class_weights(train["seg"], float(e.class_weight_power)).to(device)
+    else:  # balance free / not-free cells
+        pos = float(train["free"].mean())
+        pos_weight = torch.tensor((1 - pos) / max(pos, 1e-3), device=device)
+    opt = torch.optim.AdamW(model.parameters(), lr=float(e.lr), weight_decay=float(e.weight_decay))
+    steps_per_epoch = math.ceil(n_train / int(e.batch_size))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=float(e.lr), total_steps=int(e.epochs) * steps_per_epoch,
+                                                pct_start=0.15)
+
+    # 3. Resume at an epoch boundary.
+    state_path = run_dir / "state.pt"
+    start_epoch, history, train_seconds = 0, [], 0.0
+    if cfg.resume and state_path.exists():
+        st = torch.load(state_path, map_location=device, weights_only=True)
+        if st["config"] != model.config() or st["epochs"] != int(e.epochs) or st["n_train"] != n_train:
+            raise ValueError(f"{state_path}: saved run has a different model / epochs / data; "
+                             f"delete it or pass resume=false")
+        model.load_state_dict(st["model"])
+        opt.load_state_dict(st["opt"])
+        sched.load_state_dict(st["sched"])
+        start_epoch, history, train_seconds = int(st["epoch"]), list(st["history"]), float(st["train_seconds"])
+        print(f"resuming {state_path} after epoch {start_epoch}")
+
+    # 4. Train.
+    from tqdm import tqdm
+    stop = int(e.epochs) if cfg.stop_after_epochs is None else min(int(e.epochs), start_epoch + int(cfg.stop_after_epochs))
+    for epoch in range(start_epoch, stop):
+        t0 = time.time()
+        model.train()
+        rng = np.random.default_rng([int(cfg.seed), epoch])
+        order = rng.permutation(n_train)
+        total, count = 0.0, 0
+        bar = tqdm(range(steps_per_epoch), desc=f"{e.name} epoch {epoch + 1}/{e.epochs}", disable=not cfg.progress)
+        for step in bar:
+            idx = np.sort(order[step * int(e.batch_size):(step + 1) * int(e.batch_size)])
+            if e.name == "unet":
+                x, y = unet_batch(train, idx, e.crop, rng, device, augment=True)
+                loss = F.cross_entropy(model(x)["logits"], y, weight=weights)
+            else:
+                x, y = depth_batch(train, idx, rng, device, augment=True)
+                loss = F.binary_cross_entropy_with_logits(model(x)["free_logits"], y, pos_weight=pos_weight)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += float(loss.detach()) * len(idx)
+            count += len(idx)
+            bar.set_postfix(loss=f"{total / count:.4f}")
+        train_seconds += time.time() - t0
+        history.append(total / count)
+        torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
+                    "epoch": epoch + 1, "epochs": int(e.epochs), "n_train": n_train, "config": model.config(),
+                    "history": history, "train_seconds": train_seconds}, state_path)
+
+    if stop < int(e.epochs):  # time-sliced run: resume later with the same command
+        print(f"stopped after epoch {stop}/{e.epochs}; state in {state_path}")
+        return {"stopped_at_epoch": stop, "loss_history": history, "start_epoch": start_epoch}
+
+    # 5. Evaluate on val_unseen-house frames, save the release checkpoint (+ preview).
+    metrics, pred = evaluate(model, val, e.name, device)
+    metrics.update({"loss_history": [round(h, 5) for h in history], "train_seconds": round(train_seconds, 1),
+                    "epochs": int(e.epochs), "start_epoch": start_epoch, "train_frames": n_train,
+                    "val_frames": len(val["poses"]), "dataset": cfg.dataset.name, "val_split": cfg.val_split,
+                    "device": str(device), "params": sum(p.numel() for p in model.parameters())})
+    out = save_encoder(model, cfg.out, metrics)
+    metrics["checkpoint_bytes"] = out.stat().st_size
+    if e.name == "unet" and cfg.preview_rows:
+        write_preview(out.with_name(out.stem + "_preview.png"), val, pred, int(cfg.preview_rows))
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    return metrics
+
+
+@hydra_main("pretrain")
+def main(cfg: DictConfig) -> None:
+    print(OmegaConf.to_yaml(cfg.encoder))
+    m = pretrain(cfg)
+    shown = {k: v for k, v in m.items() if k not in ("val_pixel_share",)}
+    print(json.dumps(shown, indent=1))
+
+
+if __name__ == "__main__":
+    main()

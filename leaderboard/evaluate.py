@@ -1,0 +1,441 @@
+"""`python -m leaderboard.evaluate predictions=FILE split=test [dataset=r2r_mini]`
+
+Scores a VLN-CE style prediction file against the held-out ground truth::
+
+    {"<episode_id>": [{"position": [x, y, z], "heading": h, "stop": false}, ...,
+                      {"position": [...], "heading": h, "stop": true}], ...}
+
+one entry per pose: the start, then one after every action (the last action's entry carries
+``stop``), which is what ``python -m suite.run ... mode=inference`` writes.
+
+A submission is untrusted input, so the file is checked before anything is scored: a size
+limit before reading, UTF-8 JSON only (never pickle), duplicate keys and NaN/Infinity
+rejected while parsing, an exact schema (no missing or unknown fields, numbers that are
+numbers, booleans that are booleans), every episode of the split exactly once, at most
+``max_entries`` poses per episode, positions inside the house (nav-grid extent plus a margin),
+a start near the episode's start and no jump longer than ``max_step_m`` between consecutive
+poses (so a trajectory cannot teleport to the goal). Each rejection is one line on stderr
+naming the episode and step, with exit status 1; no traceback.
+
+Scoring uses the same code as ``suite.run``: :mod:`suite.metrics` with the house's nav-grid
+geodesic (and the same off-grid fallback, :func:`fallback_geodesic`), nDTW against the
+expert's dense GT ``locations``, success = last entry has ``stop`` and NE < 3 m,
+steps = entries - 1. Collisions are unknown from poses and are not reported. A valid file
+made from the trajectories of a ``suite.run`` evaluation scores exactly what it reported.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+__all__ = ["SubmissionError", "DatasetError", "Target", "Limits", "fallback_geodesic",
+           "read_submission", "validate", "load_targets", "score", "main"]
+
+#: Every metric suite.run reports except collisions, which poses cannot tell.
+SCORED = ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps")
+ENTRY_KEYS = ("position", "heading", "stop")
+
+
+class SubmissionError(ValueError):
+    """The prediction file is unacceptable; the message is one line meant for the submitter."""
+
+
+class DatasetError(ValueError):
+    """The ground truth to score against is missing or broken (not the submitter's fault)."""
+
+
+# -- geodesic ----------------------------------------------------------------------------------
+
+def fallback_geodesic(navgrid: Any) -> Callable[[Any, Any], float]:
+    """Nav-grid geodesic with the off-grid fallback of ``suite.env.VLNEnv.episode_result``.
+
+    A robot pushed off the eroded free space (into a pocket, against furniture) has an
+    infinite nav-grid distance although it plainly is somewhere; the distance is then taken
+    from the nearest cell that reaches the goal, plus the straight offset to that cell.
+    ``env.py`` keeps its own copy for now and could call this instead.
+    """
+    def geodesic(a: Any, b: Any) -> float:
+        a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+        d = navgrid.geodesic_distance(a, b)
+        if np.isfinite(d):
+            return d
+        field = navgrid.geodesic_field(b)
+        ij = np.argwhere(np.isfinite(field))
+        if len(ij) == 0:
+            return d
+        pts = navgrid.cell_to_world(ij)
+        k = int(np.argmin(np.linalg.norm(pts - a, axis=1)))
+        return float(field[tuple(ij[k])] + np.linalg.norm(pts[k] - a))
+
+    return geodesic
+
+
+# -- reading the file --------------------------------------------------------------------------
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise SubmissionError(f"duplicate key {k!r} in a JSON object (each episode id and "
+                                  f"each field may appear only once)")
+        out[k] = v
+    return out
+
+
+def _no_constants(name: str) -> Any:
+    raise SubmissionError(f"non-finite number {name} is not allowed (JSON has no NaN/Infinity)")
+
+
+def read_submission(path: str | Path, max_bytes: int) -> Any:
+    """Parse the file as strict JSON after checking its size; SubmissionError otherwise."""
+    p = Path(path)
+    if not p.exists():
+        raise SubmissionError("file does not exist")
+    if not p.is_file():
+        raise SubmissionError("not a regular file")
+    size = p.stat().st_size
+    if size > max_bytes:
+        raise SubmissionError(f"file is {size} bytes, over the limit of {max_bytes} bytes "
+                              f"(max_bytes=...)")
+    with open(p, "rb") as f:
+        raw = f.read(max_bytes + 1)  # the file may grow after stat(): never read past the limit
+    if len(raw) > max_bytes:
+        raise SubmissionError(f"file is over the limit of {max_bytes} bytes (max_bytes=...)")
+    if not raw.strip():
+        raise SubmissionError("file is empty; expected a JSON object")
+    if raw[:2] == b"\x1f\x8b":
+        raise SubmissionError("file is gzip-compressed; submit plain JSON")
+    if raw[:1] == b"\x80":
+        raise SubmissionError("file looks like a Python pickle; only JSON is accepted")
+    if raw[:2] == b"PK":
+        raise SubmissionError("file is a zip archive; submit plain JSON")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise SubmissionError(f"not UTF-8 text (invalid byte at offset {e.start}); "
+                              f"expected JSON") from None
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constants)
+    except json.JSONDecodeError as e:
+        raise SubmissionError(f"not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") from None
+    except RecursionError:
+        raise SubmissionError("not acceptable JSON: nested too deeply") from None
+    except ValueError as e:  # e.g. an integer with more digits than Python converts
+        if isinstance(e, SubmissionError):
+            raise
+        raise SubmissionError(f"not acceptable JSON: {e}") from None
+
+
+# -- what to score against ---------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Target:
+    """What one episode is scored against (goal, d0, nDTW reference) and where it happens."""
+
+    episode_id: str
+    scene_id: str
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    d0: float | None
+    reference: list[list[float]]
+    attribute_needed: bool | None
+
+
+def load_targets(root: Path, split: str, episodes: int | None = None) -> list[Target]:
+    """Episodes of ``split`` with goals and references, in file order.
+
+    Non-test splits carry goals in the episode file; the held-out test split keeps them (and
+    d0, the reference path) in its GT file. The nDTW reference is always the GT file's dense
+    expert ``locations`` when present, as in ``suite.run``.
+    """
+    from suite.episodes import EpisodeFileError, load, load_gt
+
+    try:
+        eps, _ = load(root / f"{split}.json.gz")
+        gt_path = root / f"{split}_gt.json.gz"
+        gt = load_gt(gt_path) if gt_path.exists() else {}
+    except EpisodeFileError as e:
+        raise DatasetError(str(e)) from None
+    if episodes is not None:
+        eps = eps[: int(episodes)]
+    out = []
+    for e in eps:
+        g = gt.get(e.episode_id) or {}
+        goal = e.goal if e.goal is not None else g.get("goal")
+        if goal is None:
+            raise DatasetError(f"{root / f'{split}_gt.json.gz'}: no goal for episode "
+                               f"{e.episode_id!r}; cannot score split {split!r}")
+        d0 = e.geodesic_distance if e.geodesic_distance is not None else g.get("geodesic_distance")
+        ref = g.get("locations") or e.reference_path or g.get("reference_path")
+        if not ref:
+            raise DatasetError(f"{root}: no reference path for episode {e.episode_id!r}")
+        attr = e.info.get("attribute_needed", g.get("attribute_needed"))
+        out.append(Target(e.episode_id, e.scene_id, tuple(float(v) for v in e.start_position),
+                          tuple(float(v) for v in goal), None if d0 is None else float(d0),
+                          [list(map(float, p)) for p in ref], attr))
+    return out
+
+
+# -- validation --------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Limits:
+    """Sanity limits on a submission (all configurable in suite/conf/evaluate.yaml)."""
+
+    max_entries: int = 501          # max_steps + 1: the start pose and one per action
+    bounds_margin: float = 1.0      # metres outside the nav-grid extent still accepted
+    z_margin: float = 1.0           # metres above/below the floor
+    start_tolerance: float | None = 0.5   # first pose vs the episode start (None: unchecked)
+    max_step_m: float | None = 1.0  # longest jump between consecutive poses (None: unchecked)
+
+
+def _is_number(v: Any) -> bool:
+    return type(v) in (int, float) and math.isfinite(v)
+
+
+def _describe(v: Any) -> str:
+    if isinstance(v, bool):
+        return f"boolean {str(v).lower()}"
+    if v is None:
+        return "null"
+    if isinstance(v, (int, float)):
+        return f"number {v!r}"
+    return {dict: "an object", list: "a list", str: "a string"}.get(type(v), type(v).__name__)
+
+
+def validate(data: Any, targets: Sequence[Target], bounds: dict[str, tuple[np.ndarray, np.ndarray]],
+             limits: Limits) -> dict[str, np.ndarray]:
+    """Check the parsed submission; returns episode id -> (N, 3) positions and stop flags.
+
+    ``bounds[scene_id]`` is the (lo, hi) xyz box positions must lie in. Raises
+    SubmissionError with the first problem found (episodes in split order, then steps).
+    """
+    if not isinstance(data, dict):
+        raise SubmissionError(f"top level must be an object mapping episode id -> list of "
+                              f"poses, got {_describe(data)}")
+    ids = [t.episode_id for t in targets]
+    known = set(ids)
+    missing = [i for i in ids if i not in data]
+    if missing:
+        raise SubmissionError(f"{len(missing)} of {len(ids)} episode(s) missing, e.g. "
+                              f"{', '.join(repr(i) for i in missing[:5])}")
+    extra = [k for k in data if k not in known]
+    if extra:
+        raise SubmissionError(f"{len(extra)} unknown episode id(s) for this split, e.g. "
+                              f"{', '.join(repr(k) for k in extra[:5])}")
+    out = {}
+    for t in targets:
+        steps = data[t.episode_id]
+        where = f"episode {t.episode_id!r}"
+        if not isinstance(steps, list):
+            raise SubmissionError(f"{where}: expected a list of poses, got {_describe(steps)}")
+        if not steps:
+            raise SubmissionError(f"{where}: no poses (the start pose at least is required)")
+        if len(steps) > limits.max_entries:
+            raise SubmissionError(f"{where}: {len(steps)} poses, at most {limits.max_entries} "
+                                  f"allowed (the start and one per action)")
+        pos = np.empty((len(steps), 3), dtype=np.float64)
+        stops = []
+        for k, st in enumerate(steps):
+            w = f"{where} pose {k}"
+            if not isinstance(st, dict):
+                raise SubmissionError(f"{w}: expected an object with {', '.join(ENTRY_KEYS)}, "
+                                      f"got {_describe(st)}")
+            absent = [key for key in ENTRY_KEYS if key not in st]
+            if absent:
+                raise SubmissionError(f"{w}: missing field {absent[0]!r}")
+            unknown = sorted(set(st) - set(ENTRY_KEYS))
+            if unknown:
+                raise SubmissionError(f"{w}: unknown field {unknown[0]!r} (allowed: "
+                                      f"{', '.join(ENTRY_KEYS)})")
+            p = st["position"]
+            if not isinstance(p, list) or len(p) != 3 or not all(_is_number(v) for v in p):
+                got = repr(p)[:80] if isinstance(p, list) else _describe(p)
+                raise SubmissionError(f"{w}: 'position' must be a list of 3 finite numbers, "
+                                      f"got {got}")
+            if not _is_number(st["heading"]):
+                raise SubmissionError(f"{w}: 'heading' must be a finite number (radians), "
+                                      f"got {_describe(st['heading'])}")
+            if not isinstance(st["stop"], bool):
+                raise SubmissionError(f"{w}: 'stop' must be true or false, got "
+                                      f"{_describe(st['stop'])}")
+            if st["stop"] and k != len(steps) - 1:
+                raise SubmissionError(f"{w}: 'stop' is true before the last pose (an episode "
+                                      f"ends at STOP)")
+            pos[k] = p
+            stops.append(st["stop"])
+        lo, hi = bounds[t.scene_id]
+        bad = np.flatnonzero(np.any((pos < lo) | (pos > hi), axis=1))
+        if bad.size:
+            k = int(bad[0])
+            raise SubmissionError(f"{where} pose {k}: position {pos[k].round(3).tolist()} lies "
+                                  f"outside house {t.scene_id} (x, y, z within "
+                                  f"{lo.round(2).tolist()} .. {hi.round(2).tolist()})")
+        if limits.start_tolerance is not None:
+            d = float(np.linalg.norm(pos[0, :2] - np.asarray(t.start[:2])))
+            if d > limits.start_tolerance:
+                raise SubmissionError(f"{where} pose 0: {d:.2f} m from the episode start "
+                                      f"(at most {limits.start_tolerance} m)")
+        if limits.max_step_m is not None and len(pos) > 1:
+            jumps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+            k = int(np.argmax(jumps))
+            if jumps[k] > limits.max_step_m:
+                raise SubmissionError(f"{where} pose {k + 1}: moved {jumps[k]:.2f} m in one step "
+                                      f"(at most {limits.max_step_m} m; a forward step is 0.25 m)")
+        out[t.episode_id] = (pos, bool(stops[-1]))
+    return out
+
+
+# -- scoring -----------------------------------------------------------------------------------
+
+def _navgrids(root: Path, scenes: Sequence[str]) -> dict[str, Any]:
+    from scenes.navgrid import NavGrid
+
+    grids = {}
+    for s in sorted(set(scenes)):
+        path = root / "scenes" / s / "navgrid.npz"
+        if not path.exists():
+            raise DatasetError(f"{path}: missing (rebuild the dataset with python -m suite.build)")
+        try:
+            grids[s] = NavGrid.load(path)
+        except ValueError as e:
+            raise DatasetError(str(e)) from None
+    return grids
+
+
+def house_bounds(navgrid: Any, margin: float, z_margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The xyz box a position in this house may occupy: grid extent +- margin."""
+    h, w = navgrid.shape
+    x0, y0 = navgrid.origin
+    lo = np.array([x0 - margin, y0 - margin, navgrid.floor_z - z_margin])
+    hi = np.array([x0 + w * navgrid.resolution + margin, y0 + h * navgrid.resolution + margin,
+                   navgrid.floor_z + z_margin])
+    return lo, hi
+
+
+def score_episode(positions: np.ndarray, stopped: bool, target: Target, geodesic: Callable,
+                  success_distance: float) -> dict[str, float]:
+    """Per-episode metrics exactly as suite.run computes them (collisions left out)."""
+    from suite import metrics
+
+    rec = metrics.EpisodeRecord(
+        trajectory=positions, reference_path=np.asarray(target.reference, float),
+        goal=np.asarray(target.goal, float), geodesic=geodesic,
+        d0=target.d0 if target.d0 is not None else geodesic(target.start, target.goal),
+        stopped=stopped, steps=len(positions) - 1, collisions=0,
+        success_distance=success_distance)
+    return metrics.compute_all(rec, SCORED)
+
+
+def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
+          success_distance: float = 3.0, episodes: int | None = None) -> tuple[dict, list[dict]]:
+    """Validate and score a parsed submission; returns (aggregate, per-episode rows)."""
+    from suite.metrics import aggregate
+
+    targets = load_targets(root, split, episodes)
+    if not targets:
+        raise DatasetError(f"{root / f'{split}.json.gz'}: no episodes to score")
+    grids = _navgrids(root, [t.scene_id for t in targets])
+    bounds = {s: house_bounds(g, limits.bounds_margin, limits.z_margin) for s, g in grids.items()}
+    checked = validate(data, targets, bounds, limits)
+    geo = {s: fallback_geodesic(g) for s, g in grids.items()}
+    rows = []
+    for t in targets:
+        pos, stopped = checked[t.episode_id]
+        row: dict[str, Any] = {"episode_id": t.episode_id, "scene_id": t.scene_id}
+        row.update(score_episode(pos, stopped, t, geo[t.scene_id], success_distance))
+        row["attribute_needed"] = t.attribute_needed
+        rows.append(row)
+    return aggregate(rows), rows
+
+
+# -- CLI ---------------------------------------------------------------------------------------
+
+def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
+    from omegaconf import OmegaConf
+
+    from leaderboard.store import ResultsStore
+
+    if not cfg.agent:
+        raise SubmissionError("record=true needs agent=NAME (the row label in the tables)")
+    store = ResultsStore(Path(cfg.results_store))
+    config = OmegaConf.to_container(cfg, resolve=True)
+    config["predictions_sha256"] = digest
+    run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant),
+                             dataset=str(cfg.dataset.name), split=str(cfg.split),
+                             checkpoint_hash=None, code_revision=None, seed=int(cfg.seed),
+                             config=config)
+    store.add_episodes(run_id, rows)
+    store.finish_run(run_id, metrics)
+    return run_id
+
+
+def run(cfg: Any) -> dict:
+    """Score per ``cfg`` (the composed `evaluate` config); raises the two error types."""
+    from suite.build import SPLITS, dataset_dir
+
+    if cfg.predictions is None:
+        raise SubmissionError("no file given: pass predictions=FILE")
+    if str(cfg.split) not in SPLITS:
+        raise DatasetError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
+    root = dataset_dir(cfg)
+    if not (root / f"{cfg.split}.json.gz").exists():
+        raise DatasetError(f"{root / f'{cfg.split}.json.gz'}: missing (build the dataset with "
+                           f"python -m suite.build dataset={cfg.dataset.name})")
+    limits = Limits(int(cfg.max_entries), float(cfg.bounds_margin), float(cfg.z_margin),
+                    None if cfg.start_tolerance is None else float(cfg.start_tolerance),
+                    None if cfg.max_step_m is None else float(cfg.max_step_m))
+    path = Path(str(cfg.predictions))
+    data = read_submission(path, int(cfg.max_bytes))
+    metrics, rows = score(data, root, str(cfg.split), limits=limits,
+                          success_distance=float(cfg.env.success_distance),
+                          episodes=None if cfg.episodes is None else int(cfg.episodes))
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    result = {"predictions": str(path), "sha256": digest, "dataset": str(cfg.dataset.name),
+              "split": str(cfg.split), "metrics": metrics, "episodes": rows}
+    if cfg.record:
+        result["run_id"] = _record(cfg, digest, metrics, rows)
+    if cfg.out is not None:
+        out = Path(str(cfg.out))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+        tmp.replace(out)
+    return result
+
+
+def main() -> None:
+    from suite.cli import hydra_main
+
+    @hydra_main("evaluate")
+    def _main(cfg: Any) -> None:
+        try:
+            result = run(cfg)
+        except SubmissionError as e:
+            raise SystemExit(f"error: {cfg.predictions}: {e}") from None
+        except DatasetError as e:
+            raise SystemExit(f"error: dataset: {e}") from None
+        except Exception as e:  # never a traceback for a submitter
+            msg = " ".join(str(e).split())[:300]
+            raise SystemExit(f"error: internal error while scoring {cfg.predictions}: "
+                             f"{type(e).__name__}: {msg}") from None
+        m = result["metrics"]
+        print(f"{result['predictions']} on {result['dataset']}/{result['split']} "
+              f"({m['num_episodes']} episodes): "
+              + " ".join(f"{k} {m[k]:.3f}" for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW"))
+              + f" | steps {m['steps']:.1f}"
+              + (f" -> run {result['run_id']}" if "run_id" in result else ""))
+
+    _main()
+
+
+if __name__ == "__main__":
+    main()

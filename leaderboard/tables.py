@@ -1,0 +1,836 @@
+"""`python -m leaderboard.tables [format=md|latex|csv|html] [dataset=NAME] [out=PATH]`
+
+Renders the paper's tables from the results store: Table 1 (methods x val-seen/val-unseen),
+the test-split table, the WS-MGMap ablations (map type, auxiliary task x ground-truth type,
+projected feature layer, hallucination, DAgger), the RxR transfer table, the localisation /
+waypoint figures, and breakdowns (instruction ambiguity, path length, per house) with plots.
+
+Rules that make the tables trustworthy:
+
+- Every number comes from the store alone: the latest *finished* run of each
+  (agent, variant, dataset, split) (``ResultsStore.latest_run``), so re-rendering gives
+  identical text, and a crashed run never shadows the last good one.
+- A missing run is an empty cell, never an error: the layout is fixed by the paper, not by
+  what happens to be in the store.
+- Our numbers carry a seeded bootstrap 95% interval over episodes.
+- The paper's numbers are reference rows labelled "paper: ...", kept in their own block and
+  never compared with ours (they were measured on Matterport3D, not on our houses). Bold marks
+  the best of *our* rows per column (lower is better for TL and NE), leaving out privileged
+  agents (the oracle reads the ground truth, so it is an upper bound, not a competitor).
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from leaderboard import paper, plots
+from leaderboard.bootstrap import Interval, bootstrap_mean
+
+__all__ = ["Column", "Cell", "Row", "Table", "Results", "build_tables", "render",
+           "FORMATS", "main"]
+
+FORMATS = ("md", "latex", "csv", "html")
+
+#: Navigation metrics of the paper's tables, in its column order.
+NAV = ("TL", "NE", "OS", "SR", "SPL")
+#: Metrics reported as fractions in the store and printed as percentages.
+PERCENT = {"OS", "SR", "SPL", "nDTW", "SDTW", "loc_iou", "waypoint_in_path"}
+LOWER_IS_BETTER = {"TL", "NE"}
+
+AGENT_LABELS = {"random": "Random", "handcrafted": "Hand-crafted", "seq2seq": "Seq2Seq",
+                "cma": "CMA", "law": "LAW", "wsmgmap": "WS-MGMap", "oracle": "Oracle (privileged)"}
+#: Row order of the method tables; agents not listed follow in name order.
+AGENT_ORDER = ("random", "handcrafted", "seq2seq", "cma", "law", "wsmgmap", "oracle")
+#: Methods of the paper's Table 1 that always get a row (empty until they are run).
+EXPECTED_AGENTS = ("seq2seq", "cma", "law", "wsmgmap")
+#: Agents that read the ground truth: shown, but never bold.
+PRIVILEGED = {"oracle"}
+WSMGMAP = "wsmgmap"
+DEFAULT_VARIANT = "default"
+#: Variant keys of the ablation tables; a variant "key=value" belongs to that ablation.
+ABLATION_KEYS = ("map", "aux", "feature_layer", "hallucination", "dagger")
+#: The full model's value of each ablation key: that row falls back to the default run.
+FULL_MODEL = {"map": "map=multi", "aux": "aux=soft", "feature_layer": "feature_layer=last",
+              "hallucination": "hallucination=true", "dagger": "dagger=true"}
+
+
+# -- table model -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Column:
+    """A numeric column: store metric name, header, decimals, and which way is better."""
+
+    metric: str
+    header: str
+    decimals: int = 1
+    better: str | None = "high"     # "high", "low" or None (never bold)
+    percent: bool = True
+
+
+def nav_columns() -> list[Column]:
+    """TL NE OS SR SPL as the paper prints them (metres with 2 decimals, rates in %)."""
+    return [Column(m, m, 2 if m in LOWER_IS_BETTER else 1,
+                   "low" if m in LOWER_IS_BETTER else "high", m in PERCENT) for m in NAV]
+
+
+@dataclass
+class Cell:
+    """One number in display units (percent for rates), its interval, and where it came from."""
+
+    value: float | None = None
+    lo: float | None = None
+    hi: float | None = None
+    run_id: int | None = None
+    bold: bool = False
+
+
+@dataclass
+class Row:
+    labels: tuple[str, ...]
+    cells: list[Cell]
+    reference: bool = False     # a "paper: ..." row
+    compete: bool = True        # takes part in bolding
+
+
+@dataclass
+class Table:
+    """A table in the paper's layout: label columns, then column groups (e.g. splits)."""
+
+    key: str
+    title: str
+    label_headers: tuple[str, ...]
+    groups: list[tuple[str, list[Column]]]
+    rows: list[Row] = field(default_factory=list)
+    lead_spacer: bool = False   # the paper's empty "l" column between labels and numbers
+    note: str = ""
+
+    @property
+    def columns(self) -> list[tuple[str, Column]]:
+        return [(g, c) for g, cols in self.groups for c in cols]
+
+    def mark_best(self) -> None:
+        """Bold the best competing value per column, compared as displayed.
+
+        Ties for best are all bold, except when every competing row ties (all SR 0.0).
+        """
+        for j, (_, col) in enumerate(self.columns):
+            if col.better is None:
+                continue
+            vals = [(i, round(r.cells[j].value, col.decimals)) for i, r in enumerate(self.rows)
+                    if r.compete and not r.reference and r.cells[j].value is not None
+                    and math.isfinite(r.cells[j].value)]
+            if not vals:
+                continue
+            pick = min if col.better == "low" else max
+            best = pick(v for _, v in vals)
+            if len(vals) > 1 and all(v == best for _, v in vals):
+                continue  # a tie of every row distinguishes nothing
+            for i, v in vals:
+                self.rows[i].cells[j].bold = v == best
+
+
+# -- reading the store -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Entry:
+    """A row source: one (agent, variant) and its display label."""
+
+    agent: str
+    variant: str
+    label: str
+
+    @property
+    def privileged(self) -> bool:
+        return self.agent in PRIVILEGED
+
+
+def agent_label(agent: str, variant: str) -> str:
+    base = AGENT_LABELS.get(agent, agent)
+    return base if variant == DEFAULT_VARIANT else f"{base} ({variant})"
+
+
+def is_ablation_variant(variant: str) -> bool:
+    return any(variant.startswith(f"{k}=") for k in ABLATION_KEYS)
+
+
+class Results:
+    """Read-only view of the store for one dataset: latest runs, their metrics and episodes.
+
+    A store file that does not exist is an empty store (rendering must not create files).
+    With ``full_split_only`` (the default) the latest finished run *over the whole split* is
+    used: a run limited with ``episodes=N`` is a smoke test, not a leaderboard entry.
+    """
+
+    def __init__(self, store_path: str | Path | None, dataset: str, *, resamples: int = 1000,
+                 seed: int = 0, level: float = 0.95, full_split_only: bool = True) -> None:
+        self.dataset = dataset
+        self.full_split_only = bool(full_split_only)
+        self.resamples, self.seed, self.level = int(resamples), int(seed), float(level)
+        self.store = None
+        self._runs = pd.DataFrame(columns=["run_id", "agent", "variant", "split", "config",
+                                           "started_at", "finished_at"])
+        if store_path is not None and Path(store_path).exists():
+            from leaderboard.store import ResultsStore
+
+            self.store = ResultsStore(store_path)
+            self._runs = self.store.runs(dataset=dataset)
+        self._episodes: dict[int, pd.DataFrame] = {}
+        self._latest: dict[tuple[str, str, str], int | None] = {}
+
+    def keys(self) -> list[tuple[str, str, str]]:
+        """(agent, variant, split) of every finished run, sorted."""
+        df = self._runs[self._runs["finished_at"].notna()]
+        return sorted({(str(a), str(v), str(s)) for a, v, s in
+                       zip(df["agent"], df["variant"], df["split"])})
+
+    def latest(self, agent: str, variant: str, split: str) -> int | None:
+        """The run a table shows for this key (see ``full_split_only``), or ``None``."""
+        key = (agent, variant, split)
+        if key not in self._latest:
+            self._latest[key] = self._pick(agent, variant, split)
+        return self._latest[key]
+
+    def _pick(self, agent: str, variant: str, split: str) -> int | None:
+        if self.store is None:
+            return None
+        if not self.full_split_only:
+            return self.store.latest_run(agent, variant, self.dataset, split)
+        df = self._runs
+        df = df[(df["agent"] == agent) & (df["variant"] == variant) & (df["split"] == split)
+                & df["finished_at"].notna()]
+        # A run limited with episodes=N covers a prefix of the split: not comparable.
+        df = df[[not (isinstance(c, dict) and c.get("episodes") is not None)
+                 for c in df["config"]]]
+        if df.empty:
+            return None
+        # the same order as ResultsStore.latest_run: newest start, then highest id
+        df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
+        return int(df["run_id"].iloc[0])
+
+    def episodes(self, run_id: int) -> pd.DataFrame:
+        if run_id not in self._episodes:
+            self._episodes[run_id] = self.store.episodes(run_id)
+        return self._episodes[run_id]
+
+    def aggregate(self, run_id: int, metric: str) -> float | None:
+        if metric not in self._runs.columns:
+            return None
+        v = self._runs.loc[self._runs["run_id"] == run_id, metric]
+        if v.empty or pd.isna(v.iloc[0]):
+            return None
+        return float(v.iloc[0])
+
+    def interval(self, run_id: int, metric: str) -> Interval | None:
+        """The run's reported mean with a bootstrap interval from its episodes.
+
+        The mean is the aggregate the runner stored (what it printed); the episodes give the
+        interval, and the mean too when the run stored no aggregate for this metric.
+        """
+        eps = self.episodes(run_id)
+        reported = self.aggregate(run_id, metric)
+        if metric in eps.columns:
+            vals = pd.to_numeric(eps[metric], errors="coerce").to_numpy(np.float64)
+            vals = vals[~np.isnan(vals)]
+            if vals.size:
+                iv = bootstrap_mean(vals, resamples=self.resamples, seed=self.seed,
+                                    level=self.level)
+                return iv if reported is None else Interval(reported, iv.lo, iv.hi, iv.n)
+        if reported is None:
+            return None
+        return Interval(reported, None, None, 0)
+
+    def cell(self, run_id: int | None, col: Column) -> Cell:
+        if run_id is None:
+            return Cell()
+        iv = self.interval(run_id, col.metric)
+        if iv is None:
+            return Cell(run_id=run_id)
+        if col.percent:
+            iv = iv.scaled(100.0)
+        return Cell(iv.mean, iv.lo, iv.hi, run_id)
+
+
+def _agent_rank(agent: str) -> tuple[int, str]:
+    return (AGENT_ORDER.index(agent) if agent in AGENT_ORDER else len(AGENT_ORDER), agent)
+
+
+def method_entries(results: Results, splits: Sequence[str],
+                   expected: Sequence[str] = EXPECTED_AGENTS) -> list[Entry]:
+    """Rows of a method table: the expected methods plus every non-ablation run in ``splits``."""
+    pairs = {(a, DEFAULT_VARIANT) for a in expected}
+    pairs |= {(a, v) for a, v, s in results.keys() if s in splits and not is_ablation_variant(v)}
+    ordered = sorted(pairs, key=lambda p: (_agent_rank(p[0]), p[1] != DEFAULT_VARIANT, p[1]))
+    return [Entry(a, v, agent_label(a, v)) for a, v in ordered]
+
+
+def _paper_row(labels: Sequence[str], values: Mapping[str, float] | None,
+               columns: Sequence[Column]) -> Row:
+    cells = [Cell(None if values is None or c.metric not in values else float(values[c.metric]))
+             for c in columns]
+    return Row(tuple(paper.PAPER_LABEL.format(labels[0]) if i == 0 else lab
+                     for i, lab in enumerate(labels)), cells, reference=True, compete=False)
+
+
+# -- the tables --------------------------------------------------------------------------------
+
+def table1(results: Results) -> Table:
+    """Table 1: methods x (val-seen, val-unseen) with TL NE OS SR SPL."""
+    splits = ("val_seen", "val_unseen")
+    t = Table("table1", "Table 1: comparison on val-seen and val-unseen", ("Method",),
+              [("Val-Seen", nav_columns()), ("Val-Unseen", nav_columns())])
+    for e in method_entries(results, splits):
+        cells = [results.cell(results.latest(e.agent, e.variant, s), c)
+                 for s, (_, cols) in zip(splits, t.groups) for c in cols]
+        t.rows.append(Row((e.label,), cells, compete=not e.privileged))
+    for name, by_split in paper.TABLE1.items():
+        row = _paper_row((name,), None, [])
+        row.cells = [Cell(by_split.get(s, {}).get(c.metric))
+                     for s, (_, cols) in zip(splits, t.groups) for c in cols]
+        t.rows.append(row)
+    t.mark_best()
+    return t
+
+
+def _single_split_table(results: Results, key: str, title: str, split: str, group: str,
+                        refs: Mapping[str, Mapping[str, float]], expected: Sequence[str],
+                        header: str = "Method") -> Table:
+    t = Table(key, title, (header,), [(group, nav_columns())], lead_spacer=key == "test")
+    for e in method_entries(results, (split,), expected):
+        run = results.latest(e.agent, e.variant, split)
+        t.rows.append(Row((e.label,), [results.cell(run, c) for c in nav_columns()],
+                          compete=not e.privileged))
+    for name, vals in refs.items():
+        t.rows.append(_paper_row((name,), vals, nav_columns()))
+    t.mark_best()
+    return t
+
+
+def test_table(results: Results) -> Table:
+    """The held-out test split (scored by leaderboard.evaluate, recorded with record=true)."""
+    return _single_split_table(results, "test", "Test split (held-out goals; VLN-CE leaderboard "
+                               "layout)", "test", "Test", paper.TEST, ("wsmgmap",), "Team")
+
+
+def rxr_table(results: Results) -> Table:
+    """Zero-shot transfer to RxR-style instructions (rxr_val_unseen)."""
+    return _single_split_table(results, "rxr", "RxR-style instructions (rxr_val_unseen, "
+                               "trained on R2R)", "rxr_val_unseen", "RxR Val-Unseen",
+                               paper.RXR_VAL_UNSEEN, ("law", "wsmgmap"))
+
+
+ABLATION_SPECS: dict[str, tuple[str, tuple[str, ...], dict[str, tuple[str, ...]]]] = {
+    "map": ("Ablation: map type", ("Map Type",),
+            {"map=none": ("No Map",), "map=fine": ("Fine-Grained Map",),
+             "map=semantic": ("Semantic Map",), "map=multi": ("Multi-Granularity Map",)}),
+    "aux": ("Ablation: auxiliary task and localisation ground-truth type",
+            ("Auxiliary Task", "GT Type"),
+            {"aux=none": ("✗", "-"), "aux=hard": ("✓", "Hard"), "aux=soft": ("✓", "Soft")}),
+    "feature_layer": ("Ablation: projected feature layer", ("Projected Feature",),
+                      {"feature_layer=first": ("First Layer",),
+                       "feature_layer=classification": ("Classification Layer",),
+                       "feature_layer=last": ("Last Layer",)}),
+    "hallucination": ("Ablation: hallucination", ("Method",),
+                      {"hallucination=false": ("w/o hallucination",),
+                       "hallucination=true": ("w/ hallucination",)}),
+    "dagger": ("Ablation: DAgger training", ("Method",),
+               {"dagger=false": ("w/o DAgger Training",), "dagger=true": ("w/ DAgger Training",)}),
+}
+
+
+def _wsmgmap_run(results: Results, variant: str, split: str, full: str | None) -> int | None:
+    """A WS-MGMap variant's run; the full-model setting falls back to the default run."""
+    run = results.latest(WSMGMAP, variant, split)
+    if run is None and variant == full:
+        run = results.latest(WSMGMAP, DEFAULT_VARIANT, split)
+    return run
+
+
+def ablation_table(results: Results, key: str) -> Table:
+    """One ablation on val-unseen; rows are WS-MGMap variants ``key=value``."""
+    title, headers, rows = ABLATION_SPECS[key]
+    t = Table(f"ablation_{key}", title + " (WS-MGMap, val-unseen)", headers,
+              [("Val-Unseen", nav_columns())], lead_spacer=True,
+              note=f"rows: runs of agent {WSMGMAP} with variant {key}=...; the full-model row "
+                   f"({FULL_MODEL[key]}) falls back to variant {DEFAULT_VARIANT}")
+    extra = sorted(v for a, v, s in results.keys()
+                   if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows)
+    for variant in list(rows) + extra:
+        labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
+        run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key])
+        t.rows.append(Row(labels, [results.cell(run, c) for c in nav_columns()]))
+    for variant, vals in paper.ABLATIONS[key].items():
+        labels = rows[variant]
+        if variant == FULL_MODEL[key]:
+            labels = labels[:-1] + (labels[-1] + " (Ours)",)
+        t.rows.append(_paper_row(labels, vals, nav_columns()))
+    t.mark_best()
+    return t
+
+
+def localisation_table(results: Results) -> Table:
+    """Localisation IoU (top 10% cells) and waypoints inside the GT path area, val-unseen."""
+    cols = [Column("loc_iou", "Loc. IoU"), Column("waypoint_in_path", "Waypoint in path")]
+    t = Table("localisation", "Instruction-relevant localisation and waypoints (WS-MGMap, "
+              "val-unseen)", ("Variant",), [("Val-Unseen", cols)],
+              note="metrics loc_iou / waypoint_in_path of the runs; empty where a run does "
+                   "not report them")
+    names = {"default": "WS-MGMap", "map=semantic": "w/o fine-grained map",
+             "aux=none": "w/o auxiliary task"}
+    for variant, name in names.items():
+        run = results.latest(WSMGMAP, variant, "val_unseen")
+        t.rows.append(Row((name,), [results.cell(run, c) for c in cols]))
+    for variant, vals in paper.LOCALISATION.items():
+        t.rows.append(_paper_row((names[variant],), vals, cols))
+    t.mark_best()
+    return t
+
+
+# -- breakdowns --------------------------------------------------------------------------------
+
+def _dataset_lengths(data_dir: str | Path | None, dataset: str, splits: Iterable[str],
+                     key: str) -> dict[str, dict[str, float]]:
+    """Per-episode path lengths from the dataset files (empty for a missing file)."""
+    from suite.episodes import EpisodeFileError, load, load_gt
+
+    out: dict[str, dict[str, float]] = {}
+    if data_dir is None:
+        return out
+    root = Path(data_dir) / "datasets" / dataset
+    for split in splits:
+        lengths: dict[str, float] = {}
+        try:
+            if (root / f"{split}.json.gz").exists():
+                eps, _ = load(root / f"{split}.json.gz")
+                for e in eps:
+                    v = e.geodesic_distance if key == "geodesic_distance" else e.info.get(key)
+                    if v is not None:
+                        lengths[e.episode_id] = float(v)
+            if not lengths and (root / f"{split}_gt.json.gz").exists():  # held-out test
+                for eid, g in load_gt(root / f"{split}_gt.json.gz").items():
+                    if isinstance(g, dict) and g.get(key) is not None:
+                        lengths[str(eid)] = float(g[key])
+        except (EpisodeFileError, TypeError, ValueError) as e:
+            print(f"warning: path lengths of {split} unavailable: {e}", file=sys.stderr)
+        out[split] = lengths
+    return out
+
+
+@dataclass
+class Breakdowns:
+    """The three breakdowns (records) for the tables and the figures."""
+
+    ambiguity: list[plots.Breakdown]
+    length: list[plots.Breakdown]
+    length_bins: list[str]
+    houses: list[plots.Breakdown]
+
+
+def breakdowns(results: Results, splits: Sequence[str], data_dir: str | Path | None,
+               edges: Sequence[float], length_key: str = "geodesic_distance") -> Breakdowns:
+    series = []
+    for e in method_entries(results, splits, expected=()):
+        for s in splits:
+            run = results.latest(e.agent, e.variant, s)
+            if run is not None:
+                series.append(plots.Series(e.label, s, results.episodes(run)))
+    kw = dict(resamples=results.resamples, seed=results.seed)
+    lengths = _dataset_lengths(data_dir, results.dataset, splits, length_key) if series else {}
+    return Breakdowns(plots.ambiguity_breakdown(series, **kw),
+                      plots.length_breakdown(series, lengths, edges, **kw),
+                      [b[2] for b in plots.length_bins(edges)],
+                      plots.house_breakdown(series, **kw))
+
+
+def _breakdown_table(key: str, title: str, records: Sequence[plots.Breakdown],
+                     buckets: Sequence[str], metrics: Sequence[str], by_row: bool = False) -> Table:
+    """Rows (method, split[, bucket]) and, unless ``by_row``, one column group per bucket."""
+    def cols() -> list[Column]:
+        return [Column(m, m, 2 if m in LOWER_IS_BETTER else 1, None, m in PERCENT)
+                for m in metrics] + [Column("n", "n", 0, None, False)]
+
+    def cells(r: plots.Breakdown | None) -> list[Cell]:
+        out = []
+        for c in cols():
+            if r is None:
+                out.append(Cell())
+            elif c.metric == "n":
+                out.append(Cell(float(r.n)))
+            else:
+                iv = r.metrics[c.metric]
+                if not math.isfinite(iv.mean) and r.n == 0:
+                    out.append(Cell())
+                    continue
+                iv = iv.scaled(100.0) if c.percent else iv
+                out.append(Cell(iv.mean, iv.lo, iv.hi))
+        return out
+
+    if by_row:
+        t = Table(key, title, ("Method", "Split", "House"), [("", cols())])
+        for r in records:
+            t.rows.append(Row((r.label, r.split, r.bucket), cells(r)))
+        return t
+    t = Table(key, title, ("Method", "Split"), [(b, cols()) for b in buckets])
+    index = {(r.label, r.split, r.bucket): r for r in records}
+    seen: list[tuple[str, str]] = []
+    for r in records:
+        if (r.label, r.split) not in seen:
+            seen.append((r.label, r.split))
+    for label, split in seen:
+        t.rows.append(Row((label, split),
+                          [c for b in buckets for c in cells(index.get((label, split, b)))]))
+    return t
+
+
+# -- assembling --------------------------------------------------------------------------------
+
+TABLE_KEYS = ("table1", "test", "ablation_map", "ablation_aux", "ablation_feature_layer",
+              "ablation_hallucination", "ablation_dagger", "rxr", "localisation",
+              "ambiguity", "path_length", "houses")
+
+
+@dataclass
+class Report:
+    dataset: str
+    tables: list[Table]
+    figures: dict[str, bytes]       # file name -> PNG
+    ci: str
+    resamples: int
+    level: float
+
+
+def build_tables(results: Results, *, data_dir: str | Path | None = None,
+                 splits: Sequence[str] = ("val_seen", "val_unseen"),
+                 length_edges: Sequence[float] = (5, 10, 15, 20),
+                 length_key: str = "geodesic_distance", figures: bool = True,
+                 only: Sequence[str] | None = None) -> tuple[list[Table], dict[str, bytes]]:
+    """Every table (in paper order) and, if ``figures``, the breakdown PNGs."""
+    tables = [table1(results), test_table(results)]
+    tables += [ablation_table(results, k) for k in ABLATION_KEYS]
+    tables += [rxr_table(results), localisation_table(results)]
+    b = breakdowns(results, splits, data_dir, length_edges, length_key)
+    tables += [
+        _breakdown_table("ambiguity", "SR by instruction ambiguity (attribute needed to pick "
+                         "the landmark)", b.ambiguity, plots.AMBIGUITY_BUCKETS, ("SR",)),
+        _breakdown_table("path_length", f"SR and SPL by path length ({length_key})", b.length,
+                         b.length_bins, ("SR", "SPL")),
+        _breakdown_table("houses", "Per-house results", b.houses, (), ("SR", "SPL", "NE"),
+                         by_row=True),
+    ]
+    if only is not None:
+        unknown = sorted(set(only) - set(TABLE_KEYS))
+        if unknown:
+            raise ValueError(f"unknown table(s) {', '.join(unknown)}; choose from: "
+                             f"{', '.join(TABLE_KEYS)}")
+        tables = [t for t in tables if t.key in only]
+    figs: dict[str, bytes] = {}
+    if figures:
+        figs = {"ambiguity.png": plots.figure_ambiguity(b.ambiguity),
+                "path_length.png": plots.figure_length(b.length, b.length_bins),
+                "houses.png": plots.figure_houses(b.houses)}
+    return tables, figs
+
+
+# -- rendering ---------------------------------------------------------------------------------
+
+def _num(v: float | None, decimals: int) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return ""
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.{decimals}f}"
+
+
+def _ci_text(cell: Cell, col: Column, ci: str) -> str:
+    """The interval as "±h" or "[lo, hi]" (empty when there is none or ci=none)."""
+    if ci == "none" or cell.lo is None or cell.hi is None or cell.value is None:
+        return ""
+    if ci == "pm":
+        return f"±{_num((cell.hi - cell.lo) / 2, col.decimals)}"
+    return f"[{_num(cell.lo, col.decimals)}, {_num(cell.hi, col.decimals)}]"
+
+
+def _header(col: Column, *, arrows: tuple[str, str] = ("↓", "↑")) -> str:
+    if col.better is None:
+        return col.header
+    return f"{col.header} {arrows[0] if col.better == 'low' else arrows[1]}"
+
+
+def _describe(report: Report) -> str:
+    if report.ci == "none":
+        return "no intervals"
+    form = "±: half-width of" if report.ci == "pm" else "[lo, hi]:"
+    return (f"{form} the {report.level:.0%} bootstrap interval over episodes "
+            f"({report.resamples} resamples, fixed seed)")
+
+
+def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> str:
+    def esc(s: str) -> str:
+        return s.replace("|", "\\|")
+
+    out = [f"# Results: dataset {report.dataset}", "",
+           f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+           f"{_describe(report)}. Bold: best of our rows (privileged oracle excluded). "
+           f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
+           f"(Matterport3D), for reference only.", ""]
+    for t in report.tables:
+        out += [f"## {t.title}", ""]
+        if t.note:
+            out += [f"_{t.note}_", ""]
+        heads = list(t.label_headers) + [
+            (f"{g} {_header(c)}" if g else _header(c)) for g, c in t.columns]
+        out.append("| " + " | ".join(esc(h) for h in heads) + " |")
+        out.append("|" + "|".join([":--"] * len(t.label_headers) + ["--:"] * len(t.columns)) + "|")
+        for r in t.rows:
+            vals = []
+            for cell, (_, col) in zip(r.cells, t.columns):
+                s = _num(cell.value, col.decimals)
+                if s and cell.bold:
+                    s = f"**{s}**"
+                ci = _ci_text(cell, col, report.ci)
+                vals.append(f"{s} {ci}".strip())
+            out.append("| " + " | ".join([esc(x) for x in r.labels] + vals) + " |")
+        out.append("")
+    if report.figures:
+        out += ["## Figures", ""] + [f"![{n}]({(figure_src or {}).get(n, n)})"
+                                         for n in report.figures] + [""]
+    return "\n".join(out)
+
+
+_TEX_ESCAPES = {"&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
+                "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+                "\\": r"\textbackslash{}", "<": r"$<$", ">": r"$>$", "±": r"$\pm$",
+                "✓": r"\checkmark", "✗": r"$\times$"}
+
+
+def tex_escape(s: str) -> str:
+    return "".join(_TEX_ESCAPES.get(ch, ch) for ch in s)
+
+
+def _tex_label(t: Table, label: str, i: int) -> str:
+    return tex_escape(label)
+
+
+def render_latex_table(t: Table, ci: str) -> str:
+    """A booktabs tabular in the paper's layout (needs \\usepackage{booktabs, amssymb})."""
+    nl = len(t.label_headers)
+    lead = 1 if t.lead_spacer else 0
+    spec = "l" * nl if nl == 1 and t.key in ("table1", "rxr", "test", "localisation") else "c" * nl
+    if t.key.startswith(("ambiguity", "path_length", "houses")):
+        spec = "l" * nl
+    spec += "l" * lead
+    pieces, starts, pos = [], [], nl + lead + 1
+    for k, (_, cols) in enumerate(t.groups):
+        if k:
+            spec += "l"
+            pos += 1
+        starts.append(pos)
+        spec += "c" * len(cols)
+        pos += len(cols)
+    lines = [f"% {tex_escape(t.title)}", f"\\begin{{tabular}}{{{spec}}}", r"\toprule"]
+    if any(g for g, _ in t.groups):
+        head = [""] * (nl + lead)
+        for k, (g, cols) in enumerate(t.groups):
+            if k:
+                head.append("")
+            head.append(f"\\multicolumn{{{len(cols)}}}{{c}}{{{tex_escape(g)}}}")
+        lines.append(" & ".join(head) + r" \\")
+        lines.append(" ".join(f"\\cmidrule(r){{{s}-{s + len(cols) - 1}}}"
+                              for s, (_, cols) in zip(starts, t.groups)))
+    arrows = (r"$\downarrow$", r"$\uparrow$")
+    head = [tex_escape(h) for h in t.label_headers] + [""] * lead
+    for k, (_, cols) in enumerate(t.groups):
+        if k:
+            head.append("")
+        head += [tex_escape(c.header) + ("" if c.better is None else
+                                         " " + arrows[0 if c.better == "low" else 1])
+                 for c in cols]
+    lines += [" & ".join(head) + r" \\", r"\midrule"]
+    previous_ref: bool | None = None
+    for r in t.rows:
+        if previous_ref is not None and r.reference != previous_ref:
+            lines.append(r"\midrule")
+        previous_ref = r.reference
+        cells = [_tex_label(t, lab, i) for i, lab in enumerate(r.labels)] + [""] * lead
+        j = 0
+        for k, (_, cols) in enumerate(t.groups):
+            if k:
+                cells.append("")
+            for col in cols:
+                cell = r.cells[j]
+                j += 1
+                s = _num(cell.value, col.decimals)
+                if s and cell.bold:
+                    s = f"\\textbf{{{s}}}"
+                c = _ci_text(cell, col, ci)
+                if c:
+                    s += ("" if ci == "pm" else " ") + "{\\scriptsize " + tex_escape(c) + "}"
+                cells.append(s)
+        lines.append(" & ".join(cells) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines)
+
+
+def render_latex(report: Report) -> str:
+    head = [f"% Results for dataset {tex_escape(report.dataset)}; {_describe(report)}.",
+            "% Rows labelled 'paper:' are numbers reported in the WS-MGMap paper (reference).",
+            "% Needs \\usepackage{booktabs,amssymb}.", ""]
+    return "\n".join(head) + "\n\n".join(render_latex_table(t, report.ci)
+                                        for t in report.tables) + "\n"
+
+
+def render_csv(report: Report) -> str:
+    """Long format: one line per number, so scripts need no layout knowledge."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["table", "source", "row", "group", "metric", "value", "ci_lo", "ci_hi",
+                "run_id", "best"])
+    for t in report.tables:
+        for r in t.rows:
+            label = " / ".join(x for x in r.labels if x)
+            for cell, (g, col) in zip(r.cells, t.columns):
+                w.writerow([t.key, "paper" if r.reference else "ours", label, g, col.metric,
+                            _num(cell.value, 6), _num(cell.lo, 6), _num(cell.hi, 6),
+                            "" if cell.run_id is None else cell.run_id, int(cell.bold)])
+    return buf.getvalue()
+
+
+def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> str:
+    """A static page; figures embedded as base64 unless ``figure_src`` gives relative paths."""
+    e = html.escape
+    out = ["<!DOCTYPE html>", "<html><head><meta charset=\"utf-8\">",
+           f"<title>Results: {e(report.dataset)}</title>",
+           "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
+           "margin-bottom:1.5em}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
+           "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
+           ".ci{color:#888;font-size:80%}</style></head><body>",
+           f"<h1>Results: dataset {e(report.dataset)}</h1>",
+           f"<p>Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+           f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
+           f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>"]
+    for t in report.tables:
+        out.append(f"<h2>{e(t.title)}</h2>")
+        if t.note:
+            out.append(f"<p><em>{e(t.note)}</em></p>")
+        out.append("<table>")
+        if any(g for g, _ in t.groups):
+            out.append("<tr>" + "".join("<th></th>" for _ in t.label_headers) + "".join(
+                f"<th colspan=\"{len(cols)}\">{e(g)}</th>" for g, cols in t.groups) + "</tr>")
+        out.append("<tr>" + "".join(f"<th>{e(h)}</th>" for h in t.label_headers)
+                   + "".join(f"<th>{e(_header(c))}</th>" for _, c in t.columns) + "</tr>")
+        for r in t.rows:
+            tds = [f"<td>{e(x)}</td>" for x in r.labels]
+            for cell, (_, col) in zip(r.cells, t.columns):
+                s = e(_num(cell.value, col.decimals))
+                if s and cell.bold:
+                    s = f"<b>{s}</b>"
+                c = _ci_text(cell, col, report.ci)
+                if c:
+                    s += f" <span class=\"ci\">{e(c)}</span>"
+                tds.append(f"<td class=\"n\">{s}</td>")
+            cls = " class=\"paper\"" if r.reference else ""
+            out.append(f"<tr{cls}>" + "".join(tds) + "</tr>")
+        out.append("</table>")
+    if report.figures:
+        out.append("<h2>Figures</h2>")
+        for name, png in report.figures.items():
+            src = (figure_src or {}).get(name) or \
+                "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+            out.append(f"<figure><img alt=\"{e(name)}\" src=\"{e(src)}\">"
+                       f"<figcaption>{e(name)}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def render(report: Report, fmt: str, figure_src: Mapping[str, str] | None = None) -> str:
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown format {fmt!r}; choose one of: {', '.join(FORMATS)}")
+    if fmt == "md":
+        return render_md(report, figure_src)
+    if fmt == "latex":
+        return render_latex(report)
+    if fmt == "csv":
+        return render_csv(report)
+    return render_html(report, figure_src)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+
+
+def make_report(cfg: Any) -> Report:
+    """Everything the CLI renders, from a composed `tables` config."""
+    ci = str(cfg.ci)
+    if ci not in ("pm", "interval", "none"):
+        raise ValueError(f"ci must be pm, interval or none, got {ci!r}")
+    results = Results(cfg.results_store, str(cfg.dataset.name), resamples=int(cfg.bootstrap.resamples),
+                      seed=int(cfg.bootstrap.seed), level=float(cfg.bootstrap.level),
+                      full_split_only=bool(cfg.full_split_only))
+    only = None if cfg.tables in (None, "all") else (
+        [str(cfg.tables)] if isinstance(cfg.tables, str) else [str(x) for x in cfg.tables])
+    want_figs = str(cfg.format) == "html" or cfg.plots_dir is not None
+    tables, figs = build_tables(results, data_dir=cfg.data_dir,
+                                splits=[str(s) for s in cfg.breakdown_splits],
+                                length_edges=[float(x) for x in cfg.length_bins],
+                                length_key=str(cfg.length_key), figures=want_figs, only=only)
+    return Report(str(cfg.dataset.name), tables, figs, ci, int(cfg.bootstrap.resamples),
+                  float(cfg.bootstrap.level))
+
+
+def run(cfg: Any) -> str:
+    """Render per ``cfg``; writes ``out`` and PNGs when asked; returns the text."""
+    fmt = str(cfg.format)
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown format {fmt!r}; choose one of: {', '.join(FORMATS)}")
+    report = make_report(cfg)
+    figure_src = None
+    if cfg.plots_dir is not None:
+        pdir = Path(str(cfg.plots_dir))
+        for name, png in report.figures.items():
+            _atomic_write(pdir / name, png)
+        if cfg.out is not None:
+            base = Path(str(cfg.out)).resolve().parent
+            figure_src = {n: Path(os.path.relpath((pdir / n).resolve(), base)).as_posix()
+                          for n in report.figures}
+    elif fmt != "html":
+        report.figures = {}
+    text = render(report, fmt, figure_src)
+    if cfg.out is not None:
+        _atomic_write(Path(str(cfg.out)), text.encode("utf-8"))
+    return text
+
+
+def main() -> None:
+    from suite.cli import hydra_main
+
+    @hydra_main("tables")
+    def _main(cfg: Any) -> None:
+        try:
+            text = run(cfg)
+        except (ValueError, KeyError, OSError) as e:
+            raise SystemExit(f"error: {e}") from None
+        if cfg.out is None:
+            sys.stdout.write(text)
+        else:
+            print(f"wrote {cfg.out} ({cfg.format})", file=sys.stderr)
+
+    _main()
+
+
+if __name__ == "__main__":
+    main()

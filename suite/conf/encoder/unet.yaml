@@ -1,0 +1,13 @@
+# Semantic U-Net (ResNet18 encoder) on RGB, 27 classes; half width by default (FACTS cost notes).
+name: unet
+width: 32                  # 64 = reference ResNet18 widths (512x7x7 bottleneck)
+dec_out: 64                # last decoder layer channels (WS-MGMap projects this; keep 64)
+blocks: [2, 2, 2, 2]
+frames_per_house: 200
+val_frames_per_house: 60
+epochs: 6
+batch_size: 8
+lr: 2.0e-3
+weight_decay: 1.0e-4
+crop: 112                  # train on random crops (same pixel scale as 224 inference, 4x cheaper); null = full frame
+class_weight_power: 0.5    # CE weight ~ freq^-power (rare furniture vs walls / floor)

@@ -1,0 +1,26 @@
+# python -m agents.pretrain encoder=unet|depth [dataset=r2r_mini] [encoder.epochs=N] [device=cuda]
+defaults:
+  - dataset: r2r_mini
+  - encoder: unet
+  - _self_
+  - override hydra/job_logging: stdout
+  - override hydra/hydra_logging: disabled
+
+data_dir: ${oc.env:SUITE_DATA_DIR,data}
+seed: 0
+threads: 1                 # torch intra-op threads (the CPUs are shared)
+device: auto               # auto | cpu | cuda
+frame_size: 224            # rendered frame size (agents see 224x224)
+max_train_houses: null     # null = every train house of the dataset
+val_split: val_unseen      # house group the metrics are reported on
+out: agents/checkpoints/${encoder.name}_${dataset.name}.pt
+run_dir: outputs/pretrain/${dataset.name}/${encoder.name}   # resumable state (optimizer, epoch)
+resume: true
+stop_after_epochs: null   # train at most N epochs in this invocation, then exit (resume later)
+progress: true
+preview_rows: 6            # unet only: frame | GT | prediction PNG next to the checkpoint
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .

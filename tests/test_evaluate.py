@@ -1,0 +1,231 @@
+"""Scoring VLN-CE prediction files: parity with suite.run, and hostile submissions rejected."""
+
+from __future__ import annotations
+
+import copy
+import gzip
+import json
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from leaderboard import evaluate as ev
+from suite.cli import compose_config
+
+DATASET = "r2r_tiny"
+N = 4  # episodes per suite.run call: enough for successes (oracle) and failures (random)
+REPO = Path(ev.__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def tiny_lb(tmp_path_factory) -> Path:
+    """The r2r_tiny dataset, plus eval- and inference-mode runs of the same agents/seeds."""
+    from suite.build import build
+    from suite.run import evaluate
+
+    d = tmp_path_factory.mktemp("lb_data")
+    build(compose_config("build", [f"dataset={DATASET}", f"data_dir={d}"]), progress=False)
+
+    def cfg(*over: str):
+        return compose_config("run", [f"dataset={DATASET}", f"data_dir={d}",
+                                      f"results_store={d}/results.sqlite", "seed=3", *over])
+
+    for agent in ("random", "oracle"):
+        for mode in ("eval", "inference"):
+            evaluate(cfg(f"agent={agent}", "split=val_seen", f"episodes={N}", f"mode={mode}"),
+                     d / "runs" / f"{agent}_{mode}")
+    evaluate(cfg("agent=random", "split=test", "mode=inference"), d / "runs" / "random_test")
+    return d
+
+
+def _cfg(data: Path, preds: Path, *over: str):
+    return compose_config("evaluate", [f"dataset={DATASET}", f"data_dir={data}",
+                                       f"predictions={preds}", f"results_store={data}/lb.sqlite",
+                                       *over])
+
+
+def _preds(data: Path, name: str) -> dict:
+    return json.loads((data / "runs" / name / "predictions.json").read_text())
+
+
+@pytest.mark.parametrize("agent", ["random", "oracle"])
+def test_scores_match_suite_run(tiny_lb, agent):
+    preds = tiny_lb / "runs" / f"{agent}_inference" / "predictions.json"
+    result = ev.run(_cfg(tiny_lb, preds, "split=val_seen", f"episodes={N}"))
+    reported = json.loads((tiny_lb / "runs" / f"{agent}_eval" / "metrics.json").read_text())
+    rows = {json.loads(l)["episode_id"]: json.loads(l) for l in
+            (tiny_lb / "runs" / f"{agent}_eval" / "episodes.jsonl").read_text().splitlines()}
+    assert result["metrics"]["num_episodes"] == reported["num_episodes"] == N
+    for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps"):
+        assert abs(result["metrics"][k] - reported[k]) < 1e-6, k
+    for row in result["episodes"]:
+        ref = rows[row["episode_id"]]
+        for k in ("SR", "SPL", "NE", "nDTW", "TL", "OS", "steps"):
+            assert abs(row[k] - ref[k]) < 1e-6, (row["episode_id"], k)
+        assert row["scene_id"] == ref["scene_id"]
+        assert row["attribute_needed"] == ref["attribute_needed"]
+    assert "collisions" not in result["metrics"]
+    if agent == "oracle":
+        assert result["metrics"]["SR"] == 1.0 and result["metrics"]["SPL"] > 0.8
+    else:
+        assert result["metrics"]["SR"] == 0.0
+
+
+def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
+    """Held-out goals come from test_gt.json.gz; the expert's own trajectory scores perfectly."""
+    from suite.episodes import load_gt
+
+    preds = tiny_lb / "runs" / "random_test" / "predictions.json"
+    r = ev.run(_cfg(tiny_lb, preds, f"out={tmp_path / 'scores.json'}", "record=true",
+                    "agent=random"))
+    assert r["metrics"]["num_episodes"] == len(_preds(tiny_lb, "random_test"))
+    assert json.loads((tmp_path / "scores.json").read_text())["metrics"] == r["metrics"]
+    from leaderboard.store import ResultsStore
+
+    store = ResultsStore(tiny_lb / "lb.sqlite")
+    assert store.latest_run("random", "default", DATASET, "test") == r["run_id"]
+    gt = load_gt(tiny_lb / "datasets" / DATASET / "test_gt.json.gz")
+    expert = {eid: [{"position": p, "heading": 0.0, "stop": False} for p in g["locations"]]
+              for eid, g in gt.items()}
+    for steps in expert.values():
+        steps[-1]["stop"] = True
+    f = tmp_path / "expert.json"
+    f.write_text(json.dumps(expert))
+    m = ev.run(_cfg(tiny_lb, f))["metrics"]
+    assert m["SR"] == 1.0 and m["OS"] == 1.0 and m["nDTW"] == pytest.approx(1.0)
+    assert m["NE"] < 3.0
+
+
+def test_fallback_geodesic_off_grid(tiny_lb):
+    from scenes.navgrid import NavGrid
+
+    ng = NavGrid.load(next((tiny_lb / "datasets" / DATASET / "scenes").glob("house_*/navgrid.npz")))
+    geo = ev.fallback_geodesic(ng)
+    free = np.argwhere(ng.free & (ng.components == 1))
+    a, b = ng.cell_to_world(free[0]), ng.cell_to_world(free[-1])
+    assert geo(a, b) == ng.geodesic_distance(a, b)
+    blocked = np.argwhere(~ng.free & ng.floor)  # on the floor, inside the eroded margin
+    p = ng.cell_to_world(blocked[len(blocked) // 2])
+    assert not np.isfinite(ng.geodesic_distance(p, b))
+    d = geo(p, b)
+    assert np.isfinite(d) and d >= np.linalg.norm(p - b) - ng.resolution
+
+
+# -- hostile submissions -----------------------------------------------------------------------
+
+def _valid(tiny_lb) -> dict:
+    return _preds(tiny_lb, "random_inference")
+
+
+def _mutations(tiny_lb):
+    """(name, file bytes, expected message fragment) for malformed submissions."""
+    good = _valid(tiny_lb)
+    first = next(iter(good))
+
+    def with_(fn) -> bytes:
+        d = copy.deepcopy(good)
+        fn(d)
+        return json.dumps(d).encode()
+
+    raw = json.dumps(good)
+    yield "not json", b"episode 1: forward, forward, stop", "not valid JSON"
+    yield "truncated", raw[:-5].encode(), "not valid JSON"
+    yield "top-level list", json.dumps(list(good.values())).encode(), "top level must be an object"
+    marked = with_(lambda d: d[first][0].__setitem__("position", [12345.5, 0.0, 0.0]))
+    yield "NaN", marked.replace(b"12345.5", b"NaN"), "NaN is not allowed"
+    yield "Infinity", marked.replace(b"12345.5", b"-Infinity"), "Infinity is not allowed"
+    yield "overflow to inf", with_(lambda d: d[first][0].__setitem__("position", [1e999, 0, 0])) \
+        .replace(b"Infinity", b"1e999"), "3 finite numbers"
+    dup = '{"%s": %s, ' % (first, json.dumps(good[first])) + raw[1:]
+    yield "duplicate episode", dup.encode(), f"duplicate key '{first}'"
+    yield "duplicate field", raw.replace('"stop": false', '"stop": false, "stop": true', 1).encode(), \
+        "duplicate key 'stop'"
+    yield "missing episode", with_(lambda d: d.pop(first)), "1 of 4 episode(s) missing"
+    yield "unknown episode", with_(lambda d: d.__setitem__("999", d[first])), "unknown episode id"
+    yield "episode not a list", with_(lambda d: d.__setitem__(first, {"a": 1})), \
+        "expected a list of poses"
+    yield "empty episode", with_(lambda d: d.__setitem__(first, [])), "no poses"
+    yield "too many poses", with_(lambda d: d.__setitem__(first, d[first][:1] * 502)), \
+        "502 poses, at most 501"
+    yield "position wrong length", with_(lambda d: d[first][0].__setitem__("position", [1, 2])), \
+        "'position' must be a list of 3 finite numbers"
+    yield "position string", with_(lambda d: d[first][0].__setitem__("position", "1,2,0")), \
+        "'position' must be a list of 3"
+    yield "position bool", with_(lambda d: d[first][0].__setitem__("position", [True, 1, 0])), \
+        "'position' must be a list of 3"
+    yield "heading string", with_(lambda d: d[first][0].__setitem__("heading", "north")), \
+        "'heading' must be a finite number"
+    yield "stop string", with_(lambda d: d[first][-1].__setitem__("stop", "yes")), \
+        "'stop' must be true or false"
+    yield "stop before end", with_(lambda d: d[first][0].__setitem__("stop", True)), \
+        "before the last pose"
+    yield "missing field", with_(lambda d: d[first][0].pop("heading")), "missing field 'heading'"
+    yield "unknown field", with_(lambda d: d[first][0].__setitem__("action", 1)), \
+        "unknown field 'action'"
+    yield "outside house", with_(lambda d: d[first][-1].__setitem__("position", [500.0, 0.0, 0.0])), \
+        "outside house"
+    def teleport(d: dict) -> None:
+        d[first][-1]["stop"] = False
+        x, y, z = d[first][-1]["position"]
+        d[first].append({"position": [x + 2.0, y + 2.0, z], "heading": 0.0, "stop": True})
+
+    yield "teleport", with_(teleport), "in one step"
+    yield "far start", with_(lambda d: d[first][0].__setitem__(
+        "position", [d[first][0]["position"][0] + 0.9] + d[first][0]["position"][1:])), \
+        "from the episode start"
+    yield "pickle", pickle.dumps(good), "pickle"
+    yield "gzip", gzip.compress(raw.encode()), "gzip"
+    yield "not utf-8", b'{"1": "\xff\xfe"}', "not UTF-8"
+    yield "empty file", b"", "empty"
+
+
+def test_malformed_submissions_rejected(tiny_lb, tmp_path):
+    seen = 0
+    for name, data, fragment in _mutations(tiny_lb):
+        f = tmp_path / "bad.json"
+        f.write_bytes(data)
+        with pytest.raises(ev.SubmissionError) as err:
+            ev.run(_cfg(tiny_lb, f, "split=val_seen", f"episodes={N}"))
+        msg = str(err.value)
+        assert fragment in msg, (name, msg)
+        assert "\n" not in msg, name
+        seen += 1
+    assert seen == 28
+    # the size limit is checked before the file is read
+    f = tmp_path / "big.json"
+    f.write_text(json.dumps(_valid(tiny_lb)))
+    with pytest.raises(ev.SubmissionError, match="over the limit of 1000 bytes"):
+        ev.run(_cfg(tiny_lb, f, "split=val_seen", f"episodes={N}", "max_bytes=1000"))
+    # and the same file is accepted under the default limit
+    assert ev.run(_cfg(tiny_lb, f, "split=val_seen", f"episodes={N}"))["metrics"]["SR"] == 0.0
+
+
+def _cli(tiny_lb: Path, preds: Path, *over: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "leaderboard.evaluate", f"dataset={DATASET}",
+                           f"data_dir={tiny_lb}", f"predictions={preds}", *over],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+
+
+def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
+    cases = {"nan.json": b'{"1": [{"position": [NaN, 0, 0], "heading": 0, "stop": true}]}',
+             "dup.json": b'{"1": [], "1": []}',
+             "bad.json": b"\x80\x04not json at all",
+             "missing.json": b"{}"}
+    for name, data in cases.items():
+        f = tmp_path / name
+        f.write_bytes(data)
+        r = _cli(tiny_lb, f, "split=val_seen")
+        assert r.returncode != 0, name
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: "), (name, r.stderr)
+        assert "Traceback" not in r.stderr and r.stdout == ""
+    r = _cli(tiny_lb, tmp_path / "does_not_exist.json", "split=test")
+    assert r.returncode != 0 and "does not exist" in r.stderr and "Traceback" not in r.stderr
+    good = tiny_lb / "runs" / "random_test" / "predictions.json"
+    r = _cli(tiny_lb, good)
+    assert r.returncode == 0, r.stderr
+    assert "r2r_tiny/test (4 episodes)" in r.stdout and " SR 0.000" in r.stdout

@@ -1,0 +1,295 @@
+"""Leaderboard tables, breakdowns, plots and bootstrap intervals on small synthetic stores."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from leaderboard import tables
+from leaderboard.bootstrap import bootstrap_mean
+from leaderboard.store import ResultsStore
+from suite.cli import compose_config
+from suite.metrics import aggregate
+
+DATASET = "r2r_tiny"
+
+
+def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
+    """Fake per-episode rows: the oracle always succeeds, others succeed on some episodes."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i in range(n):
+        attr = i % 3 == 0
+        if agent == "oracle":
+            sr = 1.0
+        elif agent == "handcrafted":
+            sr = float(not attr and i % 2 == 0)   # only unambiguous, even episodes
+        else:
+            sr = 0.0
+        d0 = 4.0 + 2.0 * i                      # spreads over the length bins
+        tl = float(rng.uniform(1, 12))
+        rows.append({"episode_id": str(i + 1), "TL": tl, "NE": float(rng.uniform(0, 10)),
+                     "OS": max(sr, float(rng.random() < 0.3)), "SR": sr,
+                     "SPL": sr * d0 / max(d0, tl), "nDTW": float(rng.random()),
+                     "SDTW": 0.0, "steps": float(rng.integers(1, 100)), "collisions": 0.0,
+                     "failed": None, "scene_id": f"house_{200 + i % 2:04d}",
+                     "attribute_needed": attr, "geodesic_distance": d0})
+    return rows
+
+
+def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
+             seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
+             extra: dict | None = None) -> int:
+    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split,
+                          checkpoint_hash=None, code_revision=None, seed=seed,
+                          config={"agent": agent, "episodes": episodes_limit})
+    rows = _rows(agent, split, n, seed)
+    for r in rows:
+        r.update(extra or {})
+    store.add_episodes(run, rows)
+    if finish:
+        m = aggregate(rows)
+        for k in extra or {}:
+            m[k] = float(np.mean([r[k] for r in rows]))
+        store.finish_run(run, m)
+    return run
+
+
+@pytest.fixture()
+def store(tmp_path: Path) -> ResultsStore:
+    """Non-learning agents only, on both validation splits."""
+    s = ResultsStore(tmp_path / "results.sqlite")
+    for i, agent in enumerate(("random", "handcrafted", "oracle")):
+        for split in ("val_seen", "val_unseen"):
+            _add_run(s, agent, split, seed=i)
+    return s
+
+
+def _cfg(store: ResultsStore, tmp_path: Path, *over: str):
+    return compose_config("tables", [f"dataset={DATASET}", f"data_dir={tmp_path / 'nodata'}",
+                                     f"results_store={store.path}", *over])
+
+
+def _md_row(text: str, section: str, label: str) -> list[str]:
+    """Cells of the markdown row starting with ``label`` inside section ``## section...``."""
+    part = text.split(f"## {section}", 1)[1].split("\n## ", 1)[0]
+    for line in part.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+        if cells and cells[0] == label:
+            return cells
+    raise AssertionError(f"no row {label!r} in section {section!r}")
+
+
+def test_markdown_table1_ours_paper_missing_and_bold(store, tmp_path):
+    text = tables.run(_cfg(store, tmp_path))
+    hand = _md_row(text, "Table 1", "Hand-crafted")
+    rand = _md_row(text, "Table 1", "Random")
+    oracle = _md_row(text, "Table 1", "Oracle (privileged)")
+    # missing learned runs: a row with empty cells, not an error
+    assert _md_row(text, "Table 1", "Seq2Seq")[1:] == [""] * 10
+    assert _md_row(text, "Table 1", "WS-MGMap")[1:] == [""] * 10
+    # SR (column 4 of val-seen): hand-crafted beats random and is bold; the oracle (100) is
+    # privileged and never bold
+    eps = ResultsStore(store.path).episodes(store.latest_run("handcrafted", "default", DATASET,
+                                                             "val_seen"))
+    sr = 100 * eps["SR"].mean()
+    assert hand[4].startswith(f"**{sr:.1f}**")
+    assert not rand[4].startswith("**") and not oracle[4].startswith("**")
+    assert oracle[4].startswith("100.0")
+    # the interval is the seeded bootstrap over the run's episodes
+    iv = bootstrap_mean(eps["SR"].to_numpy(), resamples=1000, seed=0)
+    assert hand[4] == f"**{sr:.1f}** ±{100 * (iv.hi - iv.lo) / 2:.1f}"
+    # lower is better for TL: the smaller mean TL of the two competitors is bold
+    tl = {a: ResultsStore(store.path).runs(agent=a, split="val_seen")["TL"].iloc[-1]
+          for a in ("random", "handcrafted")}
+    best = min(tl, key=tl.get)
+    assert {"random": rand, "handcrafted": hand}[best][1].startswith("**")
+    assert not {"random": hand, "handcrafted": rand}[best][1].startswith("**")
+    # paper rows are labelled and carry the paper's numbers, never bold, no interval
+    ws = _md_row(text, "Table 1", "paper: WS-MGMap")
+    assert ws[1:] == ["10.12", "5.65", "51.7", "46.9", "43.4", "10.00", "6.28", "47.6", "38.9",
+                      "34.3"]
+    assert _md_row(text, "Table 1", "paper: Seq2Seq")[9] == "25.0"
+    # ours come before the reference block
+    part = text.split("## Table 1", 1)[1].split("\n## ", 1)[0]
+    assert part.index("| Oracle") < part.index("| paper: Seq2Seq")
+
+
+def test_all_formats_render_and_are_reproducible(store, tmp_path):
+    outs = {}
+    for fmt in tables.FORMATS:
+        a = tables.run(_cfg(store, tmp_path, f"format={fmt}"))
+        b = tables.run(_cfg(store, tmp_path, f"format={fmt}"))
+        assert a == b, fmt
+        assert "paper: WS-MGMap" in a and "Hand-crafted" in a
+        outs[fmt] = a
+    assert outs["html"].startswith("<!DOCTYPE html>")
+    assert outs["html"].count("data:image/png;base64,") == 3
+    csv_lines = outs["csv"].splitlines()
+    assert csv_lines[0] == "table,source,row,group,metric,value,ci_lo,ci_hi,run_id,best"
+    seq = [l for l in csv_lines if l.startswith("table1,ours,Seq2Seq,")]
+    assert len(seq) == 10 and all(",,,,," in l for l in seq)  # empty value/ci/run_id
+    assert any(l.startswith("table1,paper,paper: WS-MGMap,Val-Unseen,SR,38.9") for l in csv_lines)
+
+
+def test_plots_written_and_byte_identical(store, tmp_path):
+    for d in ("p1", "p2"):
+        tables.run(_cfg(store, tmp_path, f"plots_dir={tmp_path / d}",
+                        f"out={tmp_path / d / 'tables.md'}"))
+    names = sorted(p.name for p in (tmp_path / "p1").glob("*.png"))
+    assert names == ["ambiguity.png", "houses.png", "path_length.png"]
+    for n in names:
+        data = (tmp_path / "p1" / n).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n"
+        assert data == (tmp_path / "p2" / n).read_bytes()
+    md = (tmp_path / "p1" / "tables.md").read_text()
+    assert "![ambiguity.png](ambiguity.png)" in md
+
+
+def _tex_columns(line: str) -> int:
+    """Columns a tabular row spans (\\multicolumn{n} counts n; escaped \\& is not a separator)."""
+    body = line.rstrip()
+    assert body.endswith(r"\\"), line
+    cells = re.split(r"(?<!\\)&", body[:-2])
+    total = 0
+    for c in cells:
+        m = re.match(r"\s*\\multicolumn\{(\d+)\}", c)
+        total += int(m.group(1)) if m else 1
+    return total
+
+
+def test_latex_booktabs_structure(store, tmp_path):
+    tex = tables.run(_cfg(store, tmp_path, "format=latex"))
+    blocks = re.findall(r"\\begin\{tabular\}\{([a-z]+)\}\n(.*?)\\end\{tabular\}", tex, re.S)
+    assert len(blocks) == len(tables.TABLE_KEYS)
+    specs = [s for s, _ in blocks]
+    assert specs[0] == "lccccclccccc"          # Table 1 as in the paper
+    assert specs[1] == "llccccc"               # leaderboard table
+    assert specs[2] == "clccccc"               # map-type ablation
+    assert specs[3] == "cclccccc"              # auxiliary task x GT type
+    for spec, body in blocks:
+        lines = body.strip().splitlines()
+        assert lines[0] == r"\toprule" and lines[-1] == r"\bottomrule"
+        assert r"\midrule" in lines
+        rows = [l for l in lines if l.rstrip().endswith(r"\\")]
+        assert rows and all(_tex_columns(l) == len(spec) for l in rows), spec
+        for l in lines:
+            for a, b in re.findall(r"\\cmidrule\(r\)\{(\d+)-(\d+)\}", l):
+                assert 1 <= int(a) <= int(b) <= len(spec)
+    assert r"\textbf{" in tex and r"paper: WS-MGMap" in tex and r"$\pm$" in tex
+    assert tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}")
+    if shutil.which("pdflatex"):  # compile for real where a TeX installation exists
+        doc = tmp_path / "t.tex"
+        doc.write_text("\\documentclass{article}\\usepackage{booktabs,amssymb}"
+                       "\\usepackage[T1]{fontenc}\\begin{document}\n" + tex.replace("±", "")
+                       + "\n\\end{document}\n")
+        r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stdout[-2000:]
+
+
+def test_missing_store_gives_empty_cells_and_creates_nothing(tmp_path):
+    path = tmp_path / "absent.sqlite"
+    cfg = compose_config("tables", [f"dataset={DATASET}", f"results_store={path}",
+                                    f"data_dir={tmp_path}", "format=md"])
+    text = tables.run(cfg)
+    assert not path.exists()
+    assert _md_row(text, "Table 1", "WS-MGMap")[1:] == [""] * 10
+    assert _md_row(text, "Table 1", "paper: CMA")[4] == "37.0"
+    for fmt in ("latex", "csv", "html"):
+        assert tables.run(compose_config("tables", [f"dataset={DATASET}", f"results_store={path}",
+                                                    f"data_dir={tmp_path}", f"format={fmt}"]))
+
+
+def test_latest_finished_full_split_run_is_used(store, tmp_path):
+    cfg = _cfg(store, tmp_path, "tables=table1")
+    before = _md_row(tables.run(cfg), "Table 1", "Random")
+    _add_run(store, "random", "val_seen", seed=5, finish=False)             # crashed run
+    _add_run(store, "random", "val_seen", seed=6, episodes_limit=2, n=2)    # smoke test
+    assert _md_row(tables.run(cfg), "Table 1", "Random") == before
+    _add_run(store, "random", "val_seen", seed=7)                            # a newer full run
+    after = _md_row(tables.run(cfg), "Table 1", "Random")
+    assert after[1] != before[1] and after[6:] == before[6:]
+
+
+def test_ablation_rows_keyed_by_variant(store, tmp_path):
+    _add_run(store, "wsmgmap", "val_unseen", variant="aux=hard", seed=1)
+    _add_run(store, "wsmgmap", "val_unseen", variant="default", seed=2)
+    _add_run(store, "wsmgmap", "val_unseen", variant="map=none", seed=3)
+    text = tables.run(_cfg(store, tmp_path))
+    hard = _md_row(text, "Ablation: auxiliary task", "✓")  # first ✓ row is Hard
+    assert hard[1] == "Hard" and hard[2] != ""
+    assert _md_row(text, "Ablation: auxiliary task", "✗")[2:] == [""] * 5
+    tl_default = store.runs(agent="wsmgmap", variant="default")["TL"].iloc[-1]
+    # the full-model row (aux=soft) falls back to the default run
+    soft = [l for l in text.split("## Ablation: auxiliary task", 1)[1].split("\n## ")[0]
+            .splitlines() if l.startswith("| ✓ | Soft |")]
+    assert soft and soft[0].split(" | ")[2].strip("*").startswith(f"{tl_default:.2f}")
+    assert _md_row(text, "Ablation: map type", "No Map")[1] != ""
+    # ablation variants stay out of Table 1; the default WS-MGMap run fills its row
+    part = text.split("## Table 1", 1)[1].split("\n## ", 1)[0]
+    assert "aux=hard" not in part and "map=none" not in part
+    ws = _md_row(text, "Table 1", "WS-MGMap")
+    assert ws[1:6] == [""] * 5 and ws[6] != ""
+
+
+def test_localisation_metrics_when_present(store, tmp_path):
+    _add_run(store, "wsmgmap", "val_unseen", extra={"loc_iou": 0.25, "waypoint_in_path": 0.5})
+    text = tables.run(_cfg(store, tmp_path, "tables=localisation"))
+    row = _md_row(text, "Instruction-relevant", "WS-MGMap")
+    assert row[1].startswith("**25.0**") and row[2].startswith("**50.0**")  # lone value: best
+    assert _md_row(text, "Instruction-relevant", "w/o auxiliary task")[1:] == ["", ""]
+    assert _md_row(text, "Instruction-relevant", "paper: WS-MGMap")[1:] == ["36.7", "61.2"]
+
+
+def test_breakdowns(store, tmp_path):
+    text = tables.run(_cfg(store, tmp_path, "tables=[ambiguity,path_length,houses]", "ci=none"))
+    rows = _rows("handcrafted", "val_seen", 12, 1)
+    attr = [r["SR"] for r in rows if r["attribute_needed"]]
+    plain = [r["SR"] for r in rows if not r["attribute_needed"]]
+    amb = text.split("## SR by instruction ambiguity", 1)[1].split("\n## ", 1)[0]
+    line = [l for l in amb.splitlines() if l.startswith("| Hand-crafted | val_seen |")][0]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[2:] == [f"{100 * np.mean(attr):.1f}", str(len(attr)),
+                         f"{100 * np.mean(plain):.1f}", str(len(plain))]
+    # path length: d0 = 4, 6, ..., 26 -> <5: 4 | 5-10: 6 8 | 10-15: 10 12 14 | 15-20: 16 18 | 20+
+    pl = text.split("## SR and SPL by path length", 1)[1].split("\n## ", 1)[0]
+    line = [l for l in pl.splitlines() if l.startswith("| Oracle (privileged) | val_unseen |")][0]
+    counts = [c.strip() for c in line.strip("|").split("|")][4::3]
+    assert counts == ["1", "2", "3", "2", "4"]
+    houses = text.split("## Per-house results", 1)[1]
+    assert "| Random | val_unseen | house_0200 |" in houses
+    assert "| Random | val_unseen | house_0201 |" in houses
+
+
+def test_bootstrap_interval():
+    x = np.r_[np.ones(30), np.zeros(70)]
+    a = bootstrap_mean(x, resamples=1000, seed=0)
+    assert a == bootstrap_mean(x, resamples=1000, seed=0)
+    assert a.mean == pytest.approx(0.3) and a.lo < 0.3 < a.hi
+    assert 0.15 < a.lo and a.hi < 0.45 and a.n == 100
+    wide = bootstrap_mean(x[::10], resamples=1000, seed=0)
+    assert wide.hi - wide.lo > a.hi - a.lo
+    inf = bootstrap_mean([1.0, np.inf], seed=0)
+    assert inf.mean == np.inf and inf.lo is None
+    assert bootstrap_mean([], seed=0).n == 0
+
+
+def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
+    base = [sys.executable, "-m", "leaderboard.tables", f"dataset={DATASET}",
+            f"results_store={store.path}", f"data_dir={tmp_path}"]
+    cwd = Path(tables.__file__).resolve().parents[1]
+    r = subprocess.run(base + ["format=csv", "tables=table1"], capture_output=True, text=True,
+                       cwd=cwd, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("table,source,row,group,metric")
+    r = subprocess.run(base + ["format=docx"], capture_output=True, text=True, cwd=cwd,
+                       timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert "unknown format 'docx'" in r.stderr.strip().splitlines()[-1]
