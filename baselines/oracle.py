@@ -7,7 +7,7 @@ are upper bounds, not entries to compare against.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
 
 from suite.agents import Agent, register_agent
 

@@ -114,7 +114,6 @@ def main() -> int:
           f"ratio to floor {m['env_step_s'] / floor:.2f}x (target <= 1.3), to bare floor {m['env_step_s'] / floor_bare:.2f}x")
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(2) as pool:
-        t = time.perf_counter()
         per = pool.map(_proc, [(a.dataset, a.split, a.steps, 1), (a.dataset, a.split, a.steps, 2)])
     rate2 = sum(1 / s for s in per)
     print(f"2 processes                 {rate2:6.1f} steps/s total  = {rate2 * m['env_step_s']:.2f}x one process (target >= 1.6)")

@@ -37,10 +37,10 @@ def main() -> int:
         eps, _ = load(root / f"{split}.json.gz")
         gt = load_gt(root / f"{split}_gt.json.gz")
         seen: dict[int, float] = {}
+        env = VLNEnv(eps, root / "scenes", env_config(cfg), render=False)
         for e in eps:
             if e.trajectory_id in seen:
                 continue  # instructions of one path share its GT
-            env = VLNEnv([e], root / "scenes", env_config(cfg), render=False) if not seen else env
             env.reset(e)
             for act in gt[e.episode_id]["actions"]:
                 env.step(act)

@@ -10,12 +10,12 @@ reproducible from the results store alone.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Interval", "bootstrap_mean", "DEFAULT_RESAMPLES", "DEFAULT_SEED"]
+__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean"]
 
 DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
@@ -37,9 +37,9 @@ class Interval:
             return None
         return (self.hi - self.lo) / 2
 
-    def scaled(self, factor: float) -> "Interval":
+    def scaled(self, factor: float) -> Interval:
         """The same interval in other units (fractions -> percent)."""
-        s = lambda v: None if v is None else v * factor  # noqa: E731
+        s = lambda v: None if v is None else v * factor
         return Interval(self.mean * factor, s(self.lo), s(self.hi), self.n)
 
 

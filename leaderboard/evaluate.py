@@ -29,15 +29,25 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["SubmissionError", "DatasetError", "Target", "Limits", "fallback_geodesic",
-           "read_submission", "validate", "load_targets", "score", "main"]
+__all__ = [
+    "DatasetError",
+    "Limits",
+    "SubmissionError",
+    "Target",
+    "fallback_geodesic",
+    "load_targets",
+    "main",
+    "read_submission",
+    "score",
+    "validate",
+]
 
 #: Every metric suite.run reports except collisions, which poses cannot tell.
 SCORED = ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps")
@@ -55,27 +65,10 @@ class DatasetError(ValueError):
 # -- geodesic ----------------------------------------------------------------------------------
 
 def fallback_geodesic(navgrid: Any) -> Callable[[Any, Any], float]:
-    """Nav-grid geodesic with the off-grid fallback of ``suite.env.VLNEnv.episode_result``.
+    """The runner's geodesic (nav grid + off-grid fallback), so scores match suite.run's."""
+    from suite.metrics import navgrid_geodesic
 
-    A robot pushed off the eroded free space (into a pocket, against furniture) has an
-    infinite nav-grid distance although it plainly is somewhere; the distance is then taken
-    from the nearest cell that reaches the goal, plus the straight offset to that cell.
-    ``env.py`` keeps its own copy for now and could call this instead.
-    """
-    def geodesic(a: Any, b: Any) -> float:
-        a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
-        d = navgrid.geodesic_distance(a, b)
-        if np.isfinite(d):
-            return d
-        field = navgrid.geodesic_field(b)
-        ij = np.argwhere(np.isfinite(field))
-        if len(ij) == 0:
-            return d
-        pts = navgrid.cell_to_world(ij)
-        k = int(np.argmin(np.linalg.norm(pts - a, axis=1)))
-        return float(field[tuple(ij[k])] + np.linalg.norm(pts[k] - a))
-
-    return geodesic
+    return navgrid_geodesic(navgrid)
 
 
 # -- reading the file --------------------------------------------------------------------------
@@ -364,8 +357,6 @@ def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
 
     from leaderboard.store import ResultsStore
 
-    if not cfg.agent:
-        raise SubmissionError("record=true needs agent=NAME (the row label in the tables)")
     store = ResultsStore(Path(cfg.results_store))
     config = OmegaConf.to_container(cfg, resolve=True)
     config["predictions_sha256"] = digest
@@ -384,6 +375,8 @@ def run(cfg: Any) -> dict:
 
     if cfg.predictions is None:
         raise SubmissionError("no file given: pass predictions=FILE")
+    if cfg.record and not cfg.agent:
+        raise DatasetError("record=true needs agent=NAME (the row label in the tables)")
     if str(cfg.split) not in SPLITS:
         raise DatasetError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
     root = dataset_dir(cfg)
@@ -422,8 +415,8 @@ def main() -> None:
         except SubmissionError as e:
             raise SystemExit(f"error: {cfg.predictions}: {e}") from None
         except DatasetError as e:
-            raise SystemExit(f"error: dataset: {e}") from None
-        except Exception as e:  # never a traceback for a submitter
+            raise SystemExit(f"error: {e}") from None
+        except Exception as e:  # noqa: BLE001 -- never a traceback for a submitter
             msg = " ".join(str(e).split())[:300]
             raise SystemExit(f"error: internal error while scoring {cfg.predictions}: "
                              f"{type(e).__name__}: {msg}") from None

@@ -13,10 +13,17 @@ does not report is simply absent from the row's dict.
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
-__all__ = ["Metrics", "TABLE1", "TEST", "ABLATIONS", "RXR_VAL_UNSEEN", "LOCALISATION",
-           "PAPER_LABEL"]
+__all__ = [
+    "ABLATIONS",
+    "LOCALISATION",
+    "PAPER_LABEL",
+    "RXR_VAL_UNSEEN",
+    "TABLE1",
+    "TEST",
+    "Metrics",
+]
 
 #: One row of paper numbers: metric name -> value (percent for rates, metres for TL/NE).
 Metrics = Mapping[str, float]

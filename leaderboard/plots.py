@@ -15,17 +15,27 @@ store gives byte-identical PNGs.
 from __future__ import annotations
 
 import io
+import itertools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from leaderboard.bootstrap import Interval, bootstrap_mean
 
-__all__ = ["Series", "Breakdown", "ambiguity_breakdown", "length_breakdown", "house_breakdown",
-           "length_bins", "figure_ambiguity", "figure_length", "figure_houses"]
+__all__ = [
+    "Breakdown",
+    "Series",
+    "ambiguity_breakdown",
+    "figure_ambiguity",
+    "figure_houses",
+    "figure_length",
+    "house_breakdown",
+    "length_bins",
+    "length_breakdown",
+]
 
 
 @dataclass(frozen=True)
@@ -58,7 +68,7 @@ def _metric(df: pd.DataFrame, name: str, resamples: int, seed: int) -> Interval:
 
 def _bucket(s: Series, bucket: str, df: pd.DataFrame, names: Sequence[str], resamples: int,
             seed: int) -> Breakdown:
-    return Breakdown(s.label, s.split, bucket, int(len(df)),
+    return Breakdown(s.label, s.split, bucket, len(df),
                      {m: _metric(df, m, resamples, seed) for m in names})
 
 
@@ -88,13 +98,13 @@ def ambiguity_breakdown(series: Sequence[Series], *, resamples: int = 1000,
 def length_bins(edges: Sequence[float]) -> list[tuple[float, float, str]]:
     """Open-ended bins from sorted inner edges: [5, 10] -> (<5), [5, 10), (10+)."""
     e = [float(x) for x in edges]
-    if any(b <= a for a, b in zip(e, e[1:])):
+    if any(b <= a for a, b in itertools.pairwise(e)):
         raise ValueError(f"length_bins: edges must increase strictly, got {list(edges)}")
-    fmt = lambda v: f"{v:g}"  # noqa: E731
+    fmt = lambda v: f"{v:g}"
     if not e:
         return [(-math.inf, math.inf, "all")]
     bins = [(-math.inf, e[0], f"<{fmt(e[0])} m")]
-    bins += [(a, b, f"{fmt(a)}-{fmt(b)} m") for a, b in zip(e, e[1:])]
+    bins += [(a, b, f"{fmt(a)}-{fmt(b)} m") for a, b in itertools.pairwise(e)]
     bins.append((e[-1], math.inf, f"{fmt(e[-1])}+ m"))
     return bins
 
@@ -116,7 +126,7 @@ def length_breakdown(series: Sequence[Series], lengths: Mapping[str, Mapping[str
         if "geodesic_distance" in df.columns:
             ln = pd.to_numeric(df["geodesic_distance"], errors="coerce")
         else:
-            ln = df["episode_id"].map(lambda e: table.get(str(e), math.nan)).astype(float)
+            ln = df["episode_id"].map(lambda e, t=table: t.get(str(e), math.nan)).astype(float)
         for lo, hi, name in bins:
             sel = df[(ln >= lo) & (ln < hi)]
             out.append(_bucket(s, name, sel, ("SR", "SPL"), resamples, seed))

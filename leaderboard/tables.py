@@ -27,11 +27,11 @@ import html
 import io
 import math
 import os
-import re
 import sys
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -39,8 +39,17 @@ import pandas as pd
 from leaderboard import paper, plots
 from leaderboard.bootstrap import Interval, bootstrap_mean
 
-__all__ = ["Column", "Cell", "Row", "Table", "Results", "build_tables", "render",
-           "FORMATS", "main"]
+__all__ = [
+    "FORMATS",
+    "Cell",
+    "Column",
+    "Results",
+    "Row",
+    "Table",
+    "build_tables",
+    "main",
+    "render",
+]
 
 FORMATS = ("md", "latex", "csv", "html")
 
@@ -190,7 +199,7 @@ class Results:
         self._episodes: dict[int, pd.DataFrame] = {}
         self._latest: dict[tuple[str, str, str], int | None] = {}
 
-    def keys(self) -> list[tuple[str, str, str]]:
+    def run_keys(self) -> list[tuple[str, str, str]]:
         """(agent, variant, split) of every finished run, sorted."""
         df = self._runs[self._runs["finished_at"].notna()]
         return sorted({(str(a), str(v), str(s)) for a, v, s in
@@ -271,7 +280,7 @@ def method_entries(results: Results, splits: Sequence[str],
                    expected: Sequence[str] = EXPECTED_AGENTS) -> list[Entry]:
     """Rows of a method table: the expected methods plus every non-ablation run in ``splits``."""
     pairs = {(a, DEFAULT_VARIANT) for a in expected}
-    pairs |= {(a, v) for a, v, s in results.keys() if s in splits and not is_ablation_variant(v)}
+    pairs |= {(a, v) for a, v, s in results.run_keys() if s in splits and not is_ablation_variant(v)}
     ordered = sorted(pairs, key=lambda p: (_agent_rank(p[0]), p[1] != DEFAULT_VARIANT, p[1]))
     return [Entry(a, v, agent_label(a, v)) for a, v in ordered]
 
@@ -365,7 +374,7 @@ def ablation_table(results: Results, key: str) -> Table:
               [("Val-Unseen", nav_columns())], lead_spacer=True,
               note=f"rows: runs of agent {WSMGMAP} with variant {key}=...; the full-model row "
                    f"({FULL_MODEL[key]}) falls back to variant {DEFAULT_VARIANT}")
-    extra = sorted(v for a, v, s in results.keys()
+    extra = sorted(v for a, v, s in results.run_keys()
                    if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows)
     for variant in list(rows) + extra:
         labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
@@ -446,7 +455,7 @@ def breakdowns(results: Results, splits: Sequence[str], data_dir: str | Path | N
             run = results.latest(e.agent, e.variant, s)
             if run is not None:
                 series.append(plots.Series(e.label, s, results.episodes(run)))
-    kw = dict(resamples=results.resamples, seed=results.seed)
+    kw = {"resamples": results.resamples, "seed": results.seed}
     lengths = _dataset_lengths(data_dir, results.dataset, splits, length_key) if series else {}
     return Breakdowns(plots.ambiguity_breakdown(series, **kw),
                       plots.length_breakdown(series, lengths, edges, **kw),
@@ -581,10 +590,10 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
         return s.replace("|", "\\|")
 
     out = [f"# Results: dataset {report.dataset}", "",
-           f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
-           f"{_describe(report)}. Bold: best of our rows (privileged oracle excluded). "
-           f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
-           f"(Matterport3D), for reference only.", ""]
+           (f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+            f"{_describe(report)}. Bold: best of our rows (privileged oracle excluded). "
+            f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
+            f"(Matterport3D), for reference only."), ""]
     for t in report.tables:
         out += [f"## {t.title}", ""]
         if t.note:
@@ -631,7 +640,7 @@ def render_latex_table(t: Table, ci: str) -> str:
     if t.key.startswith(("ambiguity", "path_length", "houses")):
         spec = "l" * nl
     spec += "l" * lead
-    pieces, starts, pos = [], [], nl + lead + 1
+    starts, pos = [], nl + lead + 1
     for k, (_, cols) in enumerate(t.groups):
         if k:
             spec += "l"
@@ -712,14 +721,14 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
     e = html.escape
     out = ["<!DOCTYPE html>", "<html><head><meta charset=\"utf-8\">",
            f"<title>Results: {e(report.dataset)}</title>",
-           "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
-           "margin-bottom:1.5em}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
-           "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
-           ".ci{color:#888;font-size:80%}</style></head><body>",
+           ("<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
+            "margin-bottom:1.5em}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
+            "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
+            ".ci{color:#888;font-size:80%}</style></head><body>"),
            f"<h1>Results: dataset {e(report.dataset)}</h1>",
-           f"<p>Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
-           f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
-           f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>"]
+           (f"<p>Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+            f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
+            f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>")]
     for t in report.tables:
         out.append(f"<h2>{e(t.title)}</h2>")
         if t.note:

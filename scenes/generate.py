@@ -8,7 +8,6 @@ scanned mesh, which writes the MJCF scene, its meshes, the navigation grid and s
 from __future__ import annotations
 
 import logging
-import math
 import shutil
 import time
 from pathlib import Path
@@ -18,7 +17,7 @@ import cv2
 import numpy as np
 
 from scenes import materials, placement, shell
-from scenes.categories import CLASS_ID, COLOURS
+from scenes.categories import CLASS_ID, COLOURS, MATERIAL_WORDS
 from scenes.house import Door, House, HouseObject, Material, Room, write_json
 from scenes.layout import FloorPlan, generate_floorplan
 from scenes.semantic_mesh import soup_from_parts, write_ply
@@ -111,7 +110,6 @@ def _shell_objects(rng: np.random.Generator, plan: FloorPlan, mats: MaterialTabl
 
 
 def _word(kind: str) -> str | None:
-    from scenes.categories import MATERIAL_WORDS
     return MATERIAL_WORDS.get(kind)
 
 
@@ -122,7 +120,7 @@ def build_house(seed: int, cfg: Any) -> House:
     mats = MaterialTable()
     objects, doors, floors = _shell_objects(rng, plan, mats)
     dresser = placement.Dresser(rng, mats.id)
-    furnishers = [placement.RoomFurnisher(rng, plan, i, dresser, None) for i in range(len(plan.rooms))]
+    furnishers = [placement.RoomFurnisher(rng, plan, i, dresser) for i in range(len(plan.rooms))]
     for f in furnishers:
         placement.RECIPES[f.type](f)
         f.repair()

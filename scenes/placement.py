@@ -127,8 +127,7 @@ def _transform(x: float, y: float, z: float, yaw: float) -> np.ndarray:
 class RoomFurnisher:
     """Places prototypes inside one room while keeping doorways and passages open."""
 
-    def __init__(self, rng: np.random.Generator, plan: FloorPlan, room: int, dresser: Dresser,
-                 next_id) -> None:
+    def __init__(self, rng: np.random.Generator, plan: FloorPlan, room: int, dresser: Dresser) -> None:
         self.rng = rng
         self.plan = plan
         self.room = room
@@ -137,7 +136,6 @@ class RoomFurnisher:
         self.area = Polygon([(self.rect.x0, self.rect.y0), (self.rect.x1, self.rect.y0),
                              (self.rect.x1, self.rect.y1), (self.rect.x0, self.rect.y1)])
         self.dresser = dresser
-        self.next_id = next_id
         self.placed: list[Placed] = []
         self.door_zones, self.door_points, self.wall_gaps = self._door_zones()
 

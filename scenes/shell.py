@@ -11,7 +11,6 @@ import math
 import numpy as np
 import trimesh
 
-from scenes.house import HouseObject
 from scenes.layout import WALL_T, Boundary, FloorPlan, Opening
 
 FLOOR_T = 0.05

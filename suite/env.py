@@ -14,7 +14,7 @@ import json
 import logging
 import math
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -248,19 +248,7 @@ class VLNEnv(dm_env.Environment):
         e, h, t = self.task.episode, self.task.house, self.task
         ng = h.navgrid
 
-        def geodesic(a, b) -> float:
-            a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
-            d = ng.geodesic_distance(a, b)
-            if np.isfinite(d):
-                return d
-            # Pushed off the grid into a pocket: measure from the nearest cell that reaches b.
-            field = ng.geodesic_field(b)
-            ij = np.argwhere(np.isfinite(field))
-            if len(ij) == 0:
-                return d
-            pts = ng.cell_to_world(ij)
-            k = int(np.argmin(np.linalg.norm(pts - a, axis=1)))
-            return float(field[tuple(ij[k])] + np.linalg.norm(pts[k] - a))
+        geodesic = metrics.navgrid_geodesic(ng)
 
         # nDTW's reference is the expert's dense GT trajectory, as in VLN-CE (the sparse
         # reference_path only when no GT file is at hand).

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from suite.cli import compose_config
@@ -15,7 +14,7 @@ def make(dataset: str = "r2r_mini", split: str = "val_seen", episodes: int | Non
     `overrides` are Hydra overrides of the run config, e.g. ["env.sensors.depth_normalize=true"].
     """
     from suite.env import VLNEnv, env_config
-    from suite.run import RunError, load_split
+    from suite.run import load_split
 
     cfg = compose_config("run", [f"dataset={dataset}", f"split={split}", *overrides])
     if episodes is not None:

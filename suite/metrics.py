@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -272,3 +272,27 @@ def aggregate(per_episode: Sequence[dict]) -> dict:
         out[k] = float(np.mean(vals))
     out["num_episodes"] = len(per_episode)
     return out
+
+
+def navgrid_geodesic(navgrid: Any) -> Callable[[Any, Any], float]:
+    """The geodesic every scorer uses: the nav grid's, with an off-grid fallback.
+
+    A robot pushed off the eroded free space (into a pocket, against furniture) has an
+    infinite nav-grid distance although it plainly is somewhere; the distance is then taken
+    from the nearest cell that reaches the goal, plus the straight offset to that cell. The
+    runner and the submission scorer share this so they report the same numbers.
+    """
+    def geodesic(a: Any, b: Any) -> float:
+        a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+        d = navgrid.geodesic_distance(a, b)
+        if np.isfinite(d):
+            return d
+        field = navgrid.geodesic_field(b)
+        ij = np.argwhere(np.isfinite(field))
+        if len(ij) == 0:
+            return d
+        pts = navgrid.cell_to_world(ij)
+        k = int(np.argmin(np.linalg.norm(pts - a, axis=1)))
+        return float(field[tuple(ij[k])] + np.linalg.norm(pts[k] - a))
+
+    return geodesic

@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
@@ -163,7 +162,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from leaderboard.store import ResultsStore
     from suite.agents import agent_names
     from suite.metrics import aggregate
-    from suite.registry import UnknownName
 
     names = agent_names()
     if cfg.agent not in names:

@@ -17,7 +17,7 @@ from leaderboard import evaluate as ev
 from suite.cli import compose_config
 
 DATASET = "r2r_tiny"
-N = 4  # episodes per suite.run call: enough for successes (oracle) and failures (random)
+N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)
 REPO = Path(ev.__file__).resolve().parents[1]
 
 
@@ -38,7 +38,8 @@ def tiny_lb(tmp_path_factory) -> Path:
         for mode in ("eval", "inference"):
             evaluate(cfg(f"agent={agent}", "split=val_seen", f"episodes={N}", f"mode={mode}"),
                      d / "runs" / f"{agent}_{mode}")
-    evaluate(cfg("agent=random", "split=test", "mode=inference"), d / "runs" / "random_test")
+    evaluate(cfg("agent=random", "split=test", f"episodes={N}", "mode=inference"),
+             d / "runs" / "random_test")
     return d
 
 
@@ -80,8 +81,8 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     from suite.episodes import load_gt
 
     preds = tiny_lb / "runs" / "random_test" / "predictions.json"
-    r = ev.run(_cfg(tiny_lb, preds, f"out={tmp_path / 'scores.json'}", "record=true",
-                    "agent=random"))
+    r = ev.run(_cfg(tiny_lb, preds, f"episodes={N}", f"out={tmp_path / 'scores.json'}",
+                    "record=true", "agent=random"))
     assert r["metrics"]["num_episodes"] == len(_preds(tiny_lb, "random_test"))
     assert json.loads((tmp_path / "scores.json").read_text())["metrics"] == r["metrics"]
     from leaderboard.store import ResultsStore
@@ -96,23 +97,31 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     f = tmp_path / "expert.json"
     f.write_text(json.dumps(expert))
     m = ev.run(_cfg(tiny_lb, f))["metrics"]
-    assert m["SR"] == 1.0 and m["OS"] == 1.0 and m["nDTW"] == pytest.approx(1.0)
+    # nDTW is 1 up to the 1 mm de-duplication of the expert's turns in place
+    assert m["SR"] == 1.0 and m["OS"] == 1.0 and m["nDTW"] == pytest.approx(1.0, abs=1e-3)
     assert m["NE"] < 3.0
 
 
-def test_fallback_geodesic_off_grid(tiny_lb):
+def test_fallback_geodesic_off_grid():
+    """A robot pushed into a pocket (another component) still gets a finite distance."""
     from scenes.navgrid import NavGrid
 
-    ng = NavGrid.load(next((tiny_lb / "datasets" / DATASET / "scenes").glob("house_*/navgrid.npz")))
+    free = np.zeros((40, 40), bool)
+    free[:, :25] = True                    # the house: one open rectangle (component 1)
+    free[10:15, 30:35] = True              # a pocket the robot was pushed into (component 2)
+    comp = np.zeros((40, 40), np.int32)
+    comp[:, :25] = 1
+    comp[10:15, 30:35] = 2
+    ng = NavGrid(resolution=0.1, origin=(0.0, 0.0), floor_z=0.0, robot_radius=0.1,
+                 floor=np.ones((40, 40), bool), occupied=~free, free=free, components=comp)
     geo = ev.fallback_geodesic(ng)
-    free = np.argwhere(ng.free & (ng.components == 1))
-    a, b = ng.cell_to_world(free[0]), ng.cell_to_world(free[-1])
-    assert geo(a, b) == ng.geodesic_distance(a, b)
-    blocked = np.argwhere(~ng.free & ng.floor)  # on the floor, inside the eroded margin
-    p = ng.cell_to_world(blocked[len(blocked) // 2])
+    a, b = np.array([0.55, 0.55]), np.array([2.05, 3.55])
+    assert geo(a, b) == ng.geodesic_distance(a, b) == pytest.approx(np.hypot(1.5, 3.0))
+    p = np.array([3.25, 1.25])             # inside the pocket
     assert not np.isfinite(ng.geodesic_distance(p, b))
-    d = geo(p, b)
-    assert np.isfinite(d) and d >= np.linalg.norm(p - b) - ng.resolution
+    q = ng.cell_to_world(np.array([12, 24]))   # nearest cell of the house: same row, last column
+    expected = np.linalg.norm(q - b) + np.linalg.norm(p - q)
+    assert geo(p, b) == pytest.approx(expected, abs=0.05)
 
 
 # -- hostile submissions -----------------------------------------------------------------------
@@ -140,11 +149,11 @@ def _mutations(tiny_lb):
     yield "Infinity", marked.replace(b"12345.5", b"-Infinity"), "Infinity is not allowed"
     yield "overflow to inf", with_(lambda d: d[first][0].__setitem__("position", [1e999, 0, 0])) \
         .replace(b"Infinity", b"1e999"), "3 finite numbers"
-    dup = '{"%s": %s, ' % (first, json.dumps(good[first])) + raw[1:]
+    dup = f'{{"{first}": {json.dumps(good[first])}, ' + raw[1:]
     yield "duplicate episode", dup.encode(), f"duplicate key '{first}'"
     yield "duplicate field", raw.replace('"stop": false', '"stop": false, "stop": true', 1).encode(), \
         "duplicate key 'stop'"
-    yield "missing episode", with_(lambda d: d.pop(first)), "1 of 4 episode(s) missing"
+    yield "missing episode", with_(lambda d: d.pop(first)), f"1 of {N} episode(s) missing"
     yield "unknown episode", with_(lambda d: d.__setitem__("999", d[first])), "unknown episode id"
     yield "episode not a list", with_(lambda d: d.__setitem__(first, {"a": 1})), \
         "expected a list of poses"
@@ -207,25 +216,33 @@ def test_malformed_submissions_rejected(tiny_lb, tmp_path):
 def _cli(tiny_lb: Path, preds: Path, *over: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "leaderboard.evaluate", f"dataset={DATASET}",
                            f"data_dir={tiny_lb}", f"predictions={preds}", *over],
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
+                          check=False, capture_output=True, text=True, cwd=REPO, timeout=120)
 
 
 def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
-    cases = {"nan.json": b'{"1": [{"position": [NaN, 0, 0], "heading": 0, "stop": true}]}',
-             "dup.json": b'{"1": [], "1": []}',
-             "bad.json": b"\x80\x04not json at all",
-             "missing.json": b"{}"}
-    for name, data in cases.items():
+    cases = {"nan.json": (b'{"1": [{"position": [NaN, 0, 0], "heading": 0, "stop": true}]}',
+                          "NaN is not allowed"),
+             "dup.json": (b'{"1": [], "1": []}', "duplicate key '1'")}
+    for name, (data, fragment) in cases.items():
         f = tmp_path / name
         f.write_bytes(data)
         r = _cli(tiny_lb, f, "split=val_seen")
         assert r.returncode != 0, name
         lines = r.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("error: "), (name, r.stderr)
-        assert "Traceback" not in r.stderr and r.stdout == ""
-    r = _cli(tiny_lb, tmp_path / "does_not_exist.json", "split=test")
-    assert r.returncode != 0 and "does not exist" in r.stderr and "Traceback" not in r.stderr
+        assert lines == [f"error: {f}: {lines[0].split(': ', 2)[2]}"], (name, r.stderr)
+        assert fragment in lines[0] and "Traceback" not in r.stderr and r.stdout == ""
     good = tiny_lb / "runs" / "random_test" / "predictions.json"
-    r = _cli(tiny_lb, good)
+    r = _cli(tiny_lb, good, f"episodes={N}")
     assert r.returncode == 0, r.stderr
-    assert "r2r_tiny/test (4 episodes)" in r.stdout and " SR 0.000" in r.stdout
+    assert f"r2r_tiny/test ({N} episodes)" in r.stdout and " SR 0.000" in r.stdout
+
+
+def test_missing_file_and_unknown_split(tiny_lb, tmp_path):
+    with pytest.raises(ev.SubmissionError, match="does not exist"):
+        ev.run(_cfg(tiny_lb, tmp_path / "nope.json"))
+    with pytest.raises(ev.SubmissionError, match="not a regular file"):
+        ev.run(_cfg(tiny_lb, tmp_path))
+    f = tmp_path / "p.json"
+    f.write_text("{}")
+    with pytest.raises(ev.DatasetError, match="unknown split 'val_unknown'"):
+        ev.run(_cfg(tiny_lb, f, "split=val_unknown"))

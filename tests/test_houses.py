@@ -6,7 +6,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import pytest
 
 from scenes.categories import CLASSES, LANDMARKS, OBJECT_CLASSES
 from scenes.generate import generate

@@ -166,7 +166,7 @@ def _tex_columns(line: str) -> int:
 
 def test_latex_booktabs_structure(store, tmp_path):
     tex = tables.run(_cfg(store, tmp_path, "format=latex"))
-    blocks = re.findall(r"\\begin\{tabular\}\{([a-z]+)\}\n(.*?)\\end\{tabular\}", tex, re.S)
+    blocks = re.findall(r"\\begin\{tabular\}\{([a-z]+)\}\n(.*?)\\end\{tabular\}", tex, re.DOTALL)
     assert len(blocks) == len(tables.TABLE_KEYS)
     specs = [s for s, _ in blocks]
     assert specs[0] == "lccccclccccc"          # Table 1 as in the paper
@@ -190,7 +190,7 @@ def test_latex_booktabs_structure(store, tmp_path):
                        "\\usepackage[T1]{fontenc}\\begin{document}\n" + tex.replace("±", "")
                        + "\n\\end{document}\n")
         r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
-                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
+                           cwd=tmp_path, check=False, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stdout[-2000:]
 
 
@@ -254,13 +254,13 @@ def test_breakdowns(store, tmp_path):
     attr = [r["SR"] for r in rows if r["attribute_needed"]]
     plain = [r["SR"] for r in rows if not r["attribute_needed"]]
     amb = text.split("## SR by instruction ambiguity", 1)[1].split("\n## ", 1)[0]
-    line = [l for l in amb.splitlines() if l.startswith("| Hand-crafted | val_seen |")][0]
+    line = next(l for l in amb.splitlines() if l.startswith("| Hand-crafted | val_seen |"))
     cells = [c.strip() for c in line.strip("|").split("|")]
     assert cells[2:] == [f"{100 * np.mean(attr):.1f}", str(len(attr)),
                          f"{100 * np.mean(plain):.1f}", str(len(plain))]
     # path length: d0 = 4, 6, ..., 26 -> <5: 4 | 5-10: 6 8 | 10-15: 10 12 14 | 15-20: 16 18 | 20+
     pl = text.split("## SR and SPL by path length", 1)[1].split("\n## ", 1)[0]
-    line = [l for l in pl.splitlines() if l.startswith("| Oracle (privileged) | val_unseen |")][0]
+    line = next(l for l in pl.splitlines() if l.startswith("| Oracle (privileged) | val_unseen |"))
     counts = [c.strip() for c in line.strip("|").split("|")][4::3]
     assert counts == ["1", "2", "3", "2", "4"]
     houses = text.split("## Per-house results", 1)[1]
@@ -285,11 +285,11 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
     base = [sys.executable, "-m", "leaderboard.tables", f"dataset={DATASET}",
             f"results_store={store.path}", f"data_dir={tmp_path}"]
     cwd = Path(tables.__file__).resolve().parents[1]
-    r = subprocess.run(base + ["format=csv", "tables=table1"], capture_output=True, text=True,
+    r = subprocess.run(base + ["format=csv", "tables=table1"], check=False, capture_output=True, text=True,
                        cwd=cwd, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("table,source,row,group,metric")
-    r = subprocess.run(base + ["format=docx"], capture_output=True, text=True, cwd=cwd,
+    r = subprocess.run(base + ["format=docx"], check=False, capture_output=True, text=True, cwd=cwd,
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert "unknown format 'docx'" in r.stderr.strip().splitlines()[-1]

@@ -1,6 +1,5 @@
 """Rendering a real house: metric depth agrees with ray casts, segmentation gives classes."""
 
-import json
 import math
 
 import mujoco
