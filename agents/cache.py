@@ -1,0 +1,111 @@
+"""LMDB trajectory cache: frozen-encoder features of whole trajectories, never images.
+
+VLN-CE's DAgger trainer renders each trajectory once, runs the frozen encoders once, and
+trains many epochs on the stored outputs; we do the same. One key per trajectory
+(``%09d`` of its insertion index, so keys sort in insertion order and "the first n" is a
+prefix), the value is a compressed ``.npz`` of that trajectory's arrays (features in fp16,
+actions / targets in small integer or float types). ``.npz`` loads with
+``allow_pickle=False``, so a cache can be read without executing anything it contains.
+
+Sizing (FACTS.md "Cost notes"): a step of the CMA features (256-d RGB vector, 256x7x7 RGB
+map, 128-d depth vector, 64x7x7 depth map) is about 32 KB in fp16 before compression, so a
+60-step trajectory is about 2 MB and the paper schedule (10 x 5,000 DAgger episodes plus
+teacher forcing) about 100 GB: more than this disk has, which is why the RGB map is stored
+only for agents that attend over it and ``map_size`` is a configurable upper bound (LMDB
+only reserves address space; the file grows with the data).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Iterator
+
+import lmdb
+import numpy as np
+
+__all__ = ["TrajectoryCache", "encode_trajectory", "decode_trajectory"]
+
+_COUNT_KEY = b"__count__"
+
+
+def encode_trajectory(traj: dict[str, np.ndarray]) -> bytes:
+    """Arrays -> compressed npz bytes (floating arrays stored as fp16 to halve the size)."""
+    buf = io.BytesIO()
+    arrays = {k: (v.astype(np.float16) if np.issubdtype(v.dtype, np.floating) and k != "progress" else v)
+              for k, v in traj.items()}
+    np.savez_compressed(buf, **arrays)
+    return buf.getvalue()
+
+
+def decode_trajectory(data: bytes) -> dict[str, np.ndarray]:
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+class TrajectoryCache:
+    """Append-only store of trajectories with a prefix truncation for resuming.
+
+    A run that is killed while collecting may leave trajectories the run state does not know
+    about; ``truncate(n)`` drops everything after the first ``n`` so the resumed run
+    collects them again and the cache matches an uninterrupted run exactly.
+    """
+
+    def __init__(self, path: str | Path, map_size: int = 2 ** 36, readonly: bool = False) -> None:
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.env = lmdb.open(str(self.path), map_size=int(map_size), subdir=True, readonly=readonly,
+                             lock=not readonly, readahead=False, meminit=False, max_dbs=0)
+
+    def __len__(self) -> int:
+        with self.env.begin() as txn:
+            v = txn.get(_COUNT_KEY)
+        return int(v) if v is not None else 0
+
+    @staticmethod
+    def _key(i: int) -> bytes:
+        return b"%09d" % i
+
+    def append(self, traj: dict[str, np.ndarray]) -> int:
+        """Store one trajectory; returns its index. Count and data commit in one transaction."""
+        data = encode_trajectory(traj)
+        with self.env.begin(write=True) as txn:
+            v = txn.get(_COUNT_KEY)
+            i = int(v) if v is not None else 0
+            txn.put(self._key(i), data)
+            txn.put(_COUNT_KEY, str(i + 1).encode())
+        return i
+
+    def get(self, i: int) -> dict[str, np.ndarray]:
+        with self.env.begin() as txn:
+            data = txn.get(self._key(int(i)))
+        if data is None:
+            raise KeyError(f"trajectory {i} is not in the cache {self.path} ({len(self)} stored)")
+        return decode_trajectory(data)
+
+    def truncate(self, n: int) -> int:
+        """Keep the first ``n`` trajectories; returns how many were dropped."""
+        total = len(self)
+        if total <= n:
+            return 0
+        with self.env.begin(write=True) as txn:
+            for i in range(n, total):
+                txn.delete(self._key(i))
+            txn.put(_COUNT_KEY, str(n).encode())
+        return total - n
+
+    def __iter__(self) -> Iterator[dict[str, np.ndarray]]:
+        for i in range(len(self)):
+            yield self.get(i)
+
+    def nbytes(self) -> int:
+        """Bytes of stored values (what the data costs on disk, without LMDB overhead)."""
+        total = 0
+        with self.env.begin() as txn:
+            for k, v in txn.cursor():
+                if k != _COUNT_KEY:
+                    total += len(v)
+        return total
+
+    def close(self) -> None:
+        self.env.close()

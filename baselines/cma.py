@@ -1,0 +1,113 @@
+"""VLN-CE's Cross-Modal Attention (CMA) baseline, and LAW (the same network, path-aligned expert).
+
+Architecture (VLN-CE, FACTS.md "Reference model details"):
+  * instruction: 50-d learned embeddings -> bidirectional LSTM, 256 per token;
+  * GRU1 (512) on [rgb 256 (pooled U-Net bottleneck), depth 128, previous action 32];
+  * the GRU1 state attends over the tokens -> text vector;
+  * the text vector attends over the 7x7 RGB cells and the 7x7 depth cells;
+  * GRU2 (512) on [GRU1 state, text, attended rgb, attended depth, previous action], compressed
+    by a linear layer first, as VLN-CE does; 4-way head and progress monitor on GRU2's output.
+
+Attention is scaled dot product with learned key projections and a padding mask over tokens.
+GRU1's inputs do not depend on its own state, so training runs both GRUs over whole padded
+trajectories with no per-step Python loop; the agent runs the same modules with ``T = 1``.
+
+LAW (Raychaudhuri et al. 2021) changes only the supervision: the expert heads for the nearest
+reference-path node more than 0.5 m ahead (``Oracle.path_aligned_action``), so the agent is
+taught to follow the described path, not the shortest one.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import torch
+import torch.nn as nn
+
+from baselines.seq2seq import NUM_ACTIONS, InstructionEncoder, LearnedAgent
+from suite.agents import register_agent
+
+__all__ = ["CMAPolicy", "CMAAgent", "LAWAgent"]
+
+
+def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+    """q (..., d), k (..., N, d), v (..., N, c), mask (..., N) True = keep -> (..., c)."""
+    scores = (k @ q.unsqueeze(-1)).squeeze(-1) / math.sqrt(q.shape[-1])
+    if mask is not None:
+        scores = scores.masked_fill(~mask, float("-inf"))
+    return (torch.softmax(scores, -1).unsqueeze(-2) @ v).squeeze(-2)
+
+
+class CMAPolicy(nn.Module):
+    uses_rgb_map: ClassVar[bool] = True
+
+    def __init__(self, dims: dict[str, int], vocab_size: int = 2504, embed_dim: int = 50, instr_hidden: int = 128,
+                 rgb_dim: int = 256, depth_dim: int = 128, prev_action_dim: int = 32, hidden: int = 512,
+                 attn_dim: int = 128) -> None:
+        super().__init__()
+        self.instr = InstructionEncoder(vocab_size, embed_dim, instr_hidden, bidirectional=True)
+        t = self.instr.out_dim
+        self.rgb_fc = nn.Sequential(nn.Linear(dims["rgb"], rgb_dim), nn.ReLU())
+        self.depth_fc = nn.Sequential(nn.Linear(dims["depth"], depth_dim), nn.ReLU())
+        self.prev_embed = nn.Embedding(NUM_ACTIONS + 1, prev_action_dim)  # 0 = start, a + 1 = action a
+        self.gru1 = nn.GRU(rgb_dim + depth_dim + prev_action_dim, hidden)
+        self.state_q = nn.Linear(hidden, attn_dim)
+        self.text_k = nn.Linear(t, attn_dim)
+        self.rgb_q = nn.Linear(t, attn_dim)
+        self.rgb_k = nn.Linear(dims["rgb_map"], attn_dim)
+        self.rgb_v = nn.Sequential(nn.Linear(dims["rgb_map"], rgb_dim), nn.ReLU())
+        self.depth_q = nn.Linear(t, attn_dim)
+        self.depth_k = nn.Linear(dims["depth_map"], attn_dim)
+        self.depth_v = nn.Sequential(nn.Linear(dims["depth_map"], depth_dim), nn.ReLU())
+        self.compress = nn.Sequential(nn.Linear(hidden + t + rgb_dim + depth_dim + prev_action_dim, hidden), nn.ReLU())
+        self.gru2 = nn.GRU(hidden, hidden)
+        self.action_head = nn.Linear(hidden, NUM_ACTIONS)
+        self.progress_head = nn.Linear(hidden, 1)
+        self.hidden_size = int(hidden)
+
+    def encode_instruction(self, tokens: torch.Tensor) -> dict[str, torch.Tensor]:
+        out, mask, _ = self.instr(tokens)
+        return {"tokens": out, "mask": mask, "keys": self.text_k(out)}
+
+    def initial_state(self, batch: int, device: torch.device | str = "cpu") -> torch.Tensor:
+        return torch.zeros(2, batch, self.hidden_size, device=device)
+
+    def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
+                state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """feats: rgb (T, B, C), depth (T, B, C), rgb_map (T, B, C, 7, 7), depth_map (T, B, C, 7, 7);
+        prev_actions (T, B) with 0 = start. Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
+        T, B = feats["rgb"].shape[:2]
+        if state is None:
+            state = self.initial_state(B, feats["rgb"].device)
+        pa = self.prev_embed(prev_actions.long())
+        rgb, depth = self.rgb_fc(feats["rgb"]), self.depth_fc(feats["depth"])
+        h1, s1 = self.gru1(torch.cat([rgb, depth, pa], -1), state[:1].contiguous())
+        # state -> tokens: (T, B, L, *) views of the per-episode token tensors
+        keys = instr["keys"].unsqueeze(0).expand(T, -1, -1, -1)
+        toks = instr["tokens"].unsqueeze(0).expand(T, -1, -1, -1)
+        text = _attend(self.state_q(h1), keys, toks, instr["mask"].unsqueeze(0).expand(T, -1, -1))
+        # text -> visual cells: (T, B, C, 7, 7) -> (T, B, 49, C)
+        rgb_cells = feats["rgb_map"].flatten(3).transpose(2, 3)
+        depth_cells = feats["depth_map"].flatten(3).transpose(2, 3)
+        rgb_att = _attend(self.rgb_q(text), self.rgb_k(rgb_cells), self.rgb_v(rgb_cells))
+        depth_att = _attend(self.depth_q(text), self.depth_k(depth_cells), self.depth_v(depth_cells))
+        x = self.compress(torch.cat([h1, text, rgb_att, depth_att, pa], -1))
+        h2, s2 = self.gru2(x, state[1:].contiguous())
+        return self.action_head(h2), torch.tanh(self.progress_head(h2)).squeeze(-1), torch.cat([s1, s2], 0)
+
+
+@register_agent("cma")
+class CMAAgent(LearnedAgent):
+    """VLN-CE CMA trained with the goal-directed shortest-path expert."""
+
+    name = "cma"
+    arch = "cma"
+
+
+@register_agent("law")
+class LAWAgent(LearnedAgent):
+    """CMA trained with LAW's path-aligned expert (``python -m suite.train agent=law``)."""
+
+    name = "law"
+    arch = "cma"

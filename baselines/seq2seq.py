@@ -1,0 +1,166 @@
+"""VLN-CE's Seq2Seq baseline and the agent base class shared by the learned baselines.
+
+Architecture (VLN-CE, FACTS.md "Reference model details"): learned 50-d word embeddings
+(no GloVe download here) -> LSTM 128, final state; frozen depth encoder -> 128; frozen RGB
+encoder (the suite's semantic U-Net, pooled bottleneck) -> linear 256; a GRU 512 over
+[instruction, rgb, depth]; a 4-way categorical head and a progress monitor (linear + tanh).
+
+Every policy of this module and of ``baselines.cma`` has the same sequence interface, which is
+what lets one trainer (``agents/trainer.py``) train them all and makes training and acting the
+same computation: ``forward`` takes time-major features ``(T, B, ...)`` and a recurrent state;
+training calls it once on whole padded trajectories, the agent once per step with ``T = 1``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from suite.agents import STOP, Agent, EpisodeLike, register_agent
+
+__all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT"]
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+NUM_ACTIONS = 4
+UNK = 1
+
+
+class InstructionEncoder(nn.Module):
+    """Word embeddings (index 0 is padding) -> (bi)LSTM over the non-padded tokens.
+
+    Returns per-token outputs (B, L, D), the padding mask (B, L) and the final state (B, D);
+    tokens outside the vocabulary become UNK rather than an index error, so a checkpoint works on
+    a dataset whose vocabulary grew.
+    """
+
+    def __init__(self, vocab_size: int, embed_dim: int, hidden: int, bidirectional: bool) -> None:
+        super().__init__()
+        self.vocab_size = int(vocab_size)
+        self.embed = nn.Embedding(self.vocab_size, int(embed_dim), padding_idx=0)
+        self.lstm = nn.LSTM(int(embed_dim), int(hidden), batch_first=True, bidirectional=bidirectional)
+        self.out_dim = int(hidden) * (2 if bidirectional else 1)
+
+    def forward(self, tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        tokens = tokens.long()
+        tokens = torch.where(tokens >= self.vocab_size, torch.full_like(tokens, UNK), tokens)
+        mask = tokens != 0
+        lengths = mask.sum(1).clamp(min=1)
+        L = int(lengths.max())
+        tokens, mask = tokens[:, :L], mask[:, :L]
+        packed = nn.utils.rnn.pack_padded_sequence(self.embed(tokens), lengths.cpu(), batch_first=True,
+                                                   enforce_sorted=False)
+        out, (h, _) = self.lstm(packed)
+        out, _ = nn.utils.rnn.pad_packed_sequence(out, batch_first=True, total_length=L)
+        final = torch.cat([h[-2], h[-1]], -1) if self.lstm.bidirectional else h[-1]
+        return out, mask, final
+
+
+class Seq2SeqPolicy(nn.Module):
+    """Seq2Seq: GRU over [instruction final state, rgb, depth] -> action logits + progress."""
+
+    uses_rgb_map: ClassVar[bool] = False
+
+    def __init__(self, dims: dict[str, int], vocab_size: int = 2504, embed_dim: int = 50, instr_hidden: int = 128,
+                 rgb_dim: int = 256, depth_dim: int = 128, hidden: int = 512) -> None:
+        super().__init__()
+        self.instr = InstructionEncoder(vocab_size, embed_dim, instr_hidden, bidirectional=False)
+        self.rgb_fc = nn.Sequential(nn.Linear(dims["rgb"], rgb_dim), nn.ReLU())
+        # VLN-CE trains the depth encoder's last fc on top of the frozen ResNet; same here.
+        self.depth_fc = nn.Sequential(nn.Linear(dims["depth"], depth_dim), nn.ReLU())
+        self.gru = nn.GRU(self.instr.out_dim + rgb_dim + depth_dim, hidden)
+        self.action_head = nn.Linear(hidden, NUM_ACTIONS)
+        self.progress_head = nn.Linear(hidden, 1)
+        self.hidden_size = int(hidden)
+
+    def encode_instruction(self, tokens: torch.Tensor) -> dict[str, torch.Tensor]:
+        _, _, final = self.instr(tokens)
+        return {"final": final}
+
+    def initial_state(self, batch: int, device: torch.device | str = "cpu") -> torch.Tensor:
+        return torch.zeros(1, batch, self.hidden_size, device=device)
+
+    def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
+                state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """feats: rgb (T, B, C), depth (T, B, C); prev_actions (T, B) unused (VLN-CE's Seq2Seq has none).
+
+        Returns logits (T, B, 4), progress (T, B) in [-1, 1], new state.
+        """
+        T, B = feats["rgb"].shape[:2]
+        x = torch.cat([instr["final"].unsqueeze(0).expand(T, B, -1), self.rgb_fc(feats["rgb"]),
+                       self.depth_fc(feats["depth"])], -1)
+        if state is None:
+            state = self.initial_state(B, x.device)
+        out, state = self.gru(x, state)
+        return self.action_head(out), torch.tanh(self.progress_head(out)).squeeze(-1), state
+
+
+class LearnedAgent(Agent):
+    """Greedy evaluation of a policy trained by ``python -m suite.train agent=NAME``.
+
+    Loads the checkpoint (``{"state_dict", "config", "metrics"}``, read with
+    ``weights_only=True``), the frozen encoders the features were cached with, and then at
+    every step: features (through fp16, exactly as the trainer stored them) -> one policy step
+    -> argmax; argmax 0 is STOP.
+    """
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
+                 unet: str | None = None, depth: str | None = None) -> None:
+        from agents.trainer import FeatureExtractor, build_policy
+
+        if threads:
+            torch.set_num_threads(int(threads))
+        path = Path(checkpoint) if checkpoint else REPO_ROOT / "agents" / "checkpoints" / f"{self.name}_r2r_mini.pt"
+        if not path.exists():
+            raise FileNotFoundError(
+                f"agent {self.name!r}: no checkpoint at {path}. Train one with "
+                f"`python -m suite.train agent={self.name}` (then pass agent_args.checkpoint=PATH "
+                f"or copy it to agents/checkpoints/{self.name}_r2r_mini.pt)")
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+        cfg = ck["config"]
+        if cfg.get("arch") != self.arch:
+            raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy ({cfg.get('agent')!r}); "
+                             f"agent {self.name!r} needs a {self.arch!r} one")
+        self.device = torch.device(device)
+        self.config, self.metrics = cfg, ck.get("metrics", {})
+        self.extractor = FeatureExtractor(unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"],
+                                          rgb_map=bool(cfg["rgb_map"]), device=self.device)
+        self.policy = build_policy(cfg["arch"], cfg["model"], cfg["dims"]).to(self.device)
+        self.policy.load_state_dict(ck["state_dict"])
+        self.policy.eval()
+        self._instr: dict[str, torch.Tensor] | None = None
+
+    arch: ClassVar[str] = ""
+
+    def reset(self, episode: EpisodeLike) -> None:
+        super().reset(episode)
+        tokens = torch.as_tensor(np.asarray(episode.instruction_tokens, np.int64))[None].to(self.device)
+        with torch.no_grad():
+            self._instr = self.policy.encode_instruction(tokens)
+        self._state = None
+        self._prev = 0  # start token; action a is fed back as a + 1
+
+    @torch.no_grad()
+    def act(self, observation: dict) -> int:
+        if self._instr is None:
+            raise RuntimeError(f"{type(self).__name__}.act() called before reset(episode)")
+        feats = self.extractor.as_tensors(self.extractor(observation["rgb"], observation["depth"]), self.device)
+        prev = torch.tensor([[self._prev]], device=self.device)
+        logits, _, self._state = self.policy(self._instr, feats, prev, self._state)
+        a = int(logits[0, 0].argmax())
+        self._prev = a + 1
+        return STOP if a == STOP else a
+
+
+@register_agent("seq2seq")
+class Seq2SeqAgent(LearnedAgent):
+    """VLN-CE Seq2Seq trained with the goal-directed shortest-path expert."""
+
+    name = "seq2seq"
+    arch = "seq2seq"
