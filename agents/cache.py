@@ -7,12 +7,13 @@ prefix), the value is a compressed ``.npz`` of that trajectory's arrays (feature
 actions / targets in small integer or float types). ``.npz`` loads with
 ``allow_pickle=False``, so a cache can be read without executing anything it contains.
 
-Sizing (FACTS.md "Cost notes"): a step of the CMA features (256-d RGB vector, 256x7x7 RGB
-map, 128-d depth vector, 64x7x7 depth map) is about 32 KB in fp16 before compression, so a
-60-step trajectory is about 2 MB and the paper schedule (10 x 5,000 DAgger episodes plus
-teacher forcing) about 100 GB: more than this disk has, which is why the RGB map is stored
-only for agents that attend over it and ``map_size`` is a configurable upper bound (LMDB
-only reserves address space; the file grows with the data).
+Sizing (measured on r2r_mini): compressed, a step costs about 4 KB for Seq2Seq (pooled RGB,
+depth vector, 64x7x7 depth map) and about 15 KB for CMA / LAW (plus the 256x7x7 RGB map), so
+an 80-step trajectory is 0.3 MB / 1.2 MB. The paper schedule (teacher forcing on ~157 k
+augmented episodes plus 10 x 5,000 DAgger episodes) would need ~60 GB for Seq2Seq and ~250 GB
+for CMA: more than this disk holds, which is why the RGB map is stored only for agents that
+attend over it and ``map_size`` is configurable (LMDB reserves address space only; the file
+grows with the data).
 """
 
 from __future__ import annotations

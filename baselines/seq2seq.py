@@ -21,7 +21,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from suite.agents import STOP, Agent, EpisodeLike, register_agent
+from suite.agents import Agent, EpisodeLike, register_agent
 
 __all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT"]
 
@@ -105,7 +105,8 @@ class LearnedAgent(Agent):
     Loads the checkpoint (``{"state_dict", "config", "metrics"}``, read with
     ``weights_only=True``), the frozen encoders the features were cached with, and then at
     every step: features (through fp16, exactly as the trainer stored them) -> one policy step
-    -> argmax; argmax 0 is STOP.
+    -> argmax; argmax 0 is STOP. Depth must be metric (the env default, ``depth_normalize:
+    false``), as in training. ``threads`` sets torch's intra-op threads (the CPUs are shared).
     """
 
     name: ClassVar[str] = ""
@@ -155,7 +156,7 @@ class LearnedAgent(Agent):
         logits, _, self._state = self.policy(self._instr, feats, prev, self._state)
         a = int(logits[0, 0].argmax())
         self._prev = a + 1
-        return STOP if a == STOP else a
+        return a  # 0 is STOP
 
 
 @register_agent("seq2seq")

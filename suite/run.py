@@ -29,9 +29,7 @@ log = logging.getLogger(__name__)
 
 
 # Agents of this project that are on the roadmap but not trained and registered yet.
-PLANNED_AGENTS = {"wsmgmap": "the WS-MGMap agent lands with its training stage",
-                  "seq2seq": "learned baselines land with the trainer", "cma": "learned baselines land with the trainer",
-                  "law": "learned baselines land with the trainer"}
+PLANNED_AGENTS = {"wsmgmap": "the WS-MGMap agent lands with its training stage"}
 
 
 class RunError(SystemExit):

@@ -1,0 +1,470 @@
+"""The shared imitation trainer of the learned agents (Seq2Seq, CMA, LAW): teacher forcing + DAgger.
+
+Read top to bottom (CleanRL style), :func:`train` does:
+
+1. **Stages.** Stage 0 is teacher forcing (the expert always acts); stages 1..N are DAgger
+   iterations, where the executed action is the expert's with probability ``beta = p ** n``
+   and the policy's argmax otherwise. The label is always the expert's action.
+2. **Collection** (:func:`collect_episode`): run an episode in :class:`suite.env.VLNEnv`;
+   at every step run the frozen encoders **once** (:class:`FeatureExtractor`) and store the
+   per-step features (fp16), the expert action, the executed action, its source (expert or
+   policy), the progress target and the instruction tokens as one LMDB record
+   (:mod:`agents.cache`). Images are never stored.
+3. **Training** (:func:`train_epoch`): shuffled batches of 5 cached trajectories, padded and
+   time-major; cross-entropy with inflection weight 3.2 where the expert action changes, plus
+   a progress-monitor MSE; Adam 2.5e-4. DAgger retrains on the whole aggregate cache.
+4. **Resume.** After collection and after every epoch ``<run_dir>/state.pt`` (model,
+   optimizer, stage, epoch, cache count) is written atomically, with ``state.json`` as a
+   readable mirror. A restarted run truncates the LMDB cache to the recorded count and
+   continues; every random draw is seeded by (seed, stage, epoch / episode), so the resumed
+   run ends with the same weights as an uninterrupted one (tested).
+5. **Output.** ``out`` is ``{"state_dict", "config", "metrics"}`` (plain types only, so
+   ``torch.load(weights_only=True)`` reads it) after every stage; ``log.csv`` (and TensorBoard
+   when installed) in the run dir.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+from omegaconf import DictConfig, OmegaConf
+
+from agents.encoders import load_encoder, normalise_depth, normalise_rgb
+
+__all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
+           "train", "Stage", "plan_stages"]
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+#: Which network each agent trains, and which expert labels its data (LAW: path-aligned).
+ARCH = {"seq2seq": "seq2seq", "cma": "cma", "law": "cma"}
+EXPERT = {"seq2seq": "shortest_path", "cma": "shortest_path", "law": "path_aligned"}
+
+
+def _resolve(path: str | Path) -> Path:
+    p = Path(path)
+    return p if p.is_absolute() or p.exists() else REPO_ROOT / p
+
+
+# -- features ------------------------------------------------------------------------------------
+
+class FeatureExtractor:
+    """Frozen-encoder features of one observation, in the exact form the cache stores (fp16).
+
+    The agent and the trainer call the same code, so a policy sees at evaluation exactly the
+    numbers it was trained on. Only the U-Net *encoder* runs (stem .. layer4): the decoder is
+    at full resolution and would cost more than the rest of the step while no learned baseline
+    reads it.
+    """
+
+    def __init__(self, unet: str | Path, depth: str | Path, rgb_map: bool, device: torch.device | str = "cpu") -> None:
+        self.device = torch.device(device)
+        self.unet = load_encoder(_resolve(unet), self.device)
+        self.depth = load_encoder(_resolve(depth), self.device)
+        self.rgb_map = bool(rgb_map)
+        self.dims = {"rgb": 8 * self.unet.width, "rgb_map": 8 * self.unet.width,
+                     "depth": self.depth.out_dim, "depth_map": 4 * self.depth.width}
+
+    @torch.no_grad()
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> dict[str, np.ndarray]:
+        """rgb (H, W, 3) uint8, depth (H, W, 1) metres -> rgb (C,), [rgb_map (C, 7, 7)], depth (C,), depth_map."""
+        u = self.unet
+        x = normalise_rgb(torch.from_numpy(np.ascontiguousarray(rgb))[None].to(self.device))
+        e4 = u.layer4(u.layer3(u.layer2(u.layer1(u.pool(u.stem(x))))))
+        d = self.depth(normalise_depth(torch.from_numpy(np.ascontiguousarray(depth[..., 0]))[None].to(self.device)))
+        out = {"rgb": e4.mean((2, 3))[0], "depth": d["vector"][0], "depth_map": d["spatial"][0]}
+        if self.rgb_map:
+            out["rgb_map"] = e4[0]
+        return {k: v.to(torch.float16).cpu().numpy() for k, v in out.items()}
+
+    @staticmethod
+    def as_tensors(f: dict[str, np.ndarray], device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
+        """One step's features -> (T=1, B=1, ...) float tensors."""
+        return {k: torch.from_numpy(v).float()[None, None].to(device) for k, v in f.items()}
+
+
+def build_policy(arch: str, model_cfg: dict[str, Any], dims: dict[str, int]) -> nn.Module:
+    """The network of ``arch`` ('seq2seq' | 'cma') from its model config (suite/conf/model/)."""
+    if arch == "seq2seq":
+        from baselines.seq2seq import Seq2SeqPolicy as cls
+    elif arch == "cma":
+        from baselines.cma import CMAPolicy as cls
+    else:
+        raise ValueError(f"unknown architecture {arch!r} (expected seq2seq or cma)")
+    kwargs = {k: v for k, v in dict(model_cfg).items() if k != "name"}
+    return cls(dims, **kwargs)
+
+
+# -- collection ----------------------------------------------------------------------------------
+
+class _PolicyStepper:
+    """The policy acting step by step during DAgger collection (same code path as the agent)."""
+
+    def __init__(self, policy: nn.Module, tokens: np.ndarray, device: torch.device) -> None:
+        self.policy, self.device = policy, device
+        with torch.no_grad():
+            self.instr = policy.encode_instruction(torch.as_tensor(tokens, dtype=torch.long)[None].to(device))
+        self.state = None
+
+    @torch.no_grad()
+    def __call__(self, feats: dict[str, np.ndarray], prev: int) -> int:
+        t = FeatureExtractor.as_tensors(feats, self.device)
+        logits, _, self.state = self.policy(self.instr, t, torch.tensor([[prev]], device=self.device), self.state)
+        return int(logits[0, 0].argmax())
+
+
+def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert: str, beta: float,
+                    rng: np.random.Generator, policy: nn.Module | None, max_steps: int,
+                    device: torch.device) -> dict[str, np.ndarray]:
+    """One trajectory: per step features, expert label, executed action and its source.
+
+    beta = 1 is teacher forcing (the policy is not even run). Collisions are reported to the
+    oracle as the oracle agent does (a forward step that did not move the robot), so the expert
+    label after a bump turns away instead of repeating the blocked move.
+    """
+    ts = env.reset(episode)
+    oracle = env.oracle()
+    expert_fn: Callable = oracle.shortest_path_action if expert == "shortest_path" else oracle.path_aligned_action
+    stepper = _PolicyStepper(policy, np.asarray(episode.instruction_tokens), device) if beta < 1.0 else None
+    steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress")}
+    feats: dict[str, list] = {}
+    last_pos, last_action, prev = None, None, 0
+    while True:
+        pos = env.trajectory[-1]
+        if last_pos is not None and pos == last_pos and last_action == 1:
+            oracle.note_collision(env.pose())
+        oracle.tick()
+        pose = env.pose()
+        a_exp = int(expert_fn(pose))
+        f = extractor(ts.observation["rgb"], ts.observation["depth"])
+        for k, v in f.items():
+            feats.setdefault(k, []).append(v)
+        a_pol = stepper(f, prev) if stepper is not None else -1
+        from_expert = stepper is None or bool(rng.random() < beta)
+        a = a_exp if from_expert else a_pol
+        steps["expert"].append(a_exp)
+        steps["executed"].append(a)
+        steps["source"].append(int(from_expert))
+        steps["policy"].append(a_pol)
+        steps["progress"].append(oracle.progress(np.asarray(pose[:2])))
+        ts = env.step(a)
+        last_pos, last_action, prev = pos, a, a + 1
+        if ts.last() or len(steps["expert"]) >= max_steps:
+            break
+    traj = {k: np.stack(v) for k, v in feats.items()}
+    traj.update({k: np.asarray(steps[k], np.int8) for k in ("expert", "executed", "source", "policy")})
+    traj["progress"] = np.asarray(steps["progress"], np.float32)
+    traj["tokens"] = np.asarray(episode.instruction_tokens, np.int16)
+    return traj
+
+
+# -- training ------------------------------------------------------------------------------------
+
+def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.device) -> dict[str, torch.Tensor]:
+    """Pad trajectories to the longest (time-major (T, B, ...)); ``mask`` marks real steps.
+
+    prev_actions[t] = executed[t-1] + 1 (0 = start), i.e. what the policy saw when it acted.
+    """
+    T, B = max(len(t["expert"]) for t in trajs), len(trajs)
+    out: dict[str, torch.Tensor] = {}
+    for k in keys:
+        shape = trajs[0][k].shape[1:]
+        buf = np.zeros((T, B, *shape), np.float32)
+        for b, t in enumerate(trajs):
+            buf[: len(t[k]), b] = t[k]
+        out[k] = torch.from_numpy(buf)
+    mask = np.zeros((T, B), bool)
+    expert = np.zeros((T, B), np.int64)
+    prev = np.zeros((T, B), np.int64)
+    progress = np.zeros((T, B), np.float32)
+    infl = np.zeros((T, B), bool)
+    for b, t in enumerate(trajs):
+        n = len(t["expert"])
+        mask[:n, b] = True
+        expert[:n, b] = t["expert"]
+        prev[1:n, b] = t["executed"][: n - 1].astype(np.int64) + 1
+        progress[:n, b] = t["progress"]
+        e = t["expert"]
+        infl[:n, b] = np.concatenate([[True], e[1:] != e[:-1]])  # VLN-CE: first step counts as one
+    out.update(mask=torch.from_numpy(mask), expert=torch.from_numpy(expert), prev=torch.from_numpy(prev),
+               progress=torch.from_numpy(progress), inflection=torch.from_numpy(infl))
+    L = max(int((t["tokens"] != 0).sum()) for t in trajs)
+    tok = np.zeros((B, max(L, 1)), np.int64)
+    for b, t in enumerate(trajs):
+        tok[b] = t["tokens"][: tok.shape[1]]
+    out["tokens"] = torch.from_numpy(tok)
+    return {k: v.to(device) for k, v in out.items()}
+
+
+def loss_fn(policy: nn.Module, batch: dict[str, torch.Tensor], feat_keys: list[str], inflection_weight: float,
+            progress_weight: float) -> tuple[torch.Tensor, dict[str, float]]:
+    """VLN-CE's imitation loss: inflection-weighted CE per trajectory, mean over the batch, + progress MSE."""
+    logits, progress, _ = policy(policy.encode_instruction(batch["tokens"]), {k: batch[k] for k in feat_keys},
+                                 batch["prev"])
+    T, B = batch["mask"].shape
+    ce = F.cross_entropy(logits.reshape(T * B, -1), batch["expert"].reshape(-1), reduction="none").view(T, B)
+    m = batch["mask"].float()
+    w = torch.where(batch["inflection"], torch.full_like(m, inflection_weight), torch.ones_like(m)) * m
+    action_loss = ((ce * w).sum(0) / w.sum(0)).mean()
+    progress_loss = (((progress - batch["progress"]) ** 2) * m).sum() / m.sum()
+    loss = action_loss + progress_weight * progress_loss
+    acc = float(((logits.argmax(-1) == batch["expert"]).float() * m).sum() / m.sum())
+    return loss, {"loss": float(loss.detach()), "action_loss": float(action_loss.detach()),
+                  "progress_loss": float(progress_loss.detach()),
+                  "accuracy": acc, "steps": int(m.sum())}
+
+
+def train_epoch(policy: nn.Module, optim: torch.optim.Optimizer, cache: Any, indices: list[int],
+                feat_keys: list[str], ocfg: DictConfig, rng: np.random.Generator, device: torch.device,
+                bar: Any = None) -> dict[str, float]:
+    """One pass over ``indices`` of the cache in shuffled batches of ``ocfg.batch_size`` trajectories."""
+    policy.train()
+    order = rng.permutation(np.asarray(indices, np.int64))
+    bs = int(ocfg.batch_size)
+    tot: dict[str, float] = {}
+    nb, steps, t0 = 0, 0, time.perf_counter()
+    t_train = 0.0
+    for s in range(0, len(order), bs):
+        trajs = [cache.get(int(i)) for i in order[s: s + bs]]
+        batch = collate(trajs, feat_keys, device)
+        t1 = time.perf_counter()
+        loss, info = loss_fn(policy, batch, feat_keys, float(ocfg.inflection_weight), float(ocfg.progress_weight))
+        optim.zero_grad(set_to_none=True)
+        loss.backward()
+        if ocfg.get("grad_clip"):
+            nn.utils.clip_grad_norm_(policy.parameters(), float(ocfg.grad_clip))
+        optim.step()
+        t_train += time.perf_counter() - t1
+        for k, v in info.items():
+            if k != "steps":
+                tot[k] = tot.get(k, 0.0) + v * info["steps"]
+        steps += info["steps"]
+        nb += 1
+        if bar is not None:
+            bar.update(len(trajs))
+            bar.set_postfix(loss=f"{info['loss']:.3f}")
+    wall = time.perf_counter() - t0
+    out = {k: v / max(1, steps) for k, v in tot.items()}
+    out.update(batches=nb, steps=steps, wall_s=wall, steps_per_s=steps / max(wall, 1e-9),
+               train_steps_per_s=steps / max(t_train, 1e-9))
+    return out
+
+
+# -- stages, state, checkpoints --------------------------------------------------------------------
+
+class Stage(dict):
+    """kind ('tf' | 'dagger'), iteration n, beta, episodes to collect, epochs."""
+
+
+def plan_stages(sched: DictConfig) -> list[Stage]:
+    """Teacher forcing (beta 1), then DAgger iterations n = 1..N with beta = p ** n."""
+    stages = []
+    if int(sched.tf.epochs) > 0 or int(sched.tf.episodes or 0) != 0:
+        stages.append(Stage(kind="tf", n=0, beta=1.0, episodes=sched.tf.episodes, epochs=int(sched.tf.epochs)))
+    p = float(sched.dagger.p)
+    for n in range(1, int(sched.dagger.iterations) + 1):
+        stages.append(Stage(kind="dagger", n=n, beta=p ** n, episodes=int(sched.dagger.episodes),
+                            epochs=int(sched.dagger.epochs)))
+    return stages
+
+
+def _episode_pool(cfg: DictConfig, splits: list[str]) -> tuple[list[Any], dict[str, dict], Path]:
+    """Episodes (and GT) of the given splits: the pool teacher forcing and DAgger draw from."""
+    from suite.run import load_split
+
+    pool, gts = [], {}
+    for split in splits:
+        c = cfg.copy()
+        OmegaConf.set_struct(c, False)
+        c.split, c.episodes = split, None
+        root, eps, gt = load_split(c)
+        pool.extend(eps)
+        gts.update(gt)
+    return pool, gts, root
+
+
+def _pick(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
+    """A seeded subset of the pool, grouped by house so the env reloads as few houses as possible."""
+    rng = np.random.default_rng([seed, 7919, stage])
+    idx = rng.permutation(len(pool))
+    if n is not None and int(n) >= 0:
+        idx = idx[: int(n)]
+    chosen = [pool[i] for i in idx]
+    return sorted(chosen, key=lambda e: e.scene_id)  # stable: keeps the seeded order within a house
+
+
+def _save_atomic(obj: Any, path: Path) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(obj, tmp)
+    tmp.replace(path)
+
+
+def release(policy: nn.Module, config: dict[str, Any], metrics: dict[str, Any], path: Path) -> Path:
+    """The checkpoint agents load: fp32 state dict + its config + metrics, weights_only-readable."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sd = {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()}
+    _save_atomic({"state_dict": sd, "config": config, "metrics": metrics}, path)
+    return path
+
+
+def train(cfg: DictConfig) -> dict[str, Any]:
+    """Run (or resume) the whole schedule; returns the final metrics."""
+    from tqdm import tqdm
+
+    from agents.cache import TrajectoryCache
+    from suite.env import VLNEnv, env_config
+
+    torch.set_num_threads(int(cfg.threads))
+    device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
+                          else "cpu")
+    agent = str(cfg.agent)
+    if agent not in ARCH:
+        raise SystemExit(f"error: agent must be one of {', '.join(ARCH)}, not {agent!r}")
+    arch, expert = ARCH[agent], (EXPERT[agent] if cfg.expert in (None, "auto") else str(cfg.expert))
+    model_cfg = OmegaConf.to_container(cfg.model[arch], resolve=True)
+    seed = int(cfg.seed)
+    run_dir = Path(cfg.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    sched, ocfg = cfg.schedule, cfg.optim
+
+    # Frozen encoders and the policy (seeded init).
+    from baselines.cma import CMAPolicy  # noqa: F401 - registers the classes build_policy picks
+    uses_map = arch == "cma"
+    extractor = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=uses_map, device=device)
+    feat_keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if uses_map else [])
+    torch.manual_seed(seed)
+    policy = build_policy(arch, model_cfg, extractor.dims).to(device)
+    optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
+    ck_config = {"agent": agent, "arch": arch, "expert": expert, "model": model_cfg, "dims": extractor.dims,
+                 "rgb_map": uses_map, "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)},
+                 "dataset": str(cfg.dataset.name), "schedule": OmegaConf.to_container(sched, resolve=True),
+                 "optim": OmegaConf.to_container(ocfg, resolve=True), "seed": seed}
+
+    # Resume: state.pt is the truth (model, optimizer, position); the cache is cut back to it.
+    state_path = run_dir / "state.pt"
+    state: dict[str, Any] = {"stage": 0, "collected": False, "epoch": 0, "cache_count": 0, "history": [],
+                             "collect": [], "config": json.loads(json.dumps(ck_config))}
+    if cfg.resume and state_path.exists():
+        saved = torch.load(state_path, map_location=device, weights_only=True)
+        policy.load_state_dict(saved["policy"])
+        optim.load_state_dict(saved["optim"])
+        state = json.loads(saved["state"])
+        if state.get("config") != json.loads(json.dumps(ck_config)):
+            raise SystemExit(f"error: {run_dir} holds a run with a different configuration; resume it with the "
+                             f"same settings, or start over with resume=false (or another run_dir)")
+        print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
+              f"{state['cache_count']} cached trajectories")
+    cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))
+    dropped = cache.truncate(int(state["cache_count"]))
+    if dropped:
+        print(f"dropped {dropped} trajectories collected after the last saved state")
+    log_path = run_dir / "log.csv"
+    if not (cfg.resume and state_path.exists()) and log_path.exists():
+        log_path.unlink()  # a fresh run starts a fresh log
+
+    def save_state() -> None:
+        state["cache_count"] = len(cache)
+        _save_atomic({"policy": policy.state_dict(), "optim": optim.state_dict(), "state": json.dumps(state)},
+                     state_path)
+        (run_dir / "state.json").write_text(json.dumps({k: v for k, v in state.items() if k != "history"},
+                                                       indent=1) + "\n")
+
+    fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", "accuracy", "steps",
+              "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]
+    tb = None
+    if cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
+        from torch.utils.tensorboard import SummaryWriter
+        tb = SummaryWriter(str(run_dir / "tb"))
+
+    stages = plan_stages(sched)
+    pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
+    env = None
+    epochs_this_run = 0
+    stop_after = None if cfg.stop_after_epochs is None else int(cfg.stop_after_epochs)
+    metrics: dict[str, Any] = {}
+    try:
+        for si, st in enumerate(stages):
+            if si < state["stage"]:
+                continue
+            # 1. Collect this stage's trajectories (beta = 1: teacher forcing).
+            if not state["collected"]:
+                episodes = _pick(pool, st["episodes"], seed, si)
+                if env is None:
+                    env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
+                policy.eval()
+                t0, n_steps, src = time.perf_counter(), 0, 0
+                bar = tqdm(episodes, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})", unit="ep",
+                           disable=not cfg.progress)
+                for ei, ep in enumerate(bar):
+                    rng = np.random.default_rng([seed, si, ei])
+                    traj = collect_episode(env, ep, extractor, expert, float(st["beta"]), rng,
+                                           policy if st["beta"] < 1 else None, int(cfg.collect.max_steps), device)
+                    cache.append(traj)
+                    n_steps += len(traj["expert"])
+                    src += int(traj["source"].sum())
+                wall = time.perf_counter() - t0
+                state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
+                                         "expert_share": src / max(1, n_steps), "wall_s": wall,
+                                         "env_steps_per_s": n_steps / max(wall, 1e-9)})
+                state["collected"], state["epoch"] = True, 0
+                save_state()
+            # 2. Train E epochs on the aggregate cache.
+            indices = list(range(len(cache)))
+            while state["epoch"] < st["epochs"]:
+                if stop_after is not None and epochs_this_run >= stop_after:
+                    print(f"stopping after {epochs_this_run} epoch(s) as asked (stop_after_epochs); "
+                          f"re-run the same command to resume")
+                    return {"stopped": True, **metrics}
+                e = state["epoch"]
+                torch.manual_seed((seed * 1_000_003 + si * 1009 + e) & 0x7FFFFFFF)
+                rng = np.random.default_rng([seed, si, e, 1])
+                bar = tqdm(total=len(indices), desc=f"train {st['kind']} {st['n']} epoch {e + 1}/{st['epochs']}",
+                           unit="traj", disable=not cfg.progress)
+                m = train_epoch(policy, optim, cache, indices, feat_keys, ocfg, rng, device, bar)
+                bar.close()
+                row = {"stage": si, "kind": st["kind"], "n": st["n"], "beta": st["beta"], "epoch": e + 1,
+                       "trajectories": len(indices), **{k: m[k] for k in fields if k in m}}
+                state["history"].append(row)
+                new = not log_path.exists()
+                with open(log_path, "a", newline="") as f:
+                    w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+                    if new:
+                        w.writeheader()
+                    w.writerow(row)
+                if tb is not None:
+                    step = len(state["history"])
+                    for k in ("loss", "action_loss", "progress_loss", "accuracy", "train_steps_per_s"):
+                        tb.add_scalar(f"train/{k}", m[k], step)
+                state["epoch"] = e + 1
+                epochs_this_run += 1
+                save_state()
+            # 3. Stage done: release a checkpoint, move on.
+            metrics = {"history": state["history"], "collect": state["collect"],
+                       "final_loss": state["history"][-1]["loss"] if state["history"] else None,
+                       "stages_done": si + 1, "stages": len(stages), "trajectories": len(cache)}
+            release(policy, ck_config, metrics, Path(cfg.out))
+            state.update(stage=si + 1, collected=False, epoch=0)
+            save_state()
+    finally:
+        if env is not None:
+            env.close()
+        cache.close()
+        if tb is not None:
+            tb.close()
+    if not metrics:  # everything was done already (a finished run re-invoked)
+        metrics = {"history": state["history"], "collect": state["collect"],
+                   "final_loss": state["history"][-1]["loss"] if state["history"] else None,
+                   "stages_done": len(stages), "stages": len(stages), "trajectories": state["cache_count"]}
+        if not Path(cfg.out).exists():
+            release(policy, ck_config, metrics, Path(cfg.out))
+    return {"stopped": False, **metrics}

@@ -1,0 +1,16 @@
+# CPU-sized schedule for r2r_mini. Measured on the 2-core CPU with 1 thread: collection
+# (render + frozen encoders + expert) ~31 env steps/s for seq2seq, ~20 for cma/law (RGB map,
+# policy in the loop); training on cached features ~2,300 trajectory-steps/s for seq2seq and
+# ~350 for cma at the paper sizes. Expert episodes average ~80 steps. Estimated from those
+# rates (not timed end to end): seq2seq ~15 min, cma / law ~35 min.
+name: mini
+tf:
+  splits: [train, train_aug]   # the episode pool (DAgger samples from it too)
+  episodes: 150                # null = the whole pool (668 episodes in r2r_mini)
+  epochs: 20
+dagger:
+  iterations: 2
+  episodes: 40
+  epochs: 4
+  p: 0.75                      # executed action is the expert's with probability p ** n
+collect_max_steps: 200   # expert paths are ~80 steps; caps a wandering DAgger policy

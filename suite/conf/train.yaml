@@ -1,0 +1,48 @@
+# python -m suite.train agent=seq2seq|cma|law [schedule=mini|paper] [device=cpu|cuda] [dataset=r2r_mini]
+# Teacher forcing then DAgger on frozen-encoder features cached in LMDB (agents/trainer.py).
+# Resumable: re-run the same command after an interruption (state in run_dir).
+defaults:
+  - dataset: r2r_mini
+  - house: default
+  - convert: default
+  - env: default
+  - robot: default
+  - schedule: mini
+  - model@model.seq2seq: seq2seq      # architecture sizes; law uses model.cma
+  - model@model.cma: cma
+  - _self_
+  - override hydra/job_logging: stdout
+  - override hydra/hydra_logging: disabled
+
+agent: seq2seq            # seq2seq | cma | law (= cma trained with the path-aligned expert)
+expert: auto              # auto: shortest_path for seq2seq/cma, path_aligned for law
+device: cpu               # cpu | cuda | auto
+threads: 1                # torch intra-op threads (the CPUs are shared)
+seed: 0
+data_dir: ${oc.env:SUITE_DATA_DIR,data}
+split: train              # used only to locate the dataset; the schedule names the splits
+episodes: null
+encoders:                 # frozen encoders (python -m agents.pretrain); relative paths = repo root
+  unet: agents/checkpoints/unet_r2r_mini.pt
+  depth: agents/checkpoints/depth_r2r_mini.pt
+optim:
+  lr: 2.5e-4              # VLN-CE
+  batch_size: 5           # trajectories per batch (VLN-CE)
+  inflection_weight: 3.2  # CE weight where the expert action changes (VLN-CE)
+  progress_weight: 1.0    # progress-monitor MSE weight
+  grad_clip: null
+collect:
+  max_steps: ${schedule.collect_max_steps}   # steps recorded per trajectory (env.max_steps still applies)
+cache:
+  map_size: 68719476736   # 64 GiB of address space (file grows with the data); paper scale needs more
+run_dir: outputs/train/${dataset.name}/${agent}_${schedule.name}
+out: ${run_dir}/${agent}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
+resume: true
+stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume)
+progress: true
+tensorboard: true         # only used when the tensorboard package is importable
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .

@@ -1,0 +1,30 @@
+"""`python -m suite.train agent=seq2seq|cma|law [schedule=mini|paper] [device=cpu|cuda]`
+
+Trains a learned baseline by imitation (teacher forcing, then DAgger) with the shared trainer
+in agents/trainer.py; config in suite/conf/train.yaml. Re-running the same command resumes an
+interrupted run from its run_dir (checkpoint, LMDB trajectory cache, state.json).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from suite.cli import hydra_main
+
+
+@hydra_main("train")
+def main(cfg: Any) -> None:
+    from agents.trainer import train
+
+    m = train(cfg)
+    if m.get("stopped"):
+        return
+    last = m["history"][-1] if m.get("history") else {}
+    print(f"{cfg.agent} ({cfg.schedule.name}) on {cfg.dataset.name}: {m['trajectories']} cached trajectories, "
+          f"final loss {last.get('loss', float('nan')):.4f} (action {last.get('action_loss', float('nan')):.4f}, "
+          f"accuracy {last.get('accuracy', float('nan')):.3f}) -> {cfg.out}")
+    print(f"evaluate: python -m suite.run agent={cfg.agent} split=val_unseen agent_args.checkpoint={cfg.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,184 @@
+"""The shared imitation trainer and the Seq2Seq / CMA / LAW agents, on the tiny dataset.
+
+Tiny randomly initialised frozen encoders and tiny policy sizes keep every run to seconds;
+the code paths (render -> frozen encoders -> LMDB cache -> training -> checkpoint -> agent)
+are the real ones.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import torch.nn as nn
+
+from suite.cli import compose_config
+
+TINY_MODEL = ["model.seq2seq.embed_dim=8", "model.seq2seq.instr_hidden=16", "model.seq2seq.rgb_dim=16",
+              "model.seq2seq.depth_dim=16", "model.seq2seq.hidden=32", "model.seq2seq.vocab_size=300",
+              "model.cma.embed_dim=8", "model.cma.instr_hidden=8", "model.cma.rgb_dim=16", "model.cma.depth_dim=16",
+              "model.cma.prev_action_dim=4", "model.cma.hidden=32", "model.cma.attn_dim=8", "model.cma.vocab_size=300"]
+
+
+@pytest.fixture(scope="session")
+def tiny_data(tmp_path_factory) -> Path:
+    from suite.build import build
+
+    tmp = tmp_path_factory.mktemp("trainer_data")
+    build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={tmp}"]), progress=False)
+    return tmp
+
+
+@pytest.fixture(scope="session")
+def tiny_encoders(tmp_path_factory) -> tuple[Path, Path]:
+    """Random, small frozen encoders: the trainer only needs fixed features, not good ones."""
+    from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
+
+    d = tmp_path_factory.mktemp("trainer_enc")
+    torch.manual_seed(0)
+    return (save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), d / "unet.pt"),
+            save_encoder(DepthEncoder(width=4, out_dim=16).eval(), d / "depth.pt"))
+
+
+def train_cfg(data: Path, enc: tuple[Path, Path], run_dir: Path, *overrides: str):
+    torch.set_num_threads(1)
+    return compose_config("train", ["dataset=r2r_tiny", f"data_dir={data}", f"encoders.unet={enc[0]}",
+                                    f"encoders.depth={enc[1]}", f"run_dir={run_dir}", "progress=false",
+                                    "tensorboard=false", "threads=1", *TINY_MODEL, *overrides])
+
+
+@pytest.fixture(scope="session")
+def seq2seq_run(tiny_data, tiny_encoders, tmp_path_factory):
+    """Two teacher-forced episodes trained for 20 epochs (one batch per epoch)."""
+    from agents.trainer import train
+
+    run = tmp_path_factory.mktemp("s2s_run")
+    cfg = train_cfg(tiny_data, tiny_encoders, run, "agent=seq2seq", "schedule.tf.episodes=2", "schedule.tf.epochs=20",
+                    "schedule.dagger.iterations=0", "schedule.collect_max_steps=30", "optim.lr=5e-3")
+    return cfg, train(cfg)
+
+
+def test_two_episode_training_lowers_the_loss(seq2seq_run):
+    from agents.cache import TrajectoryCache
+
+    cfg, m = seq2seq_run
+    losses = [h["loss"] for h in m["history"]]
+    assert len(losses) == 20
+    assert losses[-1] < 0.7 * losses[0], losses
+    # The cache holds features (fp16) and labels, never images.
+    cache = TrajectoryCache(Path(cfg.run_dir) / "cache.lmdb")
+    assert len(cache) == 2
+    t = cache.get(0)
+    cache.close()
+    assert "rgb" in t and t["rgb"].dtype == np.float16 and t["rgb"].ndim == 2 and t["rgb"].shape[1] == 64
+    assert t["depth_map"].shape[1:] == (16, 7, 7) and "rgb_map" not in t  # seq2seq does not attend over cells
+    assert t["source"].all() and (t["executed"] == t["expert"]).all()  # teacher forcing
+    assert set(np.unique(t["expert"])) <= {0, 1, 2, 3} and 0 <= t["progress"].min() <= t["progress"].max() <= 1
+    ck = torch.load(cfg.out, weights_only=True)
+    assert set(ck) == {"state_dict", "config", "metrics"} and ck["config"]["arch"] == "seq2seq"
+    assert ck["config"]["model"]["hidden"] == 32 and ck["metrics"]["final_loss"] == losses[-1]
+
+
+class _TurnLeft(nn.Module):
+    """A 'policy' that always says TURN_LEFT: it never stops or collides, so episodes stay long."""
+
+    def encode_instruction(self, tokens):
+        return {}
+
+    def forward(self, instr, feats, prev, state=None):
+        T, B = feats["rgb"].shape[:2]
+        logits = torch.zeros(T, B, 4)
+        logits[..., 2] = 1.0
+        return logits, torch.zeros(T, B), state
+
+
+def test_dagger_mixes_expert_and_policy_at_the_configured_rate(tiny_data, tiny_encoders, tmp_path):
+    from agents.trainer import FeatureExtractor, _episode_pool, collect_episode, plan_stages
+    from suite.env import VLNEnv, env_config
+
+    cfg = train_cfg(tiny_data, tiny_encoders, tmp_path, "schedule.dagger.p=0.5", "schedule.dagger.iterations=2")
+    stages = plan_stages(cfg.schedule)
+    assert [s["beta"] for s in stages if s["kind"] == "dagger"] == [0.5, 0.25]
+    beta = stages[1]["beta"]
+    pool, gt, root = _episode_pool(cfg, ["train"])
+    env = VLNEnv(pool, root / "scenes", env_config(cfg, 0), gt=gt)
+    ex = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=False)
+    src, executed, expert, policy = [], [], [], []
+    try:
+        for i, ep in enumerate(pool[:6]):
+            t = collect_episode(env, ep, ex, "shortest_path", beta, np.random.default_rng([0, 1, i]), _TurnLeft(),
+                                60, torch.device("cpu"))
+            src.append(t["source"]); executed.append(t["executed"]); expert.append(t["expert"])
+            policy.append(t["policy"])
+    finally:
+        env.close()
+    src, executed, expert, policy = map(np.concatenate, (src, executed, expert, policy))
+    assert len(src) >= 300  # the policy never stops, the expert stops only at the goal
+    share = src.mean()
+    assert 0.40 <= share <= 0.60, share  # binomial std at n=300 is 0.029
+    assert (executed[src == 1] == expert[src == 1]).all()
+    assert (executed[src == 0] == 2).all() and (policy == 2).all()
+
+
+def test_killed_run_resumes_to_the_same_result(tiny_data, tiny_encoders, tmp_path):
+    from agents.trainer import train
+
+    common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=1",
+              "schedule.dagger.episodes=2", "schedule.dagger.epochs=2", "schedule.dagger.p=0.5",
+              "schedule.collect_max_steps=20"]
+    full = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
+    # "Killed" after the first TF epoch, then after the DAgger collection + one DAgger epoch.
+    a = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common, "stop_after_epochs=1"))
+    assert a["stopped"]
+    b = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common, "stop_after_epochs=2"))
+    assert b["stopped"]
+    c = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert not c["stopped"] and c["trajectories"] == full["trajectories"] == 4
+    assert [h["loss"] for h in c["history"]] == [h["loss"] for h in full["history"]]
+    w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert w_full.keys() == w_cut.keys()
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
+def test_cma_sequence_forward_equals_step_by_step():
+    """Training runs whole trajectories, the agent one step at a time: same numbers."""
+    from baselines.cma import CMAPolicy
+
+    torch.manual_seed(0)
+    dims = {"rgb": 12, "rgb_map": 12, "depth": 10, "depth_map": 6}
+    p = CMAPolicy(dims, vocab_size=50, embed_dim=8, instr_hidden=8, rgb_dim=8, depth_dim=8, prev_action_dim=4,
+                  hidden=16, attn_dim=8).eval()
+    T, B = 7, 2
+    feats = {"rgb": torch.randn(T, B, 12), "depth": torch.randn(T, B, 10),
+             "rgb_map": torch.randn(T, B, 12, 7, 7), "depth_map": torch.randn(T, B, 6, 7, 7)}
+    prev = torch.randint(0, 5, (T, B))
+    tokens = torch.tensor([[5, 9, 3, 0, 0], [7, 2, 8, 4, 11]])
+    with torch.no_grad():
+        instr = p.encode_instruction(tokens)
+        seq, prog, _ = p(instr, feats, prev)
+        state, steps = None, []
+        for t in range(T):
+            out, _, state = p(instr, {k: v[t:t + 1] for k, v in feats.items()}, prev[t:t + 1], state)
+            steps.append(out)
+    assert torch.allclose(seq, torch.cat(steps), atol=1e-5)
+    assert prog.shape == (T, B) and prog.abs().max() <= 1
+
+
+def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, tmp_path):
+    from suite.agents import agent_names, make_agent
+    from suite.run import evaluate
+
+    assert {"seq2seq", "cma", "law"} <= set(agent_names())
+    with pytest.raises(FileNotFoundError, match="python -m suite.train agent=law"):
+        make_agent("law", checkpoint=str(tmp_path / "missing.pt"))
+    with pytest.raises(ValueError, match="needs a 'cma'"):
+        make_agent("cma", checkpoint=str(seq2seq_run[0].out))
+    cfg = compose_config("run", ["dataset=r2r_tiny", f"data_dir={tiny_data}", "agent=seq2seq", "split=val_unseen",
+                                 "episodes=1", "env.max_steps=40", f"+agent_args.checkpoint={seq2seq_run[0].out}"])
+    m = evaluate(cfg, tmp_path / "eval")
+    assert m["num_episodes"] == 1 and 1 <= m["steps"] <= 40
+    row = (tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()
+    assert len(row) == 1
