@@ -49,32 +49,26 @@ def main() -> int:
     for p in poses[:5]:
         suite.look(*p)
         suite.rgbd(data)
-    t = time.perf_counter()
-    for i in range(n):
-        suite.look(*poses[i % len(poses)])
-        suite.rgbd(data)
-    fps_suite = n / (time.perf_counter() - t)
-    t = time.perf_counter()
-    for i in range(n):
-        suite.look(*poses[i % len(poses)])
-        suite.segmentation(data)
-    fps_seg = n / (time.perf_counter() - t)
+
+    def fps(render) -> float:
+        """Frames per second of `render()` over the same n camera poses."""
+        t = time.perf_counter()
+        for i in range(n):
+            suite.look(*poses[i % len(poses)])
+            render()
+        return n / (time.perf_counter() - t)
 
     bare = mujoco.Renderer(model, 224, 224)
-    cam = suite.camera
-    t = time.perf_counter()
-    for i in range(n):
-        suite.look(*poses[i % len(poses)])
-        bare.update_scene(data, cam)
+
+    def bare_render():
+        bare.update_scene(data, suite.camera)
         bare.render()
-    fps_rgb = n / (time.perf_counter() - t)
+
+    fps_suite = fps(lambda: suite.rgbd(data))
+    fps_seg = fps(lambda: suite.segmentation(data))
+    fps_rgb = fps(bare_render)
     bare.enable_depth_rendering()
-    t = time.perf_counter()
-    for i in range(n):
-        suite.look(*poses[i % len(poses)])
-        bare.update_scene(data, cam)
-        bare.render()
-    fps_depth = n / (time.perf_counter() - t)
+    fps_depth = fps(bare_render)
     fps_bare = 1.0 / (1.0 / fps_rgb + 1.0 / fps_depth)
     visual = sum(1 for g in range(model.ngeom) if model.geom_group[g] in (1, 2))
     print(f"scene: {scene}  ({visual} visual geoms, {model.ngeom - visual} collision geoms, 224x224)")
