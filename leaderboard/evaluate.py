@@ -397,11 +397,9 @@ def run(cfg: Any) -> dict:
     if cfg.record:
         result["run_id"] = _record(cfg, digest, metrics, rows)
     if cfg.out is not None:
-        out = Path(str(cfg.out))
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
-        tmp.replace(out)
+        from scenes.fileio import atomic_write
+
+        atomic_write(Path(str(cfg.out)), json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
 
 

@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 
 from leaderboard import paper, plots
+from scenes.fileio import atomic_write
 from leaderboard.bootstrap import Interval, bootstrap_mean
 
 __all__ = [
@@ -775,13 +776,6 @@ def render(report: Report, fmt: str, figure_src: Mapping[str, str] | None = None
     return render_html(report, figure_src)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
-
-
 def make_report(cfg: Any) -> Report:
     """Everything the CLI renders, from a composed `tables` config."""
     ci = str(cfg.ci)
@@ -811,7 +805,7 @@ def run(cfg: Any) -> str:
     if cfg.plots_dir is not None:
         pdir = Path(str(cfg.plots_dir))
         for name, png in report.figures.items():
-            _atomic_write(pdir / name, png)
+            atomic_write(pdir / name, png)
         if cfg.out is not None:
             base = Path(str(cfg.out)).resolve().parent
             figure_src = {n: Path(os.path.relpath((pdir / n).resolve(), base)).as_posix()
@@ -820,7 +814,7 @@ def run(cfg: Any) -> str:
         report.figures = {}
     text = render(report, fmt, figure_src)
     if cfg.out is not None:
-        _atomic_write(Path(str(cfg.out)), text.encode("utf-8"))
+        atomic_write(Path(str(cfg.out)), text.encode("utf-8"))
     return text
 
 

@@ -19,6 +19,7 @@ import numpy as np
 import trimesh
 
 from scenes.categories import CLASSES
+from scenes.fileio import atomic_write
 
 SCHEMA_VERSION = 1
 
@@ -143,7 +144,4 @@ class House:
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically with a stable layout so identical houses are byte-identical files."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
-    tmp.replace(path)
+    atomic_write(path, json.dumps(data, indent=1, sort_keys=True) + "\n")

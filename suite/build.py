@@ -24,6 +24,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from scenes.fileio import atomic_write
 from suite.episodes import (FRAME, Episode, Vocab, canonical_position, canonical_yaw, path_length, read_json_gz,
                             sample_paths, sample_walks, viewpoint_graph, write_json_gz)
 
@@ -216,9 +217,7 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
     meta = {"name": str(cfg.dataset.name), "frame": FRAME, "splits": list(SPLITS), "shard_hash": chash,
             "houses": {g: [house_dir(root / "scenes", s).name for s in v] for g, v in groups.items()},
             "vocab_size": len(vocab.words)}
-    tmp = root / "dataset.json.tmp"
-    tmp.write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
-    tmp.replace(root / "dataset.json")
+    atomic_write(root / "dataset.json", json.dumps(meta, indent=1, sort_keys=True) + "\n")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from scenes.fileio import atomic_write
 from scenes.navgrid import NavGrid
 
 FRAME = "mujoco-z-up"
@@ -119,9 +120,7 @@ def write_json_gz(path: Path, data: Any) -> None:
     buf = io.BytesIO()
     with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0, filename="") as f:
         f.write(raw)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(path)
+    atomic_write(path, buf.getvalue())
 
 
 def read_json_gz(path: Path) -> Any:

@@ -737,8 +737,6 @@ def _pass_clause(P, n: _Near, cands, rng, ref: _Refer, used: set[int], terse: bo
         o2 = other[0]
         used.add(int(o2.obj["id"]))
         return _Clause(f"{v} between {ref(n.obj)} and {ref(o2.obj)}", 4.5, n.s, "pass")
-    ahead = [c for c in P.near if c.s > n.s + 1.5 and c.obj["category"] != "door"
-             and int(c.obj["id"]) not in used]
     u = rng.random()
     if u < 0.28:
         return _Clause(f"{v} past {ref(n.obj)}", 4.0, n.s, "pass")

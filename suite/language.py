@@ -83,7 +83,6 @@ def stats(instructions: Sequence[str], path_ids: Sequence[Any] | None = None,
     low = [t.lower() for t in instructions]
     toks = [tokenize(t) for t in low]
     words = [[w for w in ts if w[0].isalnum()] for ts in toks]
-    n = max(1, len(low))
     out: dict[str, Any] = {}
     out["n_instructions"] = len(low)
     out["words_per_instruction"] = {
@@ -113,7 +112,6 @@ def stats(instructions: Sequence[str], path_ids: Sequence[Any] | None = None,
     allrx = list(lm27.values()) + list(lmo.values())
     out["object_mentions_per_instruction"] = float(np.mean(
         [sum(len(r.findall(t)) for r in allrx) for t in low])) if low else 0.0
-    at = tg.get("attributes", {})
     colours = tg.get("colours_rank", [])
     materials = tg.get("materials_rank", [])
     sizes = tg.get("size_shape_rank", [])

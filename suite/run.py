@@ -23,6 +23,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from scenes.fileio import atomic_write
 from suite.cli import hydra_main
 
 log = logging.getLogger(__name__)
@@ -182,9 +183,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     rows_path = out_dir / "episodes.jsonl"
     done = _read_done(rows_path)
     if rows_path.exists():  # drop a line cut by an interruption before appending
-        tmp = rows_path.with_name("episodes.jsonl.tmp")
-        tmp.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
-        tmp.replace(rows_path)
+        atomic_write(rows_path, "".join(json.dumps(r) + "\n" for r in done.values()))
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
     run_file = out_dir / "run.json"
@@ -251,9 +250,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         (out_dir / "predictions.json").write_text(json.dumps(preds) + "\n")
         return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
     metrics = aggregate(ordered)
-    tmp = out_dir / "metrics.json.tmp"
-    tmp.write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
-    tmp.replace(out_dir / "metrics.json")
+    atomic_write(out_dir / "metrics.json", json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     store.finish_run(run_id, metrics)
     metrics["_wall_s"] = wall
     return metrics

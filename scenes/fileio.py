@@ -1,0 +1,17 @@
+"""Atomic file writes: a crash or kill never leaves a half-written output behind."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def atomic_write(path: str | Path, data: bytes | str) -> None:
+    """Write to a sibling temp file, then rename it over `path` (creating parent folders)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    if isinstance(data, str):
+        tmp.write_text(data)
+    else:
+        tmp.write_bytes(data)
+    tmp.replace(path)
