@@ -28,7 +28,6 @@ from __future__ import annotations
 import csv
 import importlib.util
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -224,10 +223,10 @@ def loss_fn(policy: nn.Module, batch: dict[str, torch.Tensor], feat_keys: list[s
                   "accuracy": acc, "steps": int(m.sum())}
 
 
-def train_epoch(policy: nn.Module, optim: torch.optim.Optimizer, cache: Any, indices: list[int],
-                feat_keys: list[str], ocfg: DictConfig, rng: np.random.Generator, device: torch.device,
-                bar: Any = None) -> dict[str, float]:
+def train_epoch(learner: "Learner", optim: torch.optim.Optimizer, cache: Any, indices: list[int],
+                ocfg: DictConfig, rng: np.random.Generator, bar: Any = None) -> dict[str, float]:
     """One pass over ``indices`` of the cache in shuffled batches of ``ocfg.batch_size`` trajectories."""
+    policy = learner.policy
     policy.train()
     order = rng.permutation(np.asarray(indices, np.int64))
     bs = int(ocfg.batch_size)
@@ -236,9 +235,8 @@ def train_epoch(policy: nn.Module, optim: torch.optim.Optimizer, cache: Any, ind
     t_train = 0.0
     for s in range(0, len(order), bs):
         trajs = [cache.get(int(i)) for i in order[s: s + bs]]
-        batch = collate(trajs, feat_keys, device)
         t1 = time.perf_counter()
-        loss, info = loss_fn(policy, batch, feat_keys, float(ocfg.inflection_weight), float(ocfg.progress_weight))
+        loss, info = learner.loss(trajs)
         optim.zero_grad(set_to_none=True)
         loss.backward()
         if ocfg.get("grad_clip"):
@@ -266,16 +264,26 @@ class Stage(dict):
     """kind ('tf' | 'dagger'), iteration n, beta, episodes to collect, epochs."""
 
 
-def plan_stages(sched: DictConfig) -> list[Stage]:
-    """Teacher forcing (beta 1), then DAgger iterations n = 1..N with beta = p ** n."""
+def plan_stages(sched: DictConfig, p: float | None = None, dagger: bool = True) -> list[Stage]:
+    """Teacher forcing (beta 1), then DAgger iterations n = 1..N with beta = p ** n.
+
+    ``p`` overrides the schedule's expert probability base (WS-MGMap uses 0.5); ``dagger=False``
+    keeps teacher forcing only (the paper's "without DAgger" ablation).
+    """
     stages = []
     if int(sched.tf.epochs) > 0 or int(sched.tf.episodes or 0) != 0:
         stages.append(Stage(kind="tf", n=0, beta=1.0, episodes=sched.tf.episodes, epochs=int(sched.tf.epochs)))
-    p = float(sched.dagger.p)
-    for n in range(1, int(sched.dagger.iterations) + 1):
+    p = float(sched.dagger.p if p is None else p)
+    for n in range(1, (int(sched.dagger.iterations) if dagger else 0) + 1):
         stages.append(Stage(kind="dagger", n=n, beta=p ** n, episodes=int(sched.dagger.episodes),
                             epochs=int(sched.dagger.epochs)))
     return stages
+
+
+def _stage_overrides(cfg: DictConfig) -> dict[str, Any]:
+    if str(cfg.agent) != "wsmgmap":
+        return {}
+    return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
 
 
 def _episode_pool(cfg: DictConfig, splits: list[str]) -> tuple[list[Any], dict[str, dict], Path]:
@@ -317,6 +325,68 @@ def release(policy: nn.Module, config: dict[str, Any], metrics: dict[str, Any], 
     return path
 
 
+class Learner:
+    """What the shared trainer needs from an agent family: the network (``policy``), the
+    checkpoint ``config``, how to ``collect`` one trajectory and the ``loss`` of a batch of
+    cached trajectories. Baselines use :class:`BaselineLearner`; WS-MGMap its own
+    (:class:`agents.wsmgmap.WSMGMapLearner`)."""
+
+    policy: nn.Module
+    config: dict[str, Any]
+    log_fields: list[str] = []
+
+    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
+                ) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+        raise NotImplementedError
+
+
+class BaselineLearner(Learner):
+    """Seq2Seq / CMA / LAW: frozen-encoder features per step, action labels from an expert."""
+
+    log_fields = ["accuracy"]
+
+    def __init__(self, cfg: DictConfig, device: torch.device) -> None:
+        agent = str(cfg.agent)
+        self.arch = ARCH[agent]
+        self.expert = EXPERT[agent] if cfg.expert in (None, "auto") else str(cfg.expert)
+        model_cfg = OmegaConf.to_container(cfg.model[self.arch], resolve=True)
+        uses_map = self.arch == "cma"
+        self.extractor = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=uses_map, device=device)
+        self.feat_keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if uses_map else [])
+        self.device = device
+        self.ocfg = cfg.optim
+        torch.manual_seed(int(cfg.seed))
+        self.policy = build_policy(self.arch, model_cfg, self.extractor.dims).to(device)
+        self.config = {"agent": agent, "arch": self.arch, "expert": self.expert, "model": model_cfg,
+                       "dims": self.extractor.dims, "rgb_map": uses_map,
+                       "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)}}
+
+    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
+                ) -> dict[str, np.ndarray]:
+        return collect_episode(env, episode, self.extractor, self.expert, beta, rng,
+                               self.policy if beta < 1 else None, max_steps, self.device)
+
+    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+        batch = collate(trajs, self.feat_keys, self.device)
+        return loss_fn(self.policy, batch, self.feat_keys, float(self.ocfg.inflection_weight),
+                       float(self.ocfg.progress_weight))
+
+
+def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
+    agent = str(cfg.agent)
+    if agent == "wsmgmap":
+        from agents.wsmgmap import WSMGMapLearner
+
+        torch.manual_seed(int(cfg.seed))
+        return WSMGMapLearner(cfg, device)  # type: ignore[return-value]
+    if agent not in ARCH:
+        raise SystemExit(f"error: agent must be one of {', '.join([*ARCH, 'wsmgmap'])}, not {agent!r}")
+    return BaselineLearner(cfg, device)
+
+
 def train(cfg: DictConfig) -> dict[str, Any]:
     """Run (or resume) the whole schedule; returns the final metrics."""
     from tqdm import tqdm
@@ -327,27 +397,15 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     torch.set_num_threads(int(cfg.threads))
     device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
                           else "cpu")
-    agent = str(cfg.agent)
-    if agent not in ARCH:
-        raise SystemExit(f"error: agent must be one of {', '.join(ARCH)}, not {agent!r}")
-    arch, expert = ARCH[agent], (EXPERT[agent] if cfg.expert in (None, "auto") else str(cfg.expert))
-    model_cfg = OmegaConf.to_container(cfg.model[arch], resolve=True)
     seed = int(cfg.seed)
     run_dir = Path(cfg.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     sched, ocfg = cfg.schedule, cfg.optim
-
-    # Frozen encoders and the policy (seeded init).
-    from baselines.cma import CMAPolicy  # noqa: F401 - registers the classes build_policy picks
-    uses_map = arch == "cma"
-    extractor = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=uses_map, device=device)
-    feat_keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if uses_map else [])
-    torch.manual_seed(seed)
-    policy = build_policy(arch, model_cfg, extractor.dims).to(device)
+    learner = make_learner(cfg, device)
+    policy = learner.policy
     optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
-    ck_config = {"agent": agent, "arch": arch, "expert": expert, "model": model_cfg, "dims": extractor.dims,
-                 "rgb_map": uses_map, "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)},
-                 "dataset": str(cfg.dataset.name), "schedule": OmegaConf.to_container(sched, resolve=True),
+    ck_config = {**learner.config, "dataset": str(cfg.dataset.name),
+                 "schedule": OmegaConf.to_container(sched, resolve=True),
                  "optim": OmegaConf.to_container(ocfg, resolve=True), "seed": seed}
 
     # Resume: state.pt is the truth (model, optimizer, position); the cache is cut back to it.
@@ -379,14 +437,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         (run_dir / "state.json").write_text(json.dumps({k: v for k, v in state.items() if k != "history"},
                                                        indent=1) + "\n")
 
-    fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", "accuracy", "steps",
-              "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]
+    fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", *learner.log_fields,
+              "steps", "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]
     tb = None
     if cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
         from torch.utils.tensorboard import SummaryWriter
         tb = SummaryWriter(str(run_dir / "tb"))
 
-    stages = plan_stages(sched)
+    stages = plan_stages(sched, **_stage_overrides(cfg))
     pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
     env = None
     epochs_this_run = 0
@@ -407,10 +465,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                            disable=not cfg.progress)
                 for ei, ep in enumerate(bar):
                     rng = np.random.default_rng([seed, si, ei])
-                    traj = collect_episode(env, ep, extractor, expert, float(st["beta"]), rng,
-                                           policy if st["beta"] < 1 else None, int(cfg.collect.max_steps), device)
+                    traj = learner.collect(env, ep, float(st["beta"]), rng, int(cfg.collect.max_steps))
                     cache.append(traj)
-                    n_steps += len(traj["expert"])
+                    n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
                     src += int(traj["source"].sum())
                 wall = time.perf_counter() - t0
                 state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
@@ -430,7 +487,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 rng = np.random.default_rng([seed, si, e, 1])
                 bar = tqdm(total=len(indices), desc=f"train {st['kind']} {st['n']} epoch {e + 1}/{st['epochs']}",
                            unit="traj", disable=not cfg.progress)
-                m = train_epoch(policy, optim, cache, indices, feat_keys, ocfg, rng, device, bar)
+                m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar)
                 bar.close()
                 row = {"stage": si, "kind": st["kind"], "n": st["n"], "beta": st["beta"], "epoch": e + 1,
                        "trajectories": len(indices), **{k: m[k] for k in fields if k in m}}
@@ -443,8 +500,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                     w.writerow(row)
                 if tb is not None:
                     step = len(state["history"])
-                    for k in ("loss", "action_loss", "progress_loss", "accuracy", "train_steps_per_s"):
-                        tb.add_scalar(f"train/{k}", m[k], step)
+                    for k in ("loss", "action_loss", "progress_loss", *learner.log_fields, "train_steps_per_s"):
+                        if k in m:
+                            tb.add_scalar(f"train/{k}", m[k], step)
                 state["epoch"] = e + 1
                 epochs_this_run += 1
                 save_state()

@@ -17,6 +17,33 @@ from omegaconf import OmegaConf
 if not OmegaConf.has_resolver("range"):
     OmegaConf.register_new_resolver("range", lambda a, b: list(range(int(a), int(b))))
 
+
+def _variant_tag(agent: Any, *, _root_: Any) -> str:
+    """${variant_tag:${agent}}: '' for the full WS-MGMap model and for other agents, else
+    '_' + the changed ablation options ('_map-fine'), so each variant trains into its own run
+    directory and checkpoint file."""
+    if str(agent) != "wsmgmap" or "wsmgmap" not in _root_:
+        return ""
+    from agents.wsmgmap import variant_name
+
+    v = variant_name(dict(_root_.wsmgmap))
+    return "" if v == "default" else "_" + v.replace("=", "-").replace(",", "_")
+
+
+def _variant_name(agent: Any, *, _root_: Any) -> str:
+    """${variant_name:${agent}}: the results-store variant of a run ('default', 'map=fine', ...)."""
+    tag = _variant_tag(agent, _root_=_root_)
+    if not tag:
+        return "default"
+    from agents.wsmgmap import variant_name
+
+    return variant_name(dict(_root_.wsmgmap))
+
+
+if not OmegaConf.has_resolver("variant_tag"):
+    OmegaConf.register_new_resolver("variant_tag", _variant_tag)
+    OmegaConf.register_new_resolver("variant_name", _variant_name)
+
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 
 

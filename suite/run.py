@@ -30,7 +30,7 @@ log = logging.getLogger(__name__)
 
 
 # Agents of this project that are on the roadmap but not trained and registered yet.
-PLANNED_AGENTS = {"wsmgmap": "the WS-MGMap agent lands with its training stage"}
+PLANNED_AGENTS: dict[str, str] = {}  # names announced before their agent lands -> when
 
 
 class RunError(SystemExit):
@@ -128,6 +128,8 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
             else:
                 row.update(env.episode_result())
                 row["attribute_needed"] = ep.info.get("attribute_needed")
+                if hasattr(agent, "score_episode"):  # agent diagnostics scored after the episode (GT read now)
+                    row.update(agent.score_episode(env))
             row["trajectory"] = env.trajectory
             yield row
     finally:
@@ -157,6 +159,29 @@ def _read_done(path: Path) -> dict[str, dict]:
     return done
 
 
+def agent_arguments(cfg: DictConfig) -> dict[str, Any]:
+    """Constructor arguments of the agent: ``agent_args``, plus the ``wsmgmap.*`` options
+    (variant, checkpoint lookup) for WS-MGMap."""
+    args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
+    if str(cfg.agent) == "wsmgmap" and cfg.get("wsmgmap") is not None:
+        from agents.wsmgmap import DEFAULT_OPTIONS
+
+        opts = {k: OmegaConf.to_container(cfg.wsmgmap, resolve=True)[k] for k in DEFAULT_OPTIONS}
+        args = {**opts, "dataset": str(cfg.dataset.name), **args}
+    return args
+
+
+def _check_agent(cfg: DictConfig) -> None:
+    """Build the agent once up front, so a missing checkpoint or a bad option is one clear line
+    before any worker starts."""
+    from suite.agents import make_agent
+
+    try:
+        make_agent(str(cfg.agent), **agent_arguments(cfg))
+    except (FileNotFoundError, ValueError, TypeError) as exc:
+        raise RunError(str(exc)) from None
+
+
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from leaderboard.store import ResultsStore
     from suite.agents import agent_names
@@ -168,6 +193,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
                            f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
+    _check_agent(cfg)
     root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)
     if mode not in ("eval", "inference"):
@@ -197,7 +223,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from suite.env import env_config
 
     env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
-    agent_args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
+    agent_args = agent_arguments(cfg)
     video_dir = None
     if cfg.video:
         video_dir = out_dir / "videos"

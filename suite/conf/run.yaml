@@ -5,13 +5,14 @@ defaults:
   - convert: default
   - env: default
   - robot: default
+  - wsmgmap: default      # options of agent=wsmgmap (variant and checkpoint follow them)
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
 agent: wsmgmap
 agent_args: {}
-variant: default
+variant: ${variant_name:${agent}}   # results-store variant; WS-MGMap's follows its wsmgmap.* options
 split: val_seen
 episodes: null
 num_envs: 1
@@ -23,5 +24,5 @@ results_store: ${data_dir}/results.sqlite
 
 hydra:
   run:
-    dir: outputs/runs/${dataset.name}/${split}/${agent}
+    dir: outputs/runs/${dataset.name}/${split}/${agent}${variant_tag:${agent}}
   output_subdir: .hydra

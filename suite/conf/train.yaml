@@ -10,11 +10,13 @@ defaults:
   - schedule: mini
   - model@model.seq2seq: seq2seq      # architecture sizes; law uses model.cma
   - model@model.cma: cma
+  - model@model.wsmgmap: wsmgmap_mini   # model@model.wsmgmap=wsmgmap for the released-code sizes
+  - wsmgmap: default
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
-agent: seq2seq            # seq2seq | cma | law (= cma trained with the path-aligned expert)
+agent: seq2seq            # seq2seq | cma | law (= cma trained with the path-aligned expert) | wsmgmap
 expert: auto              # auto: shortest_path for seq2seq/cma, path_aligned for law
 device: cpu               # cpu | cuda | auto
 threads: 1                # torch intra-op threads (the CPUs are shared)
@@ -35,8 +37,8 @@ collect:
   max_steps: ${schedule.collect_max_steps}   # steps recorded per trajectory (env.max_steps still applies)
 cache:
   map_size: 68719476736   # 64 GiB of address space (file grows with the data); paper scale needs more
-run_dir: outputs/train/${dataset.name}/${agent}_${schedule.name}
-out: ${run_dir}/${agent}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
+run_dir: outputs/train/${dataset.name}/${agent}${variant_tag:${agent}}_${schedule.name}
+out: ${run_dir}/${agent}${variant_tag:${agent}}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
 resume: true
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume)
 progress: true

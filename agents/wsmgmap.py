@@ -1,0 +1,446 @@
+"""The WS-MGMap agent: perception -> maps -> waypoint every 3 steps -> point-goal controller.
+
+Per step the agent (and the data collection of its trainer, which runs the same code):
+
+* updates its occupancy grid from depth + pose (for the local controller, every step);
+* on map steps (every ``map_every`` steps, aligned with decision steps) runs the frozen U-Net
+  once, projects the selected layer into the fine-grained global map (:mod:`agents.mapping`)
+  and reads the egocentric 100 x 100 crop; the pooled U-Net bottleneck and the depth
+  encoder's vector are the f_R / f_D inputs;
+* during the first ``lookaround`` steps turns left (24 x 15 deg = the released code's 360 deg
+  look-around) building the map;
+* every ``decision_every`` steps runs one step of :class:`agents.wsmgmap_model.WSMGMapNet`:
+  waypoint (dx ahead, dy left) and progress; STOP when progress > ``stop_progress`` (0.8);
+* otherwise asks :class:`agents.local_policy.PointGoalController` for FORWARD / LEFT / RIGHT
+  towards the current waypoint, on the agent's own occupancy (never the nav grid).
+
+Training data (:func:`collect_episode`) records one row per decision with the features and
+the ground truth (waypoint, progress, egocentric semantic map, distance-to-path map); while
+collecting, the executed moves come from the privileged follower heading for the chosen
+waypoint, as in the released code, and the chosen waypoint is the expert's with probability
+beta (DAgger), the network's otherwise.
+
+Design choice for CPU cost, documented in the README: the map is updated on decision steps
+(every 3 actions) and during the look-around every 3rd turn, not every frame; with 90 deg
+HFOV consecutive map frames still overlap. ``map_every: 1`` restores per-frame updates.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents.encoders import load_encoder, normalise_depth, normalise_rgb
+from agents.local_policy import Occupancy, PointGoalController
+from agents.mapping import FeatureMapper, MapSpec
+from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
+from suite.agents import Agent, EpisodeLike, register_agent
+
+__all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
+
+#: The full model; every ablation changes one of these (suite/conf/wsmgmap/default.yaml).
+DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
+_LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
+
+
+def _resolve(path: str | Path) -> Path:
+    p = Path(path)
+    return p if p.is_absolute() or p.exists() else REPO_ROOT / p
+
+
+def variant_name(options: dict[str, Any]) -> str:
+    """'default' for the full model, else the changed options as 'key=value' joined by ','."""
+    changed = []
+    for k, full in DEFAULT_OPTIONS.items():
+        v = options.get(k, full)
+        if str(v).lower() != str(full).lower():
+            changed.append(f"{k}={str(v).lower()}")
+    return ",".join(changed) or "default"
+
+
+def checkpoint_path(options: dict[str, Any], dataset: str = "r2r_mini") -> Path:
+    """Where the released checkpoint of a variant lives: agents/checkpoints/wsmgmap[_variant]_DATASET.pt."""
+    v = variant_name(options)
+    tag = "" if v == "default" else "_" + v.replace("=", "-").replace(",", "_")
+    return REPO_ROOT / "agents" / "checkpoints" / f"wsmgmap{tag}_{dataset}.pt"
+
+
+def _rotate(yaw: float, v: np.ndarray) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+class Perception:
+    """Frozen encoders + the fine-grained (and, if asked, observed-semantic) map of one episode.
+
+    ``observe_map(obs)`` runs the U-Net once and fuses the frame into the map;
+    ``features(obs)`` returns what the network reads at a decision, already rounded to fp16
+    exactly as the training cache stores it.
+    """
+
+    def __init__(self, unet: str | Path, depth: str | Path, feature_layer: str = "last", sem_obs: bool = False,
+                 stride: int = 1, device: torch.device | str = "cpu") -> None:
+        if feature_layer not in FEATURE_LAYERS:
+            raise ValueError(f"feature_layer must be one of {', '.join(FEATURE_LAYERS)}, not {feature_layer!r}")
+        self.device = torch.device(device)
+        self.unet = load_encoder(_resolve(unet), self.device)
+        self.depth_enc = load_encoder(_resolve(depth), self.device)
+        self.layer = _LAYER_KEY[feature_layer]
+        u = self.unet
+        self.fine_channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}[self.layer]
+        self.dims = {"rgb": 8 * u.width, "depth": self.depth_enc.out_dim, "fine": self.fine_channels}
+        self.mapper = FeatureMapper(self.fine_channels, stride=stride, device=self.device)
+        self.sem_mapper = FeatureMapper(u.num_classes, stride=stride, device=self.device) if sem_obs else None
+        self._rgb_vec: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.mapper.reset()
+        if self.sem_mapper is not None:
+            self.sem_mapper.reset()
+
+    @staticmethod
+    def _pose(obs: dict) -> torch.Tensor:
+        return torch.as_tensor(np.asarray(obs["pose"], np.float32))[None]
+
+    @torch.no_grad()
+    def observe_map(self, obs: dict) -> None:
+        x = normalise_rgb(torch.from_numpy(np.ascontiguousarray(obs["rgb"]))[None].to(self.device))
+        out = self.unet(x)
+        depth = torch.from_numpy(np.ascontiguousarray(obs["depth"][..., 0]))[None].to(self.device)
+        pose = self._pose(obs).to(self.device)
+        self.mapper.update(out[self.layer], depth, pose)
+        if self.sem_mapper is not None:
+            self.sem_mapper.update(out["logits"], depth, pose)
+        self._rgb_vec = out["bottleneck"].mean((2, 3))[0].to(torch.float16).cpu().numpy()
+
+    @torch.no_grad()
+    def features(self, obs: dict) -> dict[str, np.ndarray]:
+        """fine (C, 100, 100), rgb (C,), depth (C,) [, sem_obs (100, 100) uint8] of the current map."""
+        if self._rgb_vec is None:
+            self.observe_map(obs)
+        pose = self._pose(obs).to(self.device)
+        d = self.depth_enc(normalise_depth(torch.from_numpy(np.ascontiguousarray(obs["depth"][..., 0]))[None]
+                                           .to(self.device)))
+        f = {"fine": self.mapper.egocentric(pose)[0].to(torch.float16).cpu().numpy(),
+             "rgb": self._rgb_vec, "depth": d["vector"][0].to(torch.float16).cpu().numpy()}
+        if self.sem_mapper is not None:
+            logits = self.sem_mapper.egocentric(pose)[0]
+            seen = self.sem_mapper.observed(pose)[0]
+            f["sem_obs"] = torch.where(seen, logits.argmax(0), torch.zeros_like(seen, dtype=torch.long)) \
+                .to(torch.uint8).cpu().numpy()
+        return f
+
+
+def _as_step(f: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
+    """One decision's features -> (T=1, B=1, ...) tensors (uint8 maps stay integer)."""
+    return {k: torch.from_numpy(np.ascontiguousarray(v))[None, None].to(device).float()
+            if v.dtype != np.uint8 else torch.from_numpy(v)[None, None].to(device) for k, v in f.items()}
+
+
+class _Stepper:
+    """The network acting one decision at a time (recurrent state kept between decisions)."""
+
+    def __init__(self, net: WSMGMapNet, tokens: np.ndarray, device: torch.device) -> None:
+        self.net, self.device = net, device
+        with torch.no_grad():
+            self.instr = net.encode_instruction(torch.as_tensor(np.asarray(tokens, np.int64))[None].to(device))
+        self.state = None
+
+    @torch.no_grad()
+    def __call__(self, f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        out, self.state = self.net(self.instr, _as_step(f, self.device), self.state)
+        res = {"waypoint": out["waypoint"][0, 0].cpu().numpy().astype(np.float64),
+               "progress": float(out["progress"][0, 0])}
+        if "loc_logits" in out:
+            res["loc_logits"] = out["loc_logits"][0, 0].cpu().numpy()
+        return res
+
+
+@register_agent("wsmgmap")
+class WSMGMapAgent(Agent):
+    """WS-MGMap evaluated greedily from a checkpoint of ``python -m suite.train agent=wsmgmap``.
+
+    Without ``checkpoint`` the variant's released checkpoint is used
+    (:func:`checkpoint_path` of the options: ``map``, ``aux``, ``feature_layer``,
+    ``hallucination``, ``dagger``), so ``suite.run agent=wsmgmap wsmgmap.map=fine`` finds the
+    checkpoint trained with ``suite.train agent=wsmgmap wsmgmap.map=fine``.
+    """
+
+    def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
+                 dataset: str = "r2r_mini", **options: Any) -> None:
+        if threads:
+            torch.set_num_threads(int(threads))
+        unknown = set(options) - set(DEFAULT_OPTIONS)
+        if unknown:
+            raise ValueError(f"wsmgmap: unknown option(s) {', '.join(sorted(unknown))}; "
+                             f"expected {', '.join(DEFAULT_OPTIONS)}")
+        path = Path(checkpoint) if checkpoint else checkpoint_path(options, dataset)
+        if not path.exists():
+            v = variant_name(options)
+            extra = "" if v == "default" else " " + " ".join(f"wsmgmap.{kv}" for kv in v.split(","))
+            raise FileNotFoundError(f"agent 'wsmgmap' (variant {v}): no checkpoint at {path}. Train it with "
+                                    f"`python -m suite.train agent=wsmgmap{extra}` (it is copied there when done)")
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+        cfg = ck["config"]
+        if cfg.get("arch") != "wsmgmap":
+            raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
+        self.device = torch.device(device)
+        self.config, self.metrics = cfg, ck.get("metrics", {})
+        ctl = cfg["control"]
+        self.control = ctl
+        self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)
+        self.net.load_state_dict(ck["state_dict"])
+        self.net.eval()
+        self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"], cfg["model_options"]["feature_layer"],
+                                     sem_obs=not self.net.hallucination and self.net.uses_semantic,
+                                     stride=int(ctl.get("pixel_stride", 1)), device=self.device)
+        self.variant = variant_name(cfg["model_options"])
+        self._stepper: _Stepper | None = None
+
+    def reset(self, episode: EpisodeLike) -> None:
+        super().reset(episode)
+        self.perception.reset()
+        self.occ = Occupancy()
+        self.local = PointGoalController(self.occ)
+        self._stepper = _Stepper(self.net, np.asarray(episode.instruction_tokens), self.device)
+        self.t = 0
+        self.target: np.ndarray | None = None
+        self._last: tuple[np.ndarray, int] | None = None
+        self.log: list[dict[str, Any]] = []   # per decision: pose, waypoint (episode frame), loc logits
+
+    def _decide(self, obs: dict) -> int | None:
+        out = self._stepper(self.perception.features(obs))
+        pose = np.asarray(obs["pose"], float)
+        self.target = pose[:2] + _rotate(pose[2], out["waypoint"])
+        self.log.append({"pose": pose.tolist(), "target": self.target.tolist(), "progress": out["progress"],
+                         "loc_logits": out.get("loc_logits")})
+        return STOP if out["progress"] > float(self.control["stop_progress"]) else None
+
+    @torch.no_grad()
+    def act(self, observation: dict) -> int:
+        if self._stepper is None:
+            raise RuntimeError("WSMGMapAgent.act() called before reset(episode)")
+        ctl, obs, t = self.control, observation, self.t
+        self.t += 1
+        pose = np.asarray(obs["pose"], float)
+        self.occ.update(obs["depth"][..., 0], pose)
+        if self._last is not None and self._last[1] == FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
+            self.occ.mark_bump(pose)
+        look = int(ctl["lookaround"])
+        if t < look:
+            if t % int(ctl["map_every"]) == 0:
+                self.perception.observe_map(obs)
+            self._last = (pose, LEFT)
+            return LEFT
+        k = t - look
+        if k % int(ctl["map_every"]) == 0:
+            self.perception.observe_map(obs)
+        if k % int(ctl["decision_every"]) == 0 or self.target is None:
+            if self._decide(obs) == STOP:
+                return STOP
+        a = self.local.act(pose, self.target)
+        if a is None:  # waypoint reached before the next decision: decide now
+            self.perception.observe_map(obs)
+            if self._decide(obs) == STOP:
+                return STOP
+            a = self.local.act(pose, self.target) or FORWARD
+        self._last = (pose, a)
+        return a
+
+    def score_episode(self, env: Any) -> dict[str, float]:
+        """Diagnostics after the episode ended (the GT is read only now, never while acting):
+        localisation IoU of the top 10% cells of P^ vs. P, and the share of predicted waypoints
+        within ``path_area`` m of the reference path."""
+        try:
+            orc = env.oracle()
+        except ValueError:
+            return {}
+        x0, y0, yaw0 = env.task._start
+        ious, inside = [], []
+        radius = float(self.control.get("path_area", 1.0))
+        for d in self.log:
+            px, py, pyaw = d["pose"]
+            wxy = np.array([x0, y0]) + _rotate(yaw0, np.array([px, py]))
+            wpose = (float(wxy[0]), float(wxy[1]), float(yaw0 + pyaw))
+            if d["loc_logits"] is not None:
+                dist = torch.from_numpy(orc.distance_to_path_map(wpose))
+                ious.append(localisation_iou(torch.from_numpy(d["loc_logits"]), dist))
+            txy = np.array([x0, y0]) + _rotate(yaw0, np.asarray(d["target"]))
+            inside.append(float(np.min(_segment_distances(txy, orc.ref)) <= radius))
+        out: dict[str, float] = {}
+        if ious:
+            out["loc_iou"] = float(np.mean(ious))
+        if inside:
+            out["waypoint_in_path"] = float(np.mean(inside))
+        return out
+
+
+def _segment_distances(p: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance from point p to each segment of a polyline (N, 2)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
+    return np.linalg.norm(a + t[:, None] * ab - p, axis=1) if len(path) > 1 else np.linalg.norm(path - p, axis=1)
+
+
+# -- training data ---------------------------------------------------------------------------------
+
+def collect_episode(env: Any, episode: Any, perception: Perception, control: dict[str, Any], beta: float,
+                    rng: np.random.Generator, net: WSMGMapNet | None, max_steps: int,
+                    device: torch.device) -> dict[str, np.ndarray]:
+    """One trajectory of decision rows for the WS-MGMap trainer.
+
+    At each decision the waypoint that is executed is the ground-truth one with probability
+    ``beta`` (always for teacher forcing, when ``net`` is not even run) and the network's
+    otherwise; the moves towards it come from the privileged follower (training only). The
+    expert stops within ``expert_stop`` m (geodesic) of the goal, the network when its
+    progress exceeds ``stop_progress``.
+    """
+    ts = env.reset(episode)
+    orc = env.oracle()
+    perception.reset()
+    stepper = _Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
+    rows: dict[str, list] = {}
+    look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
+    size = MapSpec().ego
+    target_w: np.ndarray | None = None
+    last_pos, last_action = None, None
+    t = 0
+    while not ts.last() and t < max_steps:
+        obs = ts.observation
+        wpose = env.pose()
+        pos = env.trajectory[-1]
+        if last_pos is not None and pos == last_pos and last_action == FORWARD:
+            orc.note_collision(wpose)
+        orc.tick()
+        if t < look:
+            if t % map_every == 0:
+                perception.observe_map(obs)
+            a = LEFT
+        else:
+            k = t - look
+            if k % map_every == 0:
+                perception.observe_map(obs)
+            a = None
+            if k % every == 0 or target_w is None:
+                f = perception.features(obs)
+                gt_w = orc.waypoint(wpose, radius=float(control["waypoint_radius"]))
+                row = dict(f, waypoint=gt_w.astype(np.float32),
+                           progress=np.float32(orc.progress(np.asarray(wpose[:2]))),
+                           sem_gt=orc.semantic_map(wpose, size=size), path_dist=orc.distance_to_path_map(wpose, size=size))
+                pred = stepper(f) if stepper is not None else None
+                from_expert = pred is None or bool(rng.random() < beta)
+                row["source"] = np.int8(from_expert)
+                for key, v in row.items():
+                    rows.setdefault(key, []).append(v)
+                if from_expert:
+                    if orc.distance_to_goal(np.asarray(wpose[:2])) <= float(control["expert_stop"]):
+                        a = STOP
+                    w = gt_w
+                else:
+                    if pred["progress"] > float(control["stop_progress"]):
+                        a = STOP
+                    w = pred["waypoint"]
+                target_w = np.asarray(wpose[:2]) + _rotate(wpose[2], w)
+            if a is None:
+                a = orc.action_towards(wpose, target_w, stop_at_target=False)
+        ts = env.step(a)
+        last_pos, last_action = pos, a
+        t += 1
+    if not rows:  # the step budget ended inside the look-around: one decision so the row set is not empty
+        f = perception.features(ts.observation)
+        wpose = env.pose()
+        rows = {k: [v] for k, v in f.items()}
+        rows.update(waypoint=[orc.waypoint(wpose).astype(np.float32)], progress=[np.float32(orc.progress(np.asarray(wpose[:2])))],
+                    sem_gt=[orc.semantic_map(wpose, size=size)], path_dist=[orc.distance_to_path_map(wpose, size=size)],
+                    source=[np.int8(1)])
+    traj = {k: np.stack(v) for k, v in rows.items()}
+    traj["path_dist"] = np.minimum(traj["path_dist"], 60.0).astype(np.float16)
+    traj["tokens"] = np.asarray(episode.instruction_tokens, np.int16)
+    traj["steps"] = np.int32(t)
+    return traj
+
+
+
+# -- the trainer's view of WS-MGMap ----------------------------------------------------------------
+
+#: Per-decision arrays the network reads (besides the instruction).
+_FEATURES = ("fine", "rgb", "depth", "sem_obs")
+#: Ground truth per decision.
+_TARGETS = ("waypoint", "progress", "sem_gt", "path_dist")
+
+
+def collate(trajs: list[dict[str, np.ndarray]], device: torch.device) -> dict[str, torch.Tensor]:
+    """Pad decision rows to the longest trajectory, time-major (T, B, ...); ``mask`` marks real rows."""
+    T, B = max(len(t["progress"]) for t in trajs), len(trajs)
+    out: dict[str, torch.Tensor] = {}
+    for k in _FEATURES + _TARGETS:
+        if k not in trajs[0]:
+            continue
+        first = trajs[0][k]
+        integer = first.dtype == np.uint8
+        buf = np.zeros((T, B, *first.shape[1:]), np.uint8 if integer else np.float32)
+        for b, t in enumerate(trajs):
+            buf[: len(t[k]), b] = t[k]
+        out[k] = torch.from_numpy(buf)
+    mask = np.zeros((T, B), bool)
+    for b, t in enumerate(trajs):
+        mask[: len(t["progress"]), b] = True
+    out["mask"] = torch.from_numpy(mask)
+    L = max(int((t["tokens"] != 0).sum()) for t in trajs)
+    tok = np.zeros((B, max(L, 1)), np.int64)
+    for b, t in enumerate(trajs):
+        tok[b] = t["tokens"][: tok.shape[1]]
+    out["tokens"] = torch.from_numpy(tok)
+    return {k: v.to(device) for k, v in out.items()}
+
+
+class WSMGMapLearner:
+    """Builds the network and perception from the train config and tells the shared trainer
+    how to collect a trajectory and compute the loss (agents/trainer.py)."""
+
+    def __init__(self, cfg: Any, device: torch.device) -> None:
+        from omegaconf import OmegaConf
+
+        w = OmegaConf.to_container(cfg.wsmgmap, resolve=True)
+        self.options = {k: w[k] for k in DEFAULT_OPTIONS}
+        self.control = dict(w["control"])
+        self.weights = dict(w["loss"])
+        self.device = device
+        model_cfg = OmegaConf.to_container(cfg.model.wsmgmap, resolve=True)
+        model_cfg.pop("name", None)
+        model_cfg.update(map=self.options["map"], aux=self.options["aux"],
+                         hallucination=bool(self.options["hallucination"]))
+        sem_obs = not model_cfg["hallucination"] and model_cfg["map"] in ("semantic", "multi")
+        self.perception = Perception(cfg.encoders.unet, cfg.encoders.depth, self.options["feature_layer"], sem_obs=sem_obs,
+                                     stride=int(self.control.get("pixel_stride", 1)), device=device)
+        model_cfg["fine_channels"] = self.perception.fine_channels
+        self.policy = WSMGMapNet(self.perception.dims, **model_cfg).to(device)
+        self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
+                       "model_options": self.options, "variant": variant_name(self.options),
+                       "dims": self.perception.dims, "control": self.control, "loss": self.weights,
+                       "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)}}
+        self.log_fields = ["l_s", "l_o", "l_p", "l_w"]
+
+    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
+                ) -> dict[str, np.ndarray]:
+        return collect_episode(env, episode, self.perception, self.control, beta, rng,
+                               self.policy if beta < 1 else None, max_steps, self.device)
+
+    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+        from agents.wsmgmap_model import wsmgmap_loss
+
+        batch = collate(trajs, self.device)
+        instr = self.policy.encode_instruction(batch["tokens"])
+        return wsmgmap_loss(self.policy, instr, batch, self.weights, tau=float(self.weights.get("tau", 1.0)),
+                            hard_threshold=float(self.weights.get("hard_threshold", 1.0)))
+
+    def close(self) -> None:
+        pass
