@@ -460,7 +460,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 if env is None:
                     env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
                 policy.eval()
-                t0, n_steps, src = time.perf_counter(), 0, 0
+                t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
                 bar = tqdm(episodes, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})", unit="ep",
                            disable=not cfg.progress)
                 for ei, ep in enumerate(bar):
@@ -469,9 +469,10 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                     cache.append(traj)
                     n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
                     src += int(traj["source"].sum())
+                    n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
                 wall = time.perf_counter() - t0
                 state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
-                                         "expert_share": src / max(1, n_steps), "wall_s": wall,
+                                         "expert_share": src / max(1, n_src), "wall_s": wall,
                                          "env_steps_per_s": n_steps / max(wall, 1e-9)})
                 state["collected"], state["epoch"] = True, 0
                 save_state()

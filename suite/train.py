@@ -1,4 +1,4 @@
-"""`python -m suite.train agent=seq2seq|cma|law [schedule=mini|paper] [device=cpu|cuda]`
+"""`python -m suite.train agent=seq2seq|cma|law|wsmgmap [schedule=...] [device=cpu|cuda]`
 
 Trains a learned baseline by imitation (teacher forcing, then DAgger) with the shared trainer
 in agents/trainer.py; config in suite/conf/train.yaml. Re-running the same command resumes an
@@ -20,9 +20,10 @@ def main(cfg: Any) -> None:
     if m.get("stopped"):
         return
     last = m["history"][-1] if m.get("history") else {}
+    terms = ", ".join(f"{k} {last[k]:.4f}" for k in ("action_loss", "accuracy", "l_s", "l_o", "l_p", "l_w")
+                      if isinstance(last.get(k), float) and last[k] == last[k])
     print(f"{cfg.agent} ({cfg.schedule.name}) on {cfg.dataset.name}: {m['trajectories']} cached trajectories, "
-          f"final loss {last.get('loss', float('nan')):.4f} (action {last.get('action_loss', float('nan')):.4f}, "
-          f"accuracy {last.get('accuracy', float('nan')):.3f}) -> {cfg.out}")
+          f"final loss {last.get('loss', float('nan')):.4f} ({terms}) -> {cfg.out}")
     print(f"evaluate: python -m suite.run agent={cfg.agent} split=val_unseen agent_args.checkpoint={cfg.out}")
 
 

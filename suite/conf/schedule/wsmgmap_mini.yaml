@@ -1,0 +1,16 @@
+# CPU-sized WS-MGMap schedule for r2r_mini (the released mini checkpoint):
+#   python -m suite.train agent=wsmgmap schedule=wsmgmap_mini
+# Measured on the 2-core CPU, 1 thread: teacher-forcing collection ~21 env steps/s (U-Net +
+# projection every 3 steps), training ~46 decision rows/s at model=wsmgmap_mini.
+# DAgger uses expert probability wsmgmap.dagger_p ** n (0.5 ** n, the paper's).
+name: wsmgmap_mini
+tf:
+  splits: [train, train_aug]
+  episodes: 200
+  epochs: 10
+dagger:
+  iterations: 2
+  episodes: 40
+  epochs: 3
+  p: 0.5
+collect_max_steps: 300

@@ -1,0 +1,263 @@
+"""WS-MGMap: projection on a real rendered scene, localisation ground truth, losses, training, agent."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from suite.cli import compose_config
+
+# A floor, a wall whose face is the plane x = 3.0 m, and a red patch on it (y 0.5..1.1 m).
+WALL_XML = """
+<mujoco>
+  <visual><global fovy="90" offwidth="224" offheight="224"/><map znear="0.01" zfar="50"/></visual>
+  <statistic extent="1"/>
+  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1" castshadow="false"/>
+    <geom type="plane" size="10 10 0.1" rgba="0.5 0.5 0.5 1"/>
+    <geom type="box" pos="3.1 0 1.25" size="0.1 3 1.25" rgba="0.9 0.9 0.9 1"/>
+    <geom type="box" pos="2.995 0.8 1.1" size="0.005 0.3 0.3" rgba="1 0 0 1"/>
+  </worldbody>
+</mujoco>
+"""
+PATCH_Y = (0.5, 1.1)
+PATCH_X = 2.99
+
+
+@pytest.fixture(scope="module")
+def wall_scene():
+    from scenes.render import FrameRenderer
+
+    model = mujoco.MjModel.from_xml_string(WALL_XML)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    r = FrameRenderer(model, 224, 224)
+    yield r, data
+    r.close()
+
+
+def _frame(scene, pose):
+    """RGB-D seen by the robot's camera (1.25 m high, 0.03 m ahead of the base) at pose (x, y, yaw)."""
+    r, data = scene
+    x, y, yaw = pose
+    r.look(x + 0.03 * math.cos(yaw), y + 0.03 * math.sin(yaw), 1.25, yaw)
+    rgb, depth = r.rgbd(data)
+    r_, g_ = rgb[..., 0].astype(int), rgb[..., 1].astype(int)
+    red = ((r_ > 90) & (r_ > 3 * g_)).astype(np.float32)
+    return torch.from_numpy(red)[None, None], torch.from_numpy(depth)[None]
+
+
+def _ego_expected(pose, size=100, cell=0.12):
+    """Egocentric (row, col) of the patch centre (where on the wall the camera can see it)."""
+    x, y, yaw = pose
+    X, Y = PATCH_X, sum(PATCH_Y) / 2
+    c, s = math.cos(yaw), math.sin(yaw)
+    f, left = c * (X - x) + s * (Y - y), -s * (X - x) + c * (Y - y)
+    return size / 2 - 0.5 - f / cell, size / 2 - 0.5 - left / cell
+
+
+def test_painted_wall_feature_lands_on_the_right_cells_after_turning_and_moving(wall_scene):
+    from agents.mapping import FeatureMapper
+
+    m = FeatureMapper(1)
+    poses = [(0.0, 0.0, 0.0), (1.0, -0.5, math.radians(30)), (0.6, 1.4, math.radians(-20))]
+    global_cells = []
+    for pose in poses:
+        feat, depth = _frame(wall_scene, pose)
+        assert feat.sum() > 50  # the patch is in view
+        p = torch.tensor([pose], dtype=torch.float32)
+        m.update(feat, depth, p)
+        g = m.map[0, 0].view(240, 240)
+        rows, cols = torch.nonzero(g > 0, as_tuple=True)  # rows index y, cols index x
+        # World placement: the patch face x = 2.99 m is cell 24 (2.88 .. 3.00 m); y 0.5 .. 1.1 m is
+        # cells 4 .. 9 (+ 120 for the centred origin). Fusing new frames never moves it.
+        assert set((cols - 120).tolist()) <= {24, 25}
+        assert (rows - 120).min() >= 3 and (rows - 120).max() <= 9
+        global_cells.append(set(zip(rows.tolist(), cols.tolist())))
+        # Egocentric placement at this pose: the centroid is where the geometry says (within 1 cell).
+        ego = m.egocentric(p)[0, 0]
+        er, ec = torch.nonzero(ego > 0, as_tuple=True)
+        want_r, want_c = _ego_expected(pose)
+        assert abs(er.float().mean() - want_r) < 1.0 and abs(ec.float().mean() - want_c) < 1.0, (pose, want_r, want_c)
+        assert m.observed(p)[0].sum() > ego.gt(0).sum()  # floor and wall cells are observed too
+    assert global_cells[0] <= global_cells[-1]  # max fusion keeps what was seen
+
+
+def test_projection_is_batched_and_matches_one_by_one(wall_scene):
+    from agents.mapping import FeatureMapper
+
+    poses = [(0.0, 0.0, 0.0), (1.0, -0.5, math.radians(30))]
+    frames = [_frame(wall_scene, p) for p in poses]
+    batched = FeatureMapper(1, batch=2)
+    batched.update(torch.cat([f for f, _ in frames]), torch.cat([d for _, d in frames]), torch.tensor(poses))
+    for i, (f, d) in enumerate(frames):
+        single = FeatureMapper(1)
+        single.update(f, d, torch.tensor([poses[i]]))
+        assert torch.equal(single.map[0], batched.map[i])
+
+
+def test_soft_and_hard_ground_truth_match_hand_computed_cases():
+    from agents.wsmgmap_model import hard_target, soft_target
+
+    d = torch.tensor([0.0, 1.0, 2.0, 4.0])
+    # P' = (dmax - d) / (dmax - dmin) = [1, 0.75, 0.5, 0]; P = softmax(P').
+    p_prime = torch.tensor([1.0, 0.75, 0.5, 0.0])
+    assert torch.allclose(soft_target(d), torch.softmax(p_prime, 0))
+    e = torch.exp(p_prime / 0.07)
+    assert torch.allclose(soft_target(d, tau=0.07), e / e.sum())
+    assert torch.allclose(soft_target(torch.full((5,), 3.0)), torch.full((5,), 0.2))  # all equally far: uniform
+    assert torch.allclose(hard_target(d, threshold=1.0), torch.tensor([0.5, 0.5, 0.0, 0.0]))
+    assert torch.allclose(hard_target(torch.tensor([2.0, 3.0, 2.0]), threshold=1.0), torch.tensor([0.5, 0.0, 0.5]))
+    assert torch.allclose(soft_target(d).sum(), torch.tensor(1.0))
+
+
+def test_kl_loss_is_zero_for_identical_distributions_and_positive_otherwise():
+    from agents.wsmgmap_model import kl_loss
+
+    p = torch.softmax(torch.randn(3, 625), -1)
+    assert torch.allclose(kl_loss(p, torch.log(p)), torch.zeros(3), atol=1e-6)
+    hard = torch.zeros(625)
+    hard[:10] = 0.1  # zeros in P contribute nothing (0 log 0 = 0)
+    assert float(kl_loss(hard, torch.log(hard.clamp_min(1e-30)))) == pytest.approx(0.0, abs=1e-6)
+    q = torch.softmax(torch.randn(3, 625), -1)
+    assert (kl_loss(p, torch.log(q)) > 0).all()
+
+
+def _net(**kw):
+    from agents.wsmgmap_model import WSMGMapNet
+
+    torch.manual_seed(0)
+    args = dict(fine_channels=8, stem=[[8, 1, 1, 0], [8, 4, 2, 1], [8, 3, 2, 1]], map_channels=8,
+                branch_channels=8, hallucination_width=8, map_vector=16, vocab_size=50, embed_dim=8,
+                instr_hidden=8, rgb_dim=8, depth_dim=8, hidden=16, loc_dim=8)
+    args.update(kw)
+    return WSMGMapNet({"rgb": 12, "depth": 10}, **args).eval()
+
+
+@pytest.mark.parametrize("options", [{}, {"map": "fine"}, {"map": "semantic"}, {"map": "none", "aux": "none"},
+                                     {"hallucination": False}])
+def test_sequence_forward_equals_step_by_step_for_every_map_variant(options):
+    net = _net(**options)
+    T, B = 4, 2
+    feats = {"fine": torch.rand(T, B, 8, 100, 100), "rgb": torch.randn(T, B, 12), "depth": torch.randn(T, B, 10),
+             "sem_obs": torch.randint(0, 27, (T, B, 100, 100), dtype=torch.uint8)}
+    tokens = torch.tensor([[5, 9, 3, 0], [7, 2, 8, 4]])
+    with torch.no_grad():
+        instr = net.encode_instruction(tokens)
+        seq, _ = net(instr, feats)
+        state, wps = None, []
+        for t in range(T):
+            out, state = net(instr, {k: v[t:t + 1] for k, v in feats.items()}, state)
+            wps.append(out["waypoint"])
+    assert torch.allclose(seq["waypoint"], torch.cat(wps), atol=1e-5)
+    assert seq["progress"].shape == (T, B) and seq["progress"].abs().max() <= 1
+    assert ("loc_logits" in seq) == (net.map_kind != "none")
+    assert ("semantic_logits" in seq) == net.predicts_semantic
+    if net.predicts_semantic:
+        assert seq["semantic_logits"].shape == (T, B, 27, 50, 50)
+
+
+def test_bad_options_name_the_key_and_the_choices():
+    from agents.wsmgmap_model import WSMGMapNet
+
+    with pytest.raises(ValueError, match="agent.map must be one of none, fine, semantic, multi"):
+        WSMGMapNet({"rgb": 4, "depth": 4}, map="both")
+    with pytest.raises(ValueError, match="aux=none"):
+        WSMGMapNet({"rgb": 4, "depth": 4}, map="none", aux="soft")
+
+
+def test_variant_names_and_checkpoint_paths_follow_the_overrides():
+    from agents.wsmgmap import checkpoint_path, variant_name
+
+    assert variant_name({}) == "default"
+    assert variant_name({"map": "fine"}) == "map=fine"
+    assert variant_name({"hallucination": False, "aux": "hard"}) == "aux=hard,hallucination=false"
+    assert checkpoint_path({"map": "fine"}).name == "wsmgmap_map-fine_r2r_mini.pt"
+    assert checkpoint_path({}).name == "wsmgmap_r2r_mini.pt"
+    cfg = compose_config("train", ["agent=wsmgmap", "wsmgmap.dagger=false"])
+    assert cfg.run_dir.endswith("wsmgmap_dagger-false_mini")
+    run = compose_config("run", ["agent=wsmgmap", "wsmgmap.feature_layer=first"])
+    assert run.variant == "feature_layer=first"
+    assert compose_config("run", ["agent=cma"]).variant == "default"
+
+
+# -- a real (tiny) training run and evaluation ---------------------------------------------------
+
+@pytest.fixture(scope="module")
+def ws_run(tmp_path_factory):
+    from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
+    from agents.trainer import train
+    from suite.build import build
+
+    data = tmp_path_factory.mktemp("ws_data")
+    build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={data}"]), progress=False)
+    enc = tmp_path_factory.mktemp("ws_enc")
+    torch.manual_seed(0)
+    unet = save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), enc / "unet.pt")
+    depth = save_encoder(DepthEncoder(width=4, out_dim=16).eval(), enc / "depth.pt")
+    run = tmp_path_factory.mktemp("ws_run")
+    torch.set_num_threads(1)
+    cfg = compose_config("train", [
+        "agent=wsmgmap", "dataset=r2r_tiny", f"data_dir={data}", f"encoders.unet={unet}", f"encoders.depth={depth}",
+        f"run_dir={run}", "progress=false", "tensorboard=false", "schedule=wsmgmap_mini", "schedule.tf.episodes=2",
+        "schedule.tf.epochs=25", "schedule.dagger.iterations=1", "schedule.dagger.episodes=1",
+        "schedule.dagger.epochs=1", "schedule.collect_max_steps=60", "optim.lr=3e-3", "wsmgmap.loss.tau=0.07",
+        "model.wsmgmap.hidden=32", "model.wsmgmap.map_channels=16", "model.wsmgmap.branch_channels=8",
+        "model.wsmgmap.hallucination_width=8", "model.wsmgmap.map_vector=16", "model.wsmgmap.vocab_size=300",
+        "model.wsmgmap.embed_dim=8", "model.wsmgmap.instr_hidden=8", "model.wsmgmap.rgb_dim=8",
+        "model.wsmgmap.depth_dim=8", "model.wsmgmap.loc_dim=8"])
+    return cfg, train(cfg), data
+
+
+def test_short_training_run_lowers_every_loss_term(ws_run):
+    cfg, m, _ = ws_run
+    tf = [h for h in m["history"] if h["kind"] == "tf"]
+    assert len(tf) == 25
+    for term in ("l_s", "l_o", "l_p", "l_w", "loss"):
+        first, last = tf[0][term], tf[-1][term]
+        assert last < first, (term, first, last)
+    # The DAgger stage mixed expert and policy waypoints (0.5 ** 1) and the cache holds maps, not images.
+    from agents.cache import TrajectoryCache
+
+    cache = TrajectoryCache(Path(cfg.run_dir) / "cache.lmdb")
+    t0, t2 = cache.get(0), cache.get(2)
+    cache.close()
+    assert t0["fine"].shape[1:] == (64, 100, 100) and t0["fine"].dtype == np.float16
+    assert t0["sem_gt"].dtype == np.uint8 and t0["waypoint"].shape[1] == 2 and t0["source"].all()
+    assert "rgb" in t0 and "depth" in t0 and "image" not in t0
+    assert np.abs(t0["waypoint"].astype(np.float32)).max() <= 3.0 + 1e-2  # inside the 3 m circle
+    assert len(t2["source"]) >= 1
+    ck = torch.load(cfg.out, weights_only=True)
+    assert ck["config"]["arch"] == "wsmgmap" and ck["config"]["variant"] == "default"
+
+
+def test_agent_evaluates_from_its_checkpoint_and_reports_localisation(ws_run, tmp_path):
+    from suite.run import evaluate
+
+    cfg, _, data = ws_run
+    run = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=wsmgmap", "split=val_unseen",
+                                 "episodes=1", "env.max_steps=45", f"+agent_args.checkpoint={cfg.out}",
+                                 f"results_store={tmp_path / 'r.sqlite'}"])
+    m = evaluate(run, tmp_path / "eval")
+    assert m["num_episodes"] == 1 and 1 <= m["steps"] <= 45
+    import json
+
+    row = json.loads((tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()[0])
+    assert 0.0 <= row["loc_iou"] <= 1.0 and 0.0 <= row["waypoint_in_path"] <= 1.0
+    # The first 24 actions are the look-around (LEFT).
+    assert row["steps"] >= 24
+
+
+def test_missing_variant_checkpoint_is_one_clear_error(tmp_path):
+    from suite.run import RunError, evaluate
+
+    run = compose_config("run", ["agent=wsmgmap", "wsmgmap.map=semantic", "wsmgmap.aux=hard",
+                                 f"results_store={tmp_path / 'r.sqlite'}"])
+    with pytest.raises(RunError, match=r"variant map=semantic,aux=hard.*suite.train agent=wsmgmap wsmgmap.map=semantic "
+                                       r"wsmgmap.aux=hard"):
+        evaluate(run, tmp_path / "eval")
