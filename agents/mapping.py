@@ -104,7 +104,13 @@ class FeatureMapper:
 
     def reset(self) -> None:
         G = self.spec.global_cells
-        self.map = torch.full((self.B, self.C, G * G), -math.inf, device=self.device)
+        # Channel-major over all batch elements, so one scatter serves the whole batch.
+        self._map = torch.full((self.C, self.B * G * G), -math.inf, device=self.device)
+
+    def global_map(self) -> torch.Tensor:
+        """(B, C, G, G) world-aligned maps (row = y cell, column = x cell; -inf = unobserved)."""
+        G = self.spec.global_cells
+        return self._map.view(self.C, self.B, G, G).permute(1, 0, 2, 3)
 
     def _cells(self, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """World xy (B, N, 2) -> flat global cell index (B, N) and an in-bounds mask."""
@@ -134,16 +140,20 @@ class FeatureMapper:
         ok &= (up >= -self.spec.below) & (up <= self.spec.above) & (d.reshape(B, -1) > 1e-3) & (d.reshape(B, -1) < self.spec.max_depth)
         if valid is not None:
             ok &= valid.view(B, 1).to(ok.device)
-        src = features.reshape(B, C, -1).float()
-        src = torch.where(ok.unsqueeze(1), src, torch.full_like(src, -math.inf))
-        self.map.scatter_reduce_(2, idx.unsqueeze(1).expand(B, C, -1), src, reduce="amax", include_self=True)
+        G2 = self.spec.global_cells ** 2
+        flat = (idx + torch.arange(B, device=idx.device).view(B, 1) * G2).reshape(-1)
+        keep = ok.reshape(-1).nonzero().squeeze(1)           # only valid points are scattered
+        src = features.float().permute(1, 0, 2, 3).reshape(C, -1)[:, keep]
+        self._map.scatter_reduce_(1, flat[keep].unsqueeze(0).expand(C, -1), src, reduce="amax", include_self=True)
 
     def _gather(self, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         S = self.spec.ego
         idx, ok = self._cells(egocentric_grid(pose.float().to(self.device), S, self.spec.cell))
-        vals = torch.gather(self.map, 2, idx.unsqueeze(1).expand(self.B, self.C, -1))
+        G2 = self.spec.global_cells ** 2
+        flat = (idx + torch.arange(self.B, device=idx.device).view(self.B, 1) * G2).reshape(-1)
+        vals = self._map.index_select(1, flat).view(self.C, self.B, S * S).permute(1, 0, 2)
         vals = torch.where(ok.unsqueeze(1), vals, torch.full_like(vals, -math.inf))
-        return vals.view(self.B, self.C, S, S), ok
+        return vals.reshape(self.B, self.C, S, S), ok
 
     @torch.no_grad()
     def egocentric(self, pose: torch.Tensor) -> torch.Tensor:

@@ -72,7 +72,7 @@ def test_painted_wall_feature_lands_on_the_right_cells_after_turning_and_moving(
         assert feat.sum() > 50  # the patch is in view
         p = torch.tensor([pose], dtype=torch.float32)
         m.update(feat, depth, p)
-        g = m.map[0, 0].view(240, 240)
+        g = m.global_map()[0, 0]
         rows, cols = torch.nonzero(g > 0, as_tuple=True)  # rows index y, cols index x
         # World placement: the patch face x = 2.99 m is cell 24 (2.88 .. 3.00 m); y 0.5 .. 1.1 m is
         # cells 4 .. 9 (+ 120 for the centred origin). Fusing new frames never moves it.
@@ -98,7 +98,7 @@ def test_projection_is_batched_and_matches_one_by_one(wall_scene):
     for i, (f, d) in enumerate(frames):
         single = FeatureMapper(1)
         single.update(f, d, torch.tensor([poses[i]]))
-        assert torch.equal(single.map[0], batched.map[i])
+        assert torch.equal(single.global_map()[0], batched.global_map()[i])
 
 
 def test_soft_and_hard_ground_truth_match_hand_computed_cases():

@@ -1,0 +1,125 @@
+"""Training throughput of every learned agent: trajectory-steps per second of a training step.
+
+    python benchmarks/train_throughput.py [--device cpu|cuda|both] [--threads 1] [--batches 5]
+
+One training step = forward over a padded batch of 5 trajectories (VLN-CE's batch), the
+loss, backward and an Adam step, exactly as ``agents/trainer.py`` runs it, on synthetic
+cached features of realistic shapes: 80 steps per trajectory for Seq2Seq / CMA / LAW (the
+r2r_mini expert average) and 25 decision rows for WS-MGMap (a waypoint every 3 of ~75
+steps after the look-around). Sizes are the configs' (model=seq2seq, cma, wsmgmap_mini and
+the released-code wsmgmap). A WS-MGMap "step" is one decision row, i.e. 3 env steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+
+def _baseline_trajs(n: int, T: int, cma: bool, rng: np.random.Generator) -> list[dict[str, np.ndarray]]:
+    out = []
+    for _ in range(n):
+        t = {"rgb": rng.random((T, 256), np.float32), "depth": rng.random((T, 128), np.float32),
+             "depth_map": rng.random((T, 64, 7, 7), np.float32), "expert": rng.integers(0, 4, T).astype(np.int8),
+             "executed": rng.integers(0, 4, T).astype(np.int8), "progress": rng.random(T).astype(np.float32),
+             "tokens": rng.integers(2, 170, 40).astype(np.int16)}
+        if cma:
+            t["rgb_map"] = rng.random((T, 256, 7, 7), np.float32)
+        out.append(t)
+    return out
+
+
+def _ws_trajs(n: int, T: int, rng: np.random.Generator) -> list[dict[str, np.ndarray]]:
+    return [{"fine": rng.random((T, 64, 100, 100), np.float32).astype(np.float16),
+             "rgb": rng.random((T, 256), np.float32), "depth": rng.random((T, 128), np.float32),
+             "waypoint": rng.normal(size=(T, 2)).astype(np.float32), "progress": rng.random(T).astype(np.float32),
+             "sem_gt": rng.integers(0, 27, (T, 100, 100)).astype(np.uint8),
+             "path_dist": (rng.random((T, 100, 100)) * 6).astype(np.float16),
+             "tokens": rng.integers(2, 170, 40).astype(np.int16)} for _ in range(n)]
+
+
+def measure(agent: str, device: str, batches: int, size: str = "mini") -> tuple[float, float]:
+    """(trajectory-steps per second, ms per training step) for one agent on one device."""
+    from omegaconf import OmegaConf
+
+    from agents.trainer import build_policy, collate, loss_fn
+    from agents.wsmgmap import collate as ws_collate
+    from agents.wsmgmap_model import WSMGMapNet, wsmgmap_loss
+    from suite.cli import compose_config
+
+    dev = torch.device(device)
+    rng = np.random.default_rng(0)
+    cfg = compose_config("train", [f"model@model.wsmgmap={'wsmgmap_mini' if size == 'mini' else 'wsmgmap'}"])
+    torch.manual_seed(0)
+    if agent == "wsmgmap":
+        mc = OmegaConf.to_container(cfg.model.wsmgmap, resolve=True)
+        mc.pop("name")
+        net = WSMGMapNet({"rgb": 256, "depth": 128}, **mc).to(dev)
+        trajs = _ws_trajs(5, 25, rng)
+        weights = OmegaConf.to_container(cfg.wsmgmap.loss, resolve=True)
+
+        def step_loss():
+            b = ws_collate(trajs, dev)
+            return wsmgmap_loss(net, net.encode_instruction(b["tokens"]), b, weights)
+    else:
+        arch = "cma" if agent in ("cma", "law") else "seq2seq"
+        mc = OmegaConf.to_container(cfg.model[arch], resolve=True)
+        dims = {"rgb": 256, "rgb_map": 256, "depth": 128, "depth_map": 64}
+        net = build_policy(arch, mc, dims).to(dev)
+        keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if arch == "cma" else [])
+        trajs = _baseline_trajs(5, 80, arch == "cma", rng)
+
+        def step_loss():
+            return loss_fn(net, collate(trajs, keys, dev), keys, 3.2, 1.0)
+    opt = torch.optim.Adam(net.parameters(), lr=2.5e-4)
+    net.train()
+
+    def one() -> int:
+        loss, info = step_loss()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        return info["steps"]
+
+    one()
+    if dev.type == "cuda":
+        torch.cuda.synchronize()
+    t, steps = time.perf_counter(), 0
+    for _ in range(batches):
+        steps += one()
+    if dev.type == "cuda":
+        torch.cuda.synchronize()
+    wall = time.perf_counter() - t
+    return steps / wall, wall / batches * 1000
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--device", default="cpu", choices=["cpu", "cuda", "both"])
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--batches", type=int, default=5)
+    a = ap.parse_args()
+    torch.set_num_threads(a.threads)
+    devices = ["cpu", "cuda"] if a.device == "both" else [a.device]
+    rows = [("seq2seq", "mini"), ("cma", "mini"), ("wsmgmap", "mini"), ("wsmgmap", "paper")]
+    print(f"{'agent':<22}" + "".join(f"{d + ' steps/s':>16}{d + ' ms/batch':>16}" for d in devices))
+    for agent, size in rows:
+        label = agent if agent != "wsmgmap" else f"wsmgmap ({'wsmgmap_mini' if size == 'mini' else 'wsmgmap'})"
+        cells = []
+        for d in devices:
+            sps, ms = measure(agent, d, a.batches, size)
+            cells.append(f"{sps:16.0f}{ms:16.0f}")
+        print(f"{label:<22}" + "".join(cells))
+    print("steps = trajectory steps (env steps) for seq2seq / cma (law = cma); decision rows (3 env steps each) "
+          "for wsmgmap; batch = 5 trajectories")
+
+
+if __name__ == "__main__":
+    main()
