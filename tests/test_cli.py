@@ -12,10 +12,13 @@ def _run(*args, timeout=300):
                           env={**os.environ, "MUJOCO_GL": "egl"})
 
 
-def test_main_job_says_what_is_not_built_yet(tmp_path):
-    r = _run("suite.run", "agent=wsmgmap", "split=val_seen", f"data_dir={tmp_path}", f"hydra.run.dir={tmp_path}/r")
+def test_untrained_wsmgmap_variant_is_one_line_naming_the_training_command(tmp_path):
+    r = _run("suite.run", "agent=wsmgmap", "wsmgmap.map=fine", "wsmgmap.aux=hard", "split=val_seen",
+             f"data_dir={tmp_path}", f"hydra.run.dir={tmp_path}/r")
     assert r.returncode != 0
-    assert "'wsmgmap' is not built yet" in r.stderr and "agent=oracle" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert "variant map=fine,aux=hard" in r.stderr
+    assert "python -m suite.train agent=wsmgmap wsmgmap.map=fine wsmgmap.aux=hard" in r.stderr
 
 
 def test_preview_writes_labelled_pictures(house, tmp_path):
