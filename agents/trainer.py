@@ -280,6 +280,35 @@ def plan_stages(sched: DictConfig, p: float | None = None, dagger: bool = True) 
     return stages
 
 
+#: Settings that only affect training on the cache, so a resumed run may change them (for
+#: example a longer or faster schedule on trajectories already collected).
+TRAINING_ONLY = ("optim.lr", "optim.grad_clip", "schedule.lr", "schedule.tf.epochs", "schedule.dagger.epochs")
+
+
+def _training_only_changes(old: dict[str, Any], new: dict[str, Any]) -> list[str] | None:
+    """The TRAINING_ONLY keys that differ between two checkpoint configs, or None if anything
+    else differs."""
+    def strip(c: dict[str, Any]) -> dict[str, Any]:
+        c = json.loads(json.dumps(c))
+        for key in TRAINING_ONLY:
+            node = c
+            *parents, leaf = key.split(".")
+            for p in parents:
+                node = node.get(p, {})
+            node.pop(leaf, None)
+        return c
+
+    if strip(old) != strip(new):
+        return None
+
+    def get(c: dict[str, Any], key: str) -> Any:
+        for p in key.split("."):
+            c = c.get(p, {}) if isinstance(c, dict) else {}
+        return c
+
+    return [f"{k}: {get(old, k)} -> {get(new, k)}" for k in TRAINING_ONLY if get(old, k) != get(new, k)]
+
+
 def _stage_overrides(cfg: DictConfig) -> dict[str, Any]:
     if str(cfg.agent) != "wsmgmap":
         return {}
@@ -417,9 +446,20 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         policy.load_state_dict(saved["policy"])
         optim.load_state_dict(saved["optim"])
         state = json.loads(saved["state"])
-        if state.get("config") != json.loads(json.dumps(ck_config)):
+        new_config = json.loads(json.dumps(ck_config))
+        changed = _training_only_changes(state.get("config", {}), new_config)
+        if changed is None:
             raise SystemExit(f"error: {run_dir} holds a run with a different configuration; resume it with the "
-                             f"same settings, or start over with resume=false (or another run_dir)")
+                             f"same settings (only {', '.join(TRAINING_ONLY)} may change), or start over with "
+                             f"resume=false (or another run_dir)")
+        if changed:
+            # The cached trajectories do not depend on these; later epochs use the new values.
+            print(f"resuming with changed training settings: {', '.join(changed)}")
+            state.setdefault("changes", []).append({"stage": state["stage"], "epoch": state["epoch"],
+                                                    "changed": changed})
+            state["config"] = new_config
+            for g in optim.param_groups:
+                g["lr"] = float(ocfg.lr)
         print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
               f"{state['cache_count']} cached trajectories")
     cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))

@@ -28,7 +28,7 @@ encoders:                 # frozen encoders (python -m agents.pretrain); relativ
   unet: agents/checkpoints/unet_r2r_mini.pt
   depth: agents/checkpoints/depth_r2r_mini.pt
 optim:
-  lr: 2.5e-4              # VLN-CE
+  lr: ${schedule.lr}      # the schedule's: VLN-CE's 2.5e-4 at paper scale
   batch_size: 5           # trajectories per batch (VLN-CE)
   inflection_weight: 3.2  # CE weight where the expert action changes (VLN-CE)
   progress_weight: 1.0    # progress-monitor MSE weight

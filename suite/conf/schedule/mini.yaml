@@ -4,10 +4,11 @@
 # ~350 for cma at the paper sizes. Expert episodes average ~80 steps. Estimated from those
 # rates (not timed end to end): seq2seq ~15 min, cma / law ~35 min.
 name: mini
+lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
   splits: [train, train_aug]   # the episode pool (DAgger samples from it too)
   episodes: 150                # null = the whole pool (668 episodes in r2r_mini)
-  epochs: 20
+  epochs: 50                   # training on the cache is cheap next to collecting it
 dagger:
   iterations: 2
   episodes: 40

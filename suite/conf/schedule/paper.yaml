@@ -4,6 +4,7 @@
 # ~250 GB / ~60 GB at R2R scale (157 k augmented episodes + 50 k DAgger): raise cache.map_size
 # and put run_dir on a disk that large.
 name: paper
+lr: 2.5e-4   # Adam; VLN-CE / LAW
 tf:
   splits: [train, train_aug]
   episodes: null

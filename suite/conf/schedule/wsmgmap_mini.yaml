@@ -4,6 +4,7 @@
 # projection every 3 steps), training ~46 decision rows/s at model=wsmgmap_mini.
 # DAgger uses expert probability wsmgmap.dagger_p ** n (0.5 ** n, the paper's).
 name: wsmgmap_mini
+lr: 1.0e-3   # Adam; 4x the paper's 2.5e-4: ~400 updates instead of ~10^5
 tf:
   splits: [train, train_aug]
   episodes: 200
