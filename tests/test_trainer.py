@@ -182,3 +182,18 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
     assert m["num_episodes"] == 1 and 1 <= m["steps"] <= 40
     row = (tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()
     assert len(row) == 1
+
+
+def test_resume_may_change_training_settings_but_nothing_that_shaped_the_cache(tiny_data, tiny_encoders, tmp_path):
+    from agents.trainer import train
+
+    common = ["agent=seq2seq", "schedule.tf.episodes=2", "schedule.dagger.iterations=0", "schedule.collect_max_steps=20"]
+    a = train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common, "schedule.tf.epochs=2", "stop_after_epochs=1"))
+    assert a["stopped"]
+    b = train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common, "schedule.tf.epochs=3", "optim.lr=1e-3"))
+    assert not b["stopped"] and len(b["history"]) == 3 and b["trajectories"] == 2
+    ck = torch.load(tmp_path / "seq2seq_r2r_tiny.pt", weights_only=True)
+    assert ck["config"]["optim"]["lr"] == 1e-3 and ck["config"]["schedule"]["tf"]["epochs"] == 3
+    with pytest.raises(SystemExit, match="different configuration"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common[:1], "schedule.tf.episodes=3",
+                        *common[2:], "schedule.tf.epochs=3", "optim.lr=1e-3"))
