@@ -239,7 +239,15 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             bar.update()
 
         k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
-        if k == 1:
+        backend = str(cfg.get("backend", "local"))
+        if backend not in ("local", "ray"):
+            raise RunError(f"backend must be 'local' or 'ray', got {backend!r}")
+        if backend == "ray":
+            from suite.distributed import run_on_ray
+
+            run_on_ray(todo, scenes_dir, env_yaml, str(cfg.agent), agent_args, int(cfg.seed), mode, gt, video_dir,
+                       workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
+        elif k == 1:
             for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
                                     int(cfg.seed), mode, gt, video_dir):
                 record(row)

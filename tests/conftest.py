@@ -40,3 +40,14 @@ def houses20(tmp_path_factory, coacd_cache, gen_cfg) -> Path:
 def house(houses20) -> Path:
     """One small built house (5 rooms) for tests that need a scene."""
     return houses20 / "house_0011"
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory, coacd_cache) -> Path:
+    """The r2r_tiny dataset built once per session (3 houses); tests must not modify it."""
+    from suite.build import build
+    from suite.cli import compose_config
+
+    d = tmp_path_factory.mktemp("tiny_data")
+    build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={d}"]), progress=False)
+    return d

@@ -21,10 +21,8 @@ def _build(data_dir: Path):
 
 
 @pytest.fixture(scope="session")
-def tiny(tmp_path_factory, coacd_cache) -> Path:
-    d = tmp_path_factory.mktemp("data")
-    _build(d)
-    return d
+def tiny(tiny_dataset) -> Path:
+    return tiny_dataset
 
 
 def _cfg(tiny: Path, *over: str):

@@ -23,12 +23,8 @@ TINY_MODEL = ["model.seq2seq.embed_dim=8", "model.seq2seq.instr_hidden=16", "mod
 
 
 @pytest.fixture(scope="session")
-def tiny_data(tmp_path_factory) -> Path:
-    from suite.build import build
-
-    tmp = tmp_path_factory.mktemp("trainer_data")
-    build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={tmp}"]), progress=False)
-    return tmp
+def tiny_data(tiny_dataset) -> Path:
+    return tiny_dataset
 
 
 @pytest.fixture(scope="session")

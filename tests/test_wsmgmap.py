@@ -189,13 +189,11 @@ def test_variant_names_and_checkpoint_paths_follow_the_overrides():
 # -- a real (tiny) training run and evaluation ---------------------------------------------------
 
 @pytest.fixture(scope="module")
-def ws_run(tmp_path_factory):
+def ws_run(tmp_path_factory, tiny_dataset):
     from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
     from agents.trainer import train
-    from suite.build import build
 
-    data = tmp_path_factory.mktemp("ws_data")
-    build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={data}"]), progress=False)
+    data = tiny_dataset
     enc = tmp_path_factory.mktemp("ws_enc")
     torch.manual_seed(0)
     unet = save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), enc / "unet.pt")

@@ -15,7 +15,10 @@ agent_args: {}
 variant: ${variant_name:${agent}}   # results-store variant; WS-MGMap's follows its wsmgmap.* options
 split: val_seen
 episodes: null
-num_envs: 1
+num_envs: 1           # worker processes (local) or Ray actors (backend=ray)
+backend: local        # local (process pool) | ray (pip install '.[ray]')
+ray_address: null     # join this Ray cluster (HOST:PORT); null = start Ray on this machine
+ray_chunk: 8          # episodes per Ray task (a dead worker's chunk is re-run)
 seed: 0
 mode: eval            # eval | inference (writes VLN-CE style predictions, for the test split)
 video: false

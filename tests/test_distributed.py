@@ -1,0 +1,73 @@
+"""Ray evaluation backend: same metrics as the local one, and a killed worker loses nothing."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from suite.cli import compose_config
+
+ray = pytest.importorskip("ray")
+
+
+def _cfg(data: Path, tmp: Path, *over: str):
+    return compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", f"results_store={tmp}/results.sqlite",
+                                  "split=val_unseen", "agent=oracle", *over])
+
+
+def _rows(out: Path) -> dict:
+    return {r["episode_id"]: r for r in map(json.loads, (out / "episodes.jsonl").read_text().splitlines())}
+
+
+def test_ray_backend_gives_exactly_the_local_metrics_and_store_rows(tiny_dataset, tmp_path):
+    from leaderboard.store import ResultsStore
+    from suite.run import evaluate
+
+    local = evaluate(_cfg(tiny_dataset, tmp_path, "num_envs=1"), tmp_path / "local")
+    on_ray = evaluate(_cfg(tiny_dataset, tmp_path, "backend=ray", "num_envs=2", "ray_chunk=2"), tmp_path / "ray")
+    local.pop("_wall_s"), on_ray.pop("_wall_s")
+    assert on_ray == local and local["num_episodes"] >= 4
+    a, b = _rows(tmp_path / "local"), _rows(tmp_path / "ray")
+    assert a.keys() == b.keys()
+    assert all(a[k]["trajectory"] == b[k]["trajectory"] for k in a)
+    runs = ResultsStore(tmp_path / "results.sqlite").runs(agent="oracle")
+    assert len(runs) == 2 and runs["num_episodes"].tolist() == [local["num_episodes"]] * 2
+
+
+def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
+    from omegaconf import OmegaConf
+
+    from suite.distributed import run_on_ray
+    from suite.env import env_config
+    from suite.run import load_split, run_episodes
+
+    cfg = _cfg(tiny_dataset, tmp_path, "agent=random")
+    root, episodes, gt = load_split(cfg)
+    env_yaml = OmegaConf.to_yaml(env_config(cfg, 0))
+    expected = {r["episode_id"]: r for r in run_episodes(episodes, root / "scenes", OmegaConf.create(env_yaml),
+                                                        "random", {}, 0, "eval", gt)}
+    killed: list[int] = []
+
+    def kill_one(actors):
+        pid = ray.get(actors[0].pid.remote())
+
+        def go():
+            time.sleep(3.0)  # the worker is loading its house / running its first chunks
+            os.kill(pid, signal.SIGKILL)
+            killed.append(len(got))  # episodes recorded when the worker died
+        threading.Thread(target=go, daemon=True).start()
+
+    got: list[dict] = []
+    run_on_ray(episodes, root / "scenes", env_yaml, "random", {}, 0, "eval", gt, None, workers=2,
+               record=got.append, chunk=1, on_started=kill_one)
+    assert killed and killed[0] < len(expected), "the worker was not killed mid-run"
+    ids = [r["episode_id"] for r in got]
+    assert sorted(ids) == sorted(expected) and len(ids) == len(set(ids))  # every episode exactly once
+    for r in got:
+        assert r["trajectory"] == expected[r["episode_id"]]["trajectory"]
