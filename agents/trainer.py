@@ -28,6 +28,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -35,6 +36,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 import torch.nn as nn
+import torch.distributed as dist
 import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
@@ -206,26 +208,61 @@ def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.d
 
 
 def loss_fn(policy: nn.Module, batch: dict[str, torch.Tensor], feat_keys: list[str], inflection_weight: float,
-            progress_weight: float) -> tuple[torch.Tensor, dict[str, float]]:
-    """VLN-CE's imitation loss: inflection-weighted CE per trajectory, mean over the batch, + progress MSE."""
+            progress_weight: float, norm: dict[str, float] | None = None) -> tuple[torch.Tensor, dict[str, float]]:
+    """VLN-CE's imitation loss: inflection-weighted CE per trajectory, mean over the batch, + progress MSE.
+
+    ``norm`` (distributed training): the global batch's trajectory and step counts and the world
+    size. Each rank then divides its sums by the global counts and multiplies by the world size,
+    so DDP's gradient average equals the gradient of the one-process loss on the whole batch.
+    """
     logits, progress, _ = policy(policy.encode_instruction(batch["tokens"]), {k: batch[k] for k in feat_keys},
                                  batch["prev"])
     T, B = batch["mask"].shape
     ce = F.cross_entropy(logits.reshape(T * B, -1), batch["expert"].reshape(-1), reduction="none").view(T, B)
     m = batch["mask"].float()
     w = torch.where(batch["inflection"], torch.full_like(m, inflection_weight), torch.ones_like(m)) * m
-    action_loss = ((ce * w).sum(0) / w.sum(0)).mean()
-    progress_loss = (((progress - batch["progress"]) ** 2) * m).sum() / m.sum()
-    loss = action_loss + progress_weight * progress_loss
+    per_traj = (ce * w).sum(0) / w.sum(0)
+    sq = (((progress - batch["progress"]) ** 2) * m).sum()
+    action_loss, progress_loss = per_traj.mean(), sq / m.sum()
+    if norm is None:
+        loss = action_loss + progress_weight * progress_loss
+    else:
+        world = float(norm["world"])
+        loss = (per_traj.sum() / norm["trajectories"] + progress_weight * sq / norm["steps"]) * world
     acc = float(((logits.argmax(-1) == batch["expert"]).float() * m).sum() / m.sum())
     return loss, {"loss": float(loss.detach()), "action_loss": float(action_loss.detach()),
                   "progress_loss": float(progress_loss.detach()),
                   "accuracy": acc, "steps": int(m.sum())}
 
 
+def _length(traj: dict[str, np.ndarray]) -> int:
+    return len(traj["expert"]) if "expert" in traj else len(traj["progress"])
+
+
+class _Objective(nn.Module):
+    """The learner's loss as a module, so DistributedDataParallel wraps one forward that
+    touches every parameter (instruction encoder included)."""
+
+    def __init__(self, learner: "Learner") -> None:
+        super().__init__()
+        self.policy = learner.policy
+        self._loss = learner.loss
+
+    def forward(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float]) -> tuple[torch.Tensor, dict]:
+        if not trajs:  # the last, short global batch left this rank nothing: join with a zero loss
+            zero = sum(p.sum() for p in self.policy.parameters()) * 0.0
+            return zero, {"loss": 0.0, "steps": 0}
+        return self._loss(trajs, norm)
+
+
 def train_epoch(learner: "Learner", optim: torch.optim.Optimizer, cache: Any, indices: list[int],
-                ocfg: DictConfig, rng: np.random.Generator, bar: Any = None) -> dict[str, float]:
-    """One pass over ``indices`` of the cache in shuffled batches of ``ocfg.batch_size`` trajectories."""
+                ocfg: DictConfig, rng: np.random.Generator, bar: Any = None,
+                objective: nn.Module | None = None) -> dict[str, float]:
+    """One pass over ``indices`` of the cache in shuffled batches of ``ocfg.batch_size`` trajectories.
+
+    With ``objective`` (a DDP-wrapped :class:`_Objective`) every rank draws the same shuffled
+    global batches and trains on its slice of each; the gradients are averaged by DDP.
+    """
     policy = learner.policy
     policy.train()
     order = rng.permutation(np.asarray(indices, np.int64))
@@ -233,10 +270,18 @@ def train_epoch(learner: "Learner", optim: torch.optim.Optimizer, cache: Any, in
     tot: dict[str, float] = {}
     nb, steps, t0 = 0, 0, time.perf_counter()
     t_train = 0.0
+    rank, world = (dist.get_rank(), dist.get_world_size()) if objective is not None else (0, 1)
     for s in range(0, len(order), bs):
-        trajs = [cache.get(int(i)) for i in order[s: s + bs]]
+        batch_idx = order[s: s + bs]
+        trajs = [cache.get(int(i)) for i in batch_idx[rank::world]]  # this rank's share of the global batch
         t1 = time.perf_counter()
-        loss, info = learner.loss(trajs)
+        if objective is None:
+            loss, info = learner.loss(trajs)
+        else:
+            counts = torch.tensor([len(trajs), sum(_length(t) for t in trajs)], dtype=torch.float64)
+            dist.all_reduce(counts)
+            loss, info = objective(trajs, {"trajectories": float(counts[0]), "steps": float(counts[1]),
+                                           "world": world})
         optim.zero_grad(set_to_none=True)
         loss.backward()
         if ocfg.get("grad_clip"):
@@ -368,7 +413,8 @@ class Learner:
                 ) -> dict[str, np.ndarray]:
         raise NotImplementedError
 
-    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
+             ) -> tuple[torch.Tensor, dict[str, float]]:
         raise NotImplementedError
 
 
@@ -398,10 +444,11 @@ class BaselineLearner(Learner):
         return collect_episode(env, episode, self.extractor, self.expert, beta, rng,
                                self.policy if beta < 1 else None, max_steps, self.device)
 
-    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
+             ) -> tuple[torch.Tensor, dict[str, float]]:
         batch = collate(trajs, self.feat_keys, self.device)
         return loss_fn(self.policy, batch, self.feat_keys, float(self.ocfg.inflection_weight),
-                       float(self.ocfg.progress_weight))
+                       float(self.ocfg.progress_weight), norm)
 
 
 def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
@@ -426,6 +473,17 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     torch.set_num_threads(int(cfg.threads))
     device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
                           else "cpu")
+    # torchrun: every rank trains on its slice of each global batch; rank 0 alone collects,
+    # writes the cache, the state, the logs and the checkpoints.
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    own_group = world > 1 and not dist.is_initialized()
+    if own_group:
+        dist.init_process_group("nccl" if device.type == "cuda" else "gloo")
+    rank = dist.get_rank() if world > 1 else 0
+    if device.type == "cuda" and world > 1:
+        device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", rank)))
+        torch.cuda.set_device(device)
+    lead = rank == 0
     seed = int(cfg.seed)
     run_dir = Path(cfg.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -463,15 +521,24 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
               f"{state['cache_count']} cached trajectories")
     cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))
-    dropped = cache.truncate(int(state["cache_count"]))
-    if dropped:
-        print(f"dropped {dropped} trajectories collected after the last saved state")
+    if lead:
+        dropped = cache.truncate(int(state["cache_count"]))
+        if dropped:
+            print(f"dropped {dropped} trajectories collected after the last saved state")
     log_path = run_dir / "log.csv"
-    if not (cfg.resume and state_path.exists()) and log_path.exists():
+    if lead and not (cfg.resume and state_path.exists()) and log_path.exists():
         log_path.unlink()  # a fresh run starts a fresh log
+    objective = None
+    if world > 1:
+        from torch.nn.parallel import DistributedDataParallel
+
+        objective = DistributedDataParallel(_Objective(learner), device_ids=[device] if device.type == "cuda" else None)
+        dist.barrier()
 
     def save_state() -> None:
         state["cache_count"] = len(cache)
+        if not lead:
+            return
         _save_atomic({"policy": policy.state_dict(), "optim": optim.state_dict(), "state": json.dumps(state)},
                      state_path)
         (run_dir / "state.json").write_text(json.dumps({k: v for k, v in state.items() if k != "history"},
@@ -480,7 +547,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", *learner.log_fields,
               "steps", "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]
     tb = None
-    if cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
+    if lead and cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
         from torch.utils.tensorboard import SummaryWriter
         tb = SummaryWriter(str(run_dir / "tb"))
 
@@ -495,6 +562,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             if si < state["stage"]:
                 continue
             # 1. Collect this stage's trajectories (beta = 1: teacher forcing).
+            if not state["collected"] and not lead:
+                dist.barrier()  # rank 0 is collecting
+                state["collected"], state["epoch"] = True, 0
             if not state["collected"]:
                 episodes = _pick(pool, st["episodes"], seed, si)
                 if env is None:
@@ -516,6 +586,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                                          "env_steps_per_s": n_steps / max(wall, 1e-9)})
                 state["collected"], state["epoch"] = True, 0
                 save_state()
+                if world > 1:
+                    dist.barrier()
             # 2. Train E epochs on the aggregate cache.
             indices = list(range(len(cache)))
             while state["epoch"] < st["epochs"]:
@@ -527,14 +599,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 torch.manual_seed((seed * 1_000_003 + si * 1009 + e) & 0x7FFFFFFF)
                 rng = np.random.default_rng([seed, si, e, 1])
                 bar = tqdm(total=len(indices), desc=f"train {st['kind']} {st['n']} epoch {e + 1}/{st['epochs']}",
-                           unit="traj", disable=not cfg.progress)
-                m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar)
+                           unit="traj", disable=not (cfg.progress and lead))
+                m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar, objective)
                 bar.close()
                 row = {"stage": si, "kind": st["kind"], "n": st["n"], "beta": st["beta"], "epoch": e + 1,
                        "trajectories": len(indices), **{k: m[k] for k in fields if k in m}}
                 state["history"].append(row)
                 new = not log_path.exists()
-                with open(log_path, "a", newline="") as f:
+                with open(log_path if lead else os.devnull, "a", newline="") as f:
                     w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
                     if new:
                         w.writeheader()
@@ -551,7 +623,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             metrics = {"history": state["history"], "collect": state["collect"],
                        "final_loss": state["history"][-1]["loss"] if state["history"] else None,
                        "stages_done": si + 1, "stages": len(stages), "trajectories": len(cache)}
-            release(policy, ck_config, metrics, Path(cfg.out))
+            if lead:
+                release(policy, ck_config, metrics, Path(cfg.out))
             state.update(stage=si + 1, collected=False, epoch=0)
             save_state()
     finally:
@@ -560,10 +633,12 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         cache.close()
         if tb is not None:
             tb.close()
+        if own_group:
+            dist.destroy_process_group()
     if not metrics:  # everything was done already (a finished run re-invoked)
         metrics = {"history": state["history"], "collect": state["collect"],
                    "final_loss": state["history"][-1]["loss"] if state["history"] else None,
                    "stages_done": len(stages), "stages": len(stages), "trajectories": state["cache_count"]}
-        if not Path(cfg.out).exists():
+        if lead and not Path(cfg.out).exists():
             release(policy, ck_config, metrics, Path(cfg.out))
     return {"stopped": False, **metrics}

@@ -434,7 +434,11 @@ class WSMGMapLearner:
         return collect_episode(env, episode, self.perception, self.control, beta, rng,
                                self.policy if beta < 1 else None, max_steps, self.device)
 
-    def loss(self, trajs: list[dict[str, np.ndarray]]) -> tuple[torch.Tensor, dict[str, float]]:
+    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
+             ) -> tuple[torch.Tensor, dict[str, float]]:
+        """Under DDP (``norm`` given) each rank averages over its own rows and DDP averages the
+        ranks: equal to one process only for equal row counts, and BatchNorm statistics are per
+        rank, so WS-MGMap's DDP training is close to, not identical with, one process."""
         from agents.wsmgmap_model import wsmgmap_loss
 
         batch = collate(trajs, self.device)
