@@ -327,7 +327,8 @@ def plan_stages(sched: DictConfig, p: float | None = None, dagger: bool = True) 
 
 #: Settings that only affect training on the cache, so a resumed run may change them (for
 #: example a longer or faster schedule on trajectories already collected).
-TRAINING_ONLY = ("optim.lr", "optim.grad_clip", "schedule.lr", "schedule.tf.epochs", "schedule.dagger.epochs")
+TRAINING_ONLY = ("optim.lr", "optim.grad_clip", "schedule.lr", "schedule.tf.epochs", "schedule.dagger.epochs",
+                 "schedule.dagger.iterations")  # iterations: only those not yet run are affected
 
 
 def _training_only_changes(old: dict[str, Any], new: dict[str, Any]) -> list[str] | None:

@@ -249,6 +249,11 @@ def compute_all(rec: EpisodeRecord, names: Iterable[str] | None = None) -> dict[
     return {n: float(fn(rec)) for n, fn in zip(wanted, fns)}
 
 
+#: Per-episode diagnostics an agent may add (WS-MGMap: localisation IoU of the top 10% cells,
+#: share of predicted waypoints in the path area); averaged over the episodes that have them.
+AGENT_DIAGNOSTICS = ("loc_iou", "waypoint_in_path")
+
+
 def aggregate(per_episode: Sequence[dict]) -> dict:
     """Mean of every standard metric over episodes, plus ``num_episodes``.
 
@@ -270,6 +275,10 @@ def aggregate(per_episode: Sequence[dict]) -> dict:
                 raise ValueError(f"aggregate: episode {eid!r} has no metric {k!r}")
             vals.append(float(ep[k]))
         out[k] = float(np.mean(vals))
+    for k in AGENT_DIAGNOSTICS:  # reported by some agents, for the episodes where they apply
+        vals = [float(ep[k]) for ep in per_episode if k in ep]
+        if vals:
+            out[k] = float(np.mean(vals))
     out["num_episodes"] = len(per_episode)
     return out
 
