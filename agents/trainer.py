@@ -568,15 +568,27 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 state["collected"], state["epoch"] = True, 0
             if not state["collected"]:
                 episodes = _pick(pool, st["episodes"], seed, si)
-                if env is None:
-                    env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
                 policy.eval()
                 t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
-                bar = tqdm(episodes, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})", unit="ep",
-                           disable=not cfg.progress)
-                for ei, ep in enumerate(bar):
-                    rng = np.random.default_rng([seed, si, ei])
-                    traj = learner.collect(env, ep, float(st["beta"]), rng, int(cfg.collect.max_steps))
+
+                def bar_wrap(it: Any, n: int, st: Stage = st) -> Any:
+                    return tqdm(it, total=n, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})",
+                                unit="ep", disable=not cfg.progress)
+                if str(cfg.collect.get("backend", "local")) == "ray":
+                    from suite.distributed import collect_on_ray
+
+                    weights = ({k: v.detach().cpu() for k, v in policy.state_dict().items()}
+                               if st["beta"] < 1 else None)
+                    stream = (t for _, t in collect_on_ray(
+                        OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, episodes, weights,
+                        float(st["beta"]), si, int(cfg.collect.max_steps), int(cfg.collect.workers),
+                        cfg.collect.get("ray_address")))
+                else:
+                    if env is None:
+                        env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
+                    stream = (learner.collect(env, ep, float(st["beta"]), np.random.default_rng([seed, si, ei]),
+                                              int(cfg.collect.max_steps)) for ei, ep in enumerate(episodes))
+                for traj in bar_wrap(stream, len(episodes)):
                     cache.append(traj)
                     n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
                     src += int(traj["source"].sum())

@@ -95,7 +95,7 @@ def run_on_ray(todo: list, scenes_dir: Path, env_yaml: str, agent: str, agent_ar
         if on_started is not None:
             on_started(actors)
         pending = []
-        for actor, chunks in zip(actors, plan):
+        for actor, chunks in zip(actors, plan, strict=True):
             for c in chunks:
                 pending.append(actor.run.remote(c, {e.episode_id: gt[e.episode_id] for e in c if e.episode_id in gt}))
         while pending:
@@ -108,6 +108,87 @@ def run_on_ray(todo: list, scenes_dir: Path, env_yaml: str, agent: str, agent_ar
                                  f"re-run to resume)") from None
             for row in rows:
                 record(row)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+# -- DAgger / teacher-forcing collection -----------------------------------------------------------
+
+class CollectWorker:
+    """A simulator plus a copy of the learner (frozen encoders + policy) in a Ray worker."""
+
+    def __init__(self, cfg_yaml: str, scenes_dir: str, gt: dict) -> None:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import torch
+        from omegaconf import OmegaConf
+
+        from agents.trainer import make_learner
+
+        self.cfg = OmegaConf.create(cfg_yaml)
+        torch.set_num_threads(int(self.cfg.threads))
+        self.learner = make_learner(self.cfg, torch.device("cpu"))
+        self.scenes_dir, self.gt, self.env = Path(scenes_dir), gt, None
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def run(self, items: list, weights: Any, beta: float, stage: int, max_steps: int) -> list:
+        """items: (index in the stage, episode); returns (index, trajectory) in the same order."""
+        import numpy as np
+
+        from suite.env import VLNEnv, env_config
+
+        if weights is not None:
+            self.learner.policy.load_state_dict(weights)
+        self.learner.policy.eval()
+        if self.env is None:
+            self.env = VLNEnv([e for _, e in items], self.scenes_dir, env_config(self.cfg, int(self.cfg.seed)),
+                              gt=self.gt)
+        seed = int(self.cfg.seed)
+        return [(i, self.learner.collect(self.env, ep, beta, np.random.default_rng([seed, stage, i]), max_steps))
+                for i, ep in items]
+
+
+def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, weights: Any, beta: float,
+                   stage: int, max_steps: int, workers: int, address: str | None = None, chunk: int = 4,
+                   max_restarts: int = 3):
+    """Yield (index, trajectory) for every episode of a collection stage, in index order.
+
+    The same per-episode random streams as the local loop ((seed, stage, index)) make the
+    trajectories, and so the cache, identical to a local collection; episodes are grouped by
+    house per worker, and a dead worker's chunk is re-run.
+    """
+    import ray
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                  "runtime_env": {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}}
+        ray.init(address=address, **kwargs) if address else ray.init(num_cpus=workers, **kwargs)
+    try:
+        actor_cls = ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(CollectWorker)
+        indexed = list(enumerate(episodes))
+        by_house: dict[str, list] = {}
+        for i, e in indexed:
+            by_house.setdefault(e.scene_id, []).append((i, e))
+        parts: list[list] = [[] for _ in range(max(1, min(workers, len(by_house))))]
+        for house in sorted(by_house, key=lambda h: -len(by_house[h])):
+            min(parts, key=len).extend(by_house[house])
+        wref = ray.put(weights)
+        actors = [actor_cls.remote(cfg_yaml, str(scenes_dir), gt) for _ in parts]
+        pending = [actor.run.remote(part[s: s + chunk], wref, beta, stage, max_steps)
+                   for actor, part in zip(actors, parts, strict=True) for s in range(0, len(part), chunk)]
+        ready: dict[int, Any] = {}
+        nxt = 0
+        while pending or ready:
+            if nxt in ready:
+                yield nxt, ready.pop(nxt)
+                nxt += 1
+                continue
+            done, pending = ray.wait(pending, num_returns=1)
+            for i, traj in ray.get(done[0]):
+                ready[i] = traj
     finally:
         if started_here:
             ray.shutdown()

@@ -71,3 +71,38 @@ def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
     assert sorted(ids) == sorted(expected) and len(ids) == len(set(ids))  # every episode exactly once
     for r in got:
         assert r["trajectory"] == expected[r["episode_id"]]["trajectory"]
+
+
+def test_dagger_collection_on_ray_fills_the_same_cache_and_trains_the_same_weights(tiny_dataset, tmp_path):
+    import numpy as np
+    import torch
+
+    from agents.cache import TrajectoryCache
+    from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
+    from agents.trainer import train
+    from test_trainer import TINY_MODEL
+
+    torch.manual_seed(0)
+    enc = (save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), tmp_path / "unet.pt"),
+           save_encoder(DepthEncoder(width=4, out_dim=16).eval(), tmp_path / "depth.pt"))
+
+    def run(name: str, *over: str):
+        torch.set_num_threads(1)
+        cfg = compose_config("train", [
+            "agent=seq2seq", "dataset=r2r_tiny", f"data_dir={tiny_dataset}", f"encoders.unet={enc[0]}",
+            f"encoders.depth={enc[1]}", f"run_dir={tmp_path / name}", "progress=false", "tensorboard=false",
+            "schedule.tf.episodes=3", "schedule.tf.epochs=2", "schedule.dagger.iterations=1",
+            "schedule.dagger.episodes=3", "schedule.dagger.epochs=1", "schedule.dagger.p=0.5",
+            "schedule.collect_max_steps=25", *TINY_MODEL, *over])
+        train(cfg)
+        return cfg
+
+    a, b = run("local"), run("ray", "collect.backend=ray", "collect.workers=2")
+    ca, cb = TrajectoryCache(tmp_path / "local" / "cache.lmdb"), TrajectoryCache(tmp_path / "ray" / "cache.lmdb")
+    assert len(ca) == len(cb) == 6
+    for i in range(6):
+        ta, tb = ca.get(i), cb.get(i)
+        assert ta.keys() == tb.keys() and all(np.array_equal(ta[k], tb[k]) for k in ta), i
+    ca.close(), cb.close()
+    wa, wb = (torch.load(c.out, weights_only=True)["state_dict"] for c in (a, b))
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)

@@ -35,6 +35,9 @@ optim:
   grad_clip: null
 collect:
   max_steps: ${schedule.collect_max_steps}   # steps recorded per trajectory (env.max_steps still applies)
+  backend: local          # local | ray: spread the episodes of a collection stage over Ray workers
+  workers: 2              # Ray workers (one simulator + learner copy each)
+  ray_address: null       # join this Ray cluster; null = start Ray on this machine
 cache:
   map_size: 68719476736   # 64 GiB of address space (file grows with the data); paper scale needs more
 run_dir: outputs/train/${dataset.name}/${agent}${variant_tag:${agent}}_${schedule.name}
