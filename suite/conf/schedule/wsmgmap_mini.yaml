@@ -5,7 +5,7 @@
 # DAgger uses expert probability wsmgmap.dagger_p ** n (0.5 ** n, the paper's). Sized so that
 # collection + training fit in about 1.5 hours on the 2-core CPU shared with other jobs.
 name: wsmgmap_mini
-lr: 1.0e-3   # Adam; 4x the paper's 2.5e-4: ~400 updates instead of ~10^5
+lr: 1.0e-3   # Adam; 4x the paper's 2.5e-4: ~300 updates here instead of ~10^5
 tf:
   splits: [train, train_aug]
   episodes: 200
