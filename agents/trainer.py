@@ -199,12 +199,17 @@ def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.d
         infl[:n, b] = np.concatenate([[True], e[1:] != e[:-1]])  # VLN-CE: first step counts as one
     out.update(mask=torch.from_numpy(mask), expert=torch.from_numpy(expert), prev=torch.from_numpy(prev),
                progress=torch.from_numpy(progress), inflection=torch.from_numpy(infl))
+    out["tokens"] = pad_tokens(trajs)
+    return {k: v.to(device) for k, v in out.items()}
+
+
+def pad_tokens(trajs: list[dict[str, np.ndarray]]) -> torch.Tensor:
+    """Instruction tokens of a batch, cut to its longest instruction: (B, L) int64."""
     L = max(int((t["tokens"] != 0).sum()) for t in trajs)
-    tok = np.zeros((B, max(L, 1)), np.int64)
+    tok = np.zeros((len(trajs), max(L, 1)), np.int64)
     for b, t in enumerate(trajs):
         tok[b] = t["tokens"][: tok.shape[1]]
-    out["tokens"] = torch.from_numpy(tok)
-    return {k: v.to(device) for k, v in out.items()}
+    return torch.from_numpy(tok)
 
 
 def loss_fn(policy: nn.Module, batch: dict[str, torch.Tensor], feat_keys: list[str], inflection_weight: float,
@@ -458,7 +463,7 @@ def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
         from agents.wsmgmap import WSMGMapLearner
 
         torch.manual_seed(int(cfg.seed))
-        return WSMGMapLearner(cfg, device)  # type: ignore[return-value]
+        return WSMGMapLearner(cfg, device)
     if agent not in ARCH:
         raise SystemExit(f"error: agent must be one of {', '.join([*ARCH, 'wsmgmap'])}, not {agent!r}")
     return BaselineLearner(cfg, device)

@@ -37,6 +37,7 @@ import torch
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
+from agents.trainer import Learner, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from suite.agents import Agent, EpisodeLike, register_agent
 
@@ -292,6 +293,15 @@ def _segment_distances(p: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 # -- training data ---------------------------------------------------------------------------------
 
+def _decision_row(f: dict[str, np.ndarray], orc: Any, wpose: tuple[float, float, float],
+                  gt_waypoint: np.ndarray) -> dict[str, np.ndarray]:
+    """The features of one decision plus its ground truth (waypoint, progress, maps)."""
+    size = MapSpec().ego
+    return dict(f, waypoint=gt_waypoint.astype(np.float32),
+                progress=np.float32(orc.progress(np.asarray(wpose[:2]))),
+                sem_gt=orc.semantic_map(wpose, size=size), path_dist=orc.distance_to_path_map(wpose, size=size))
+
+
 def collect_episode(env: Any, episode: Any, perception: Perception, control: dict[str, Any], beta: float,
                     rng: np.random.Generator, net: WSMGMapNet | None, max_steps: int,
                     device: torch.device) -> dict[str, np.ndarray]:
@@ -309,7 +319,6 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
     stepper = _Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
     rows: dict[str, list] = {}
     look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
-    size = MapSpec().ego
     target_w: np.ndarray | None = None
     last_pos, last_action = None, None
     t = 0
@@ -330,11 +339,9 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
                 perception.observe_map(obs)
             a = None
             if k % every == 0 or target_w is None:
-                f = perception.features(obs)
                 gt_w = orc.waypoint(wpose, radius=float(control["waypoint_radius"]))
-                row = dict(f, waypoint=gt_w.astype(np.float32),
-                           progress=np.float32(orc.progress(np.asarray(wpose[:2]))),
-                           sem_gt=orc.semantic_map(wpose, size=size), path_dist=orc.distance_to_path_map(wpose, size=size))
+                f = perception.features(obs)
+                row = _decision_row(f, orc, wpose, gt_w)
                 pred = stepper(f) if stepper is not None else None
                 from_expert = pred is None or bool(rng.random() < beta)
                 row["source"] = np.int8(from_expert)
@@ -355,12 +362,10 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
         last_pos, last_action = pos, a
         t += 1
     if not rows:  # the step budget ended inside the look-around: one decision so the row set is not empty
-        f = perception.features(ts.observation)
         wpose = env.pose()
-        rows = {k: [v] for k, v in f.items()}
-        rows.update(waypoint=[orc.waypoint(wpose).astype(np.float32)], progress=[np.float32(orc.progress(np.asarray(wpose[:2])))],
-                    sem_gt=[orc.semantic_map(wpose, size=size)], path_dist=[orc.distance_to_path_map(wpose, size=size)],
-                    source=[np.int8(1)])
+        row = _decision_row(perception.features(ts.observation), orc, wpose, orc.waypoint(wpose))
+        rows = {k: [v] for k, v in row.items()}
+        rows["source"] = [np.int8(1)]
     traj = {k: np.stack(v) for k, v in rows.items()}
     traj["path_dist"] = np.minimum(traj["path_dist"], 60.0).astype(np.float16)
     traj["tokens"] = np.asarray(episode.instruction_tokens, np.int16)
@@ -394,15 +399,11 @@ def collate(trajs: list[dict[str, np.ndarray]], device: torch.device) -> dict[st
     for b, t in enumerate(trajs):
         mask[: len(t["progress"]), b] = True
     out["mask"] = torch.from_numpy(mask)
-    L = max(int((t["tokens"] != 0).sum()) for t in trajs)
-    tok = np.zeros((B, max(L, 1)), np.int64)
-    for b, t in enumerate(trajs):
-        tok[b] = t["tokens"][: tok.shape[1]]
-    out["tokens"] = torch.from_numpy(tok)
+    out["tokens"] = pad_tokens(trajs)
     return {k: v.to(device) for k, v in out.items()}
 
 
-class WSMGMapLearner:
+class WSMGMapLearner(Learner):
     """Builds the network and perception from the train config and tells the shared trainer
     how to collect a trajectory and compute the loss (agents/trainer.py)."""
 

@@ -32,8 +32,7 @@ def _variant_tag(agent: Any, *, _root_: Any) -> str:
 
 def _variant_name(agent: Any, *, _root_: Any) -> str:
     """${variant_name:${agent}}: the results-store variant of a run ('default', 'map=fine', ...)."""
-    tag = _variant_tag(agent, _root_=_root_)
-    if not tag:
+    if str(agent) != "wsmgmap" or "wsmgmap" not in _root_:
         return "default"
     from agents.wsmgmap import variant_name
 

@@ -21,7 +21,9 @@ same path or on shared storage).
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, Callable
 
@@ -41,6 +43,26 @@ def house_chunks(episodes: list, workers: int, chunk: int) -> list[list[list]]:
             chunks[-1].append(e)
         out.append(chunks)
     return out
+
+
+@contextlib.contextmanager
+def _ray_session(workers: int, address: str | None) -> Iterator[None]:
+    """Join ``address`` or start Ray here with ``workers`` CPUs; shut down only what we started."""
+    import ray
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                  "runtime_env": {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}}
+        if address:
+            ray.init(address=address, **kwargs)
+        else:
+            ray.init(num_cpus=workers, **kwargs)
+    try:
+        yield
+    finally:
+        if started_here:
+            ray.shutdown()
 
 
 class EpisodeWorker:
@@ -79,15 +101,7 @@ def run_on_ray(todo: list, scenes_dir: Path, env_yaml: str, agent: str, agent_ar
         raise SystemExit("error: backend=ray needs Ray: pip install 'mujoco-vln[ray]' (or pip install ray)") from None
     if not todo:
         return
-    started_here = not ray.is_initialized()
-    if started_here:
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
-                                  "runtime_env": {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}}
-        if address:
-            ray.init(address=address, **kwargs)
-        else:
-            ray.init(num_cpus=workers, **kwargs)
-    try:
+    with _ray_session(workers, address):
         actor_cls = ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(EpisodeWorker)
         plan = house_chunks(todo, workers, chunk)
         actors = [actor_cls.remote(str(scenes_dir), env_yaml, agent, agent_args, seed, mode,
@@ -108,9 +122,6 @@ def run_on_ray(todo: list, scenes_dir: Path, env_yaml: str, agent: str, agent_ar
                                  f"re-run to resume)") from None
             for row in rows:
                 record(row)
-    finally:
-        if started_here:
-            ray.shutdown()
 
 
 # -- DAgger / teacher-forcing collection -----------------------------------------------------------
@@ -161,12 +172,7 @@ def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, we
     """
     import ray
 
-    started_here = not ray.is_initialized()
-    if started_here:
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
-                                  "runtime_env": {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}}
-        ray.init(address=address, **kwargs) if address else ray.init(num_cpus=workers, **kwargs)
-    try:
+    with _ray_session(workers, address):
         actor_cls = ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(CollectWorker)
         indexed = list(enumerate(episodes))
         by_house: dict[str, list] = {}
@@ -189,6 +195,3 @@ def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, we
             done, pending = ray.wait(pending, num_returns=1)
             for i, traj in ray.get(done[0]):
                 ready[i] = traj
-    finally:
-        if started_here:
-            ray.shutdown()
