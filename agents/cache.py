@@ -84,6 +84,19 @@ class TrajectoryCache:
             raise KeyError(f"trajectory {i} is not in the cache {self.path} ({len(self)} stored)")
         return decode_trajectory(data)
 
+    def extend_from(self, other: "TrajectoryCache", n: int) -> int:
+        """Append the first ``n`` trajectories of another cache (stored bytes, not re-encoded) in one
+        transaction: a run killed meanwhile has copied nothing. Returns the new count."""
+        if len(other) < n:
+            raise KeyError(f"{other.path} holds {len(other)} trajectories, {n} were asked for")
+        with other.env.begin() as src, self.env.begin(write=True) as txn:
+            v = txn.get(_COUNT_KEY)
+            i = int(v) if v is not None else 0
+            for j in range(n):
+                txn.put(self._key(i + j), src.get(self._key(j)))
+            txn.put(_COUNT_KEY, str(i + n).encode())
+        return i + n
+
     def truncate(self, n: int) -> int:
         """Keep the first ``n`` trajectories; returns how many were dropped."""
         total = len(self)

@@ -423,6 +423,17 @@ class Learner:
              ) -> tuple[torch.Tensor, dict[str, float]]:
         raise NotImplementedError
 
+    @staticmethod
+    def recorded(config: dict[str, Any]) -> dict[str, Any]:
+        """The parts of a checkpoint config that decide what a collected trajectory records
+        (expert, encoders, features); the rest of the config (network, loss) only trains on it."""
+        raise NotImplementedError
+
+    @staticmethod
+    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
+        """Keys of ``need`` (a run's :func:`teacher_data`) that data recorded as ``have`` does not meet."""
+        return [k for k in need if need[k] != have.get(k)]
+
 
 class BaselineLearner(Learner):
     """Seq2Seq / CMA / LAW: frozen-encoder features per step, action labels from an expert."""
@@ -455,6 +466,49 @@ class BaselineLearner(Learner):
         batch = collate(trajs, self.feat_keys, self.device)
         return loss_fn(self.policy, batch, self.feat_keys, float(self.ocfg.inflection_weight),
                        float(self.ocfg.progress_weight), norm)
+
+    @staticmethod
+    def recorded(config: dict[str, Any]) -> dict[str, Any]:
+        return {k: config.get(k) for k in ("agent", "expert", "rgb_map", "encoders", "dims")}
+
+
+def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
+    """What decides a run's teacher-forcing trajectories: which episodes (dataset, seed, splits,
+    count, step cap; :func:`_pick` is seeded by these) and what is recorded of them."""
+    sched = config.get("schedule", {})
+    tf = sched.get("tf", {})
+    return {"dataset": config.get("dataset"), "seed": config.get("seed"), "splits": tf.get("splits"),
+            "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
+            **learner.recorded(config)}
+
+
+def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, cache: Any) -> dict[str, Any]:
+    """Copy another run's teacher-forcing trajectories instead of collecting them again.
+
+    Variants that differ only in the network or the loss (WS-MGMap's map / aux ablations, say)
+    collect byte-identical teacher-forcing data: the expert drives and the network is not run.
+    The source run's saved config must agree on everything :func:`teacher_data` lists; its
+    stage 0 must be collected. Returns this run's collection record."""
+    from agents.cache import TrajectoryCache
+
+    state_file = source / "state.json"
+    if not state_file.exists():
+        raise SystemExit(f"error: cache.tf_from={source}: no state.json there (not a training run directory)")
+    src = json.loads(state_file.read_text())
+    done = [c for c in src.get("collect", []) if c.get("stage") == 0]
+    if not done:
+        raise SystemExit(f"error: cache.tf_from={source}: that run has not collected its teacher-forcing stage yet")
+    mine, theirs = teacher_data(learner, config), teacher_data(learner, src.get("config", {}))
+    diff = learner.missing(theirs, mine)
+    if diff:
+        raise SystemExit(f"error: cache.tf_from={source}: its teacher-forcing data differs from this run's in "
+                         + "; ".join(f"{k} ({theirs.get(k)!r} there, {mine[k]!r} here)" for k in diff))
+    src_cache = TrajectoryCache(source / "cache.lmdb", readonly=True)
+    try:
+        cache.extend_from(src_cache, int(done[0]["episodes"]))
+    finally:
+        src_cache.close()
+    return {**done[0], "copied_from": str(source)}
 
 
 def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
@@ -571,6 +625,15 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             if not state["collected"] and not lead:
                 dist.barrier()  # rank 0 is collecting
                 state["collected"], state["epoch"] = True, 0
+            if not state["collected"] and si == 0 and st["kind"] == "tf" and cfg.cache.get("tf_from"):
+                if lead:
+                    rec = reuse_teacher_data(learner, ck_config, Path(str(cfg.cache.tf_from)), cache)
+                    state["collect"].append(rec)
+                    print(f"teacher-forcing stage: {rec['episodes']} trajectories copied from {rec['copied_from']}")
+                state["collected"], state["epoch"] = True, 0
+                save_state()
+                if world > 1:
+                    dist.barrier()
             if not state["collected"]:
                 episodes = _pick(pool, st["episodes"], seed, si)
                 policy.eval()

@@ -87,7 +87,7 @@ class Perception:
     """
 
     def __init__(self, unet: str | Path, depth: str | Path, feature_layer: str = "last", sem_obs: bool = False,
-                 stride: int = 1, device: torch.device | str = "cpu") -> None:
+                 stride: int = 1, device: torch.device | str = "cpu", record_all: bool = False) -> None:
         if feature_layer not in FEATURE_LAYERS:
             raise ValueError(f"feature_layer must be one of {', '.join(FEATURE_LAYERS)}, not {feature_layer!r}")
         self.device = torch.device(device)
@@ -95,14 +95,21 @@ class Perception:
         self.depth_enc = load_encoder(_resolve(depth), self.device)
         self.layer = _LAYER_KEY[feature_layer]
         u = self.unet
-        self.fine_channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}[self.layer]
+        channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}
+        self.fine_channels = channels[self.layer]
         self.dims = {"rgb": 8 * u.width, "depth": self.depth_enc.out_dim, "fine": self.fine_channels}
         self.mapper = FeatureMapper(self.fine_channels, stride=stride, device=self.device)
-        self.sem_mapper = FeatureMapper(u.num_classes, stride=stride, device=self.device) if sem_obs else None
+        # record_all (training data shared by variants): the other layers' maps as fine_<layer>
+        self.extra = {name: FeatureMapper(channels[_LAYER_KEY[name]], stride=stride, device=self.device)
+                      for name in FEATURE_LAYERS if record_all and name != feature_layer}
+        self.sem_mapper = FeatureMapper(u.num_classes, stride=stride, device=self.device) \
+            if sem_obs or record_all else None
         self._rgb_vec: np.ndarray | None = None
 
     def reset(self) -> None:
         self.mapper.reset()
+        for m in self.extra.values():
+            m.reset()
         if self.sem_mapper is not None:
             self.sem_mapper.reset()
 
@@ -117,6 +124,8 @@ class Perception:
         depth = torch.from_numpy(np.ascontiguousarray(obs["depth"][..., 0]))[None].to(self.device)
         pose = self._pose(obs).to(self.device)
         self.mapper.update(out[self.layer], depth, pose)
+        for name, m in self.extra.items():
+            m.update(out[_LAYER_KEY[name]], depth, pose)
         if self.sem_mapper is not None:
             self.sem_mapper.update(out["logits"], depth, pose)
         self._rgb_vec = out["bottleneck"].mean((2, 3))[0].to(torch.float16).cpu().numpy()
@@ -131,6 +140,8 @@ class Perception:
                                            .to(self.device)))
         f = {"fine": self.mapper.egocentric(pose)[0].to(torch.float16).cpu().numpy(),
              "rgb": self._rgb_vec, "depth": d["vector"][0].to(torch.float16).cpu().numpy()}
+        for name, m in self.extra.items():
+            f[f"fine_{name}"] = m.egocentric(pose)[0].to(torch.float16).cpu().numpy()
         if self.sem_mapper is not None:
             logits = self.sem_mapper.egocentric(pose)[0]
             seen = self.sem_mapper.observed(pose)[0]
@@ -382,18 +393,22 @@ _FEATURES = ("fine", "rgb", "depth", "sem_obs")
 _TARGETS = ("waypoint", "progress", "sem_gt", "path_dist")
 
 
-def collate(trajs: list[dict[str, np.ndarray]], device: torch.device) -> dict[str, torch.Tensor]:
-    """Pad decision rows to the longest trajectory, time-major (T, B, ...); ``mask`` marks real rows."""
+def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str | None = None
+            ) -> dict[str, torch.Tensor]:
+    """Pad decision rows to the longest trajectory, time-major (T, B, ...); ``mask`` marks real rows.
+
+    ``layer``: read ``fine`` from ``fine_<layer>`` where a shared (record_all) cache has it."""
     T, B = max(len(t["progress"]) for t in trajs), len(trajs)
     out: dict[str, torch.Tensor] = {}
     for k in _FEATURES + _TARGETS:
-        if k not in trajs[0]:
+        src = f"fine_{layer}" if k == "fine" and layer and f"fine_{layer}" in trajs[0] else k
+        if src not in trajs[0]:
             continue
-        first = trajs[0][k]
+        first = trajs[0][src]
         integer = first.dtype == np.uint8
         buf = np.zeros((T, B, *first.shape[1:]), np.uint8 if integer else np.float32)
         for b, t in enumerate(trajs):
-            buf[: len(t[k]), b] = t[k]
+            buf[: len(t[src]), b] = t[src]
         out[k] = torch.from_numpy(buf)
     mask = np.zeros((T, B), bool)
     for b, t in enumerate(trajs):
@@ -420,14 +435,18 @@ class WSMGMapLearner(Learner):
         model_cfg.update(map=self.options["map"], aux=self.options["aux"],
                          hallucination=bool(self.options["hallucination"]))
         sem_obs = not model_cfg["hallucination"] and model_cfg["map"] in ("semantic", "multi")
+        record_all = bool(w.get("record_all", False))
         self.perception = Perception(cfg.encoders.unet, cfg.encoders.depth, self.options["feature_layer"], sem_obs=sem_obs,
-                                     stride=int(self.control.get("pixel_stride", 1)), device=device)
+                                     stride=int(self.control.get("pixel_stride", 1)), device=device,
+                                     record_all=record_all)
         model_cfg["fine_channels"] = self.perception.fine_channels
         self.policy = WSMGMapNet(self.perception.dims, **model_cfg).to(device)
         self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
                        "model_options": self.options, "variant": variant_name(self.options),
                        "dims": self.perception.dims, "control": self.control, "loss": self.weights,
                        "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)}}
+        if record_all:
+            self.config["record_all"] = True
         self.log_fields = ["l_s", "l_o", "l_p", "l_w"]
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
@@ -442,10 +461,32 @@ class WSMGMapLearner(Learner):
         rank, so WS-MGMap's DDP training is close to, not identical with, one process."""
         from agents.wsmgmap_model import wsmgmap_loss
 
-        batch = collate(trajs, self.device)
+        batch = collate(trajs, self.device, self.options["feature_layer"])
         instr = self.policy.encode_instruction(batch["tokens"])
         return wsmgmap_loss(self.policy, instr, batch, self.weights, tau=float(self.weights.get("tau", 1.0)),
                             hard_threshold=float(self.weights.get("hard_threshold", 1.0)))
+
+    @staticmethod
+    def recorded(config: dict[str, Any]) -> dict[str, Any]:
+        """Teacher forcing never runs the network: only the encoders, the projected layer, the
+        control settings and whether the observed semantic map is stored decide the data."""
+        opts = config.get("model_options", {})
+        every = bool(config.get("record_all"))
+        sem_obs = every or (not opts.get("hallucination", True) and opts.get("map") in ("semantic", "multi"))
+        dims = {k: v for k, v in config.get("dims", {}).items() if k != "fine"}  # "fine" follows the layer
+        return {"agent": config.get("agent"), "encoders": config.get("encoders"), "dims": dims,
+                "control": config.get("control"),
+                "layers": sorted(FEATURE_LAYERS if every else [opts.get("feature_layer")]), "sem_obs": sem_obs}
+
+    @staticmethod
+    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
+        """A cache recording every layer (record_all) serves each layer's variant."""
+        bad = [k for k in need if k not in ("layers", "sem_obs") and need[k] != have.get(k)]
+        if not set(need["layers"]) <= set(have.get("layers", [])):
+            bad.append("layers")
+        if need["sem_obs"] and not have.get("sem_obs"):
+            bad.append("sem_obs")
+        return bad
 
     def close(self) -> None:
         pass

@@ -70,6 +70,8 @@ EXPECTED_AGENTS = ("seq2seq", "cma", "law", "wsmgmap")
 PRIVILEGED = {"oracle"}
 WSMGMAP = "wsmgmap"
 DEFAULT_VARIANT = "default"
+#: The ablation study trained without DAgger compares against this variant.
+TF_ONLY = "dagger=false"
 #: Variant keys of the ablation tables; a variant "key=value" belongs to that ablation.
 ABLATION_KEYS = ("map", "aux", "feature_layer", "hallucination", "dagger")
 #: The full model's value of each ablation key: that row falls back to the default run.
@@ -375,12 +377,24 @@ def ablation_table(results: Results, key: str) -> Table:
               [("Val-Unseen", nav_columns())], lead_spacer=True,
               note=f"rows: runs of agent {WSMGMAP} with variant {key}=...; the full-model row "
                    f"({FULL_MODEL[key]}) falls back to variant {DEFAULT_VARIANT}")
+    tf_only = {v: f"{v},{TF_ONLY}" for v in rows} if key != "dagger" else {}
+    tf_only[FULL_MODEL[key]] = TF_ONLY
     extra = sorted(v for a, v, s in results.run_keys()
-                   if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows)
+                   if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows and v not in tf_only.values())
     for variant in list(rows) + extra:
         labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
         run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key])
         t.rows.append(Row(labels, [results.cell(run, c) for c in nav_columns()]))
+    # The teacher-forcing-only study (scripts/ablations.sh): each variant with dagger=false
+    # against the full model with dagger=false. Shown when any of its variants has a run.
+    study = {v: results.latest(WSMGMAP, tv, "val_unseen") for v, tv in tf_only.items()} if key != "dagger" else {}
+    if any(run is not None for v, run in study.items() if v != FULL_MODEL[key]):
+        for variant, run in study.items():
+            labels = rows[variant]
+            t.rows.append(Row(labels[:-1] + (labels[-1] + " (TF only)",),
+                              [results.cell(run, c) for c in nav_columns()], compete=False))
+        t.note += (f"; '(TF only)' rows: variants {key}=...,{TF_ONLY} against {TF_ONLY} (teacher forcing only, "
+                   f"scripts/ablations.sh), not bolded")
     for variant, vals in paper.ABLATIONS[key].items():
         labels = rows[variant]
         if variant == FULL_MODEL[key]:
@@ -402,6 +416,11 @@ def localisation_table(results: Results) -> Table:
     for variant, name in names.items():
         run = results.latest(WSMGMAP, variant, "val_unseen")
         t.rows.append(Row((name,), [results.cell(run, c) for c in cols]))
+    for variant, name in names.items():  # the teacher-forcing-only study, where it was run
+        tv = TF_ONLY if variant == DEFAULT_VARIANT else f"{variant},{TF_ONLY}"
+        run = results.latest(WSMGMAP, tv, "val_unseen")
+        if run is not None:
+            t.rows.append(Row((name + " (TF only)",), [results.cell(run, c) for c in cols], compete=False))
     for variant, vals in paper.LOCALISATION.items():
         t.rows.append(_paper_row((names[variant],), vals, cols))
     t.mark_best()

@@ -239,6 +239,24 @@ def test_ablation_rows_keyed_by_variant(store, tmp_path):
     assert ws[1:6] == [""] * 5 and ws[6] != ""
 
 
+def test_teacher_forcing_only_study_rows(store, tmp_path):
+    _add_run(store, "wsmgmap", "val_unseen", variant="aux=none,dagger=false", seed=4,
+             extra={"loc_iou": 0.1, "waypoint_in_path": 0.3})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=5)
+    text = tables.run(_cfg(store, tmp_path))
+    aux = text.split("## Ablation: auxiliary task", 1)[1].split("\n## ")[0]
+    assert _md_row(text, "Ablation: auxiliary task", "✗")[2:] == [""] * 5          # released-schedule row
+    none_tf = [l for l in aux.splitlines() if l.startswith("| ✗ | - (TF only) |")]
+    soft_tf = [l for l in aux.splitlines() if l.startswith("| ✓ | Soft (TF only) |")]
+    tl = store.runs(agent="wsmgmap", variant="dagger=false")["TL"].iloc[-1]
+    assert none_tf and none_tf[0].split(" | ")[2] != ""
+    assert soft_tf and soft_tf[0].split(" | ")[2].startswith(f"{tl:.2f}") and "**" not in soft_tf[0]
+    assert "(TF only)" not in text.split("## Ablation: map type", 1)[1].split("\n## ")[0]  # no map=... runs
+    assert "dagger=false" not in text.split("## Table 1", 1)[1].split("\n## ", 1)[0]
+    loc = _md_row(text, "Instruction-relevant", "w/o auxiliary task (TF only)")
+    assert loc[1].startswith("10.0")
+
+
 def test_localisation_metrics_when_present(store, tmp_path):
     _add_run(store, "wsmgmap", "val_unseen", extra={"loc_iou": 0.25, "waypoint_in_path": 0.5})
     text = tables.run(_cfg(store, tmp_path, "tables=localisation"))

@@ -259,3 +259,52 @@ def test_missing_variant_checkpoint_is_one_clear_error(tmp_path):
     with pytest.raises(RunError, match=r"variant map=semantic,aux=hard.*suite.train agent=wsmgmap wsmgmap.map=semantic "
                                        r"wsmgmap.aux=hard"):
         evaluate(run, tmp_path / "eval")
+
+
+def _variant_of(cfg, run_dir: Path, **changes):
+    """The ws_run config as another variant: teacher forcing only, one epoch, its own run dir."""
+    from omegaconf import OmegaConf
+
+    c = cfg.copy()
+    OmegaConf.set_struct(c, False)
+    c.run_dir = str(run_dir)
+    c.out = str(run_dir / "ck.pt")
+    c.schedule.tf.epochs = 1
+    c.wsmgmap.dagger = False
+    for k, v in changes.items():
+        OmegaConf.update(c, k, v)
+    return c
+
+
+def test_variants_reuse_teacher_forcing_data_only_when_it_records_what_they_need(ws_run, tmp_path):
+    """cache.tf_from: map / aux variants copy the released run's teacher-forcing trajectories
+    byte for byte; a variant needing another feature layer is refused by name, and a
+    record_all run's data serves the feature_layer / hallucination variants."""
+    from agents.cache import TrajectoryCache
+    from agents.trainer import train
+    from agents.wsmgmap import collate
+
+    cfg, _, _ = ws_run
+    src = Path(cfg.run_dir)
+    aux = _variant_of(cfg, tmp_path / "aux", **{"wsmgmap.aux": "none", "cache.tf_from": str(src)})
+    m = train(aux)
+    assert m["collect"][0]["copied_from"] == str(src) and len(m["history"]) == 1
+    a, b = TrajectoryCache(src / "cache.lmdb"), TrajectoryCache(tmp_path / "aux" / "cache.lmdb")
+    assert len(b) == 2 and all(a.env.begin().get(k) == b.env.begin().get(k) for k in (b"%09d" % 0, b"%09d" % 1))
+    a.close(), b.close()
+
+    first = _variant_of(cfg, tmp_path / "first", **{"wsmgmap.feature_layer": "first", "cache.tf_from": str(src)})
+    with pytest.raises(SystemExit, match=r"cache.tf_from=.*differs .* in layers \(\['last'\] there, \['first'\] here\)"):
+        train(first)
+
+    every = _variant_of(cfg, tmp_path / "all", **{"wsmgmap.feature_layer": "first", "wsmgmap.record_all": True})
+    train(every)
+    t = TrajectoryCache(tmp_path / "all" / "cache.lmdb").get(0)
+    assert t["fine"].shape[1] == 8 and t["fine_last"].shape[1] == 64 and t["fine_classification"].shape[1] == 27
+    assert t["sem_obs"].dtype == np.uint8
+    assert collate([t], torch.device("cpu"), "classification")["fine"].shape[2] == 27
+    assert collate([t], torch.device("cpu"), "first")["fine"].shape[2] == 8
+    cls = _variant_of(cfg, tmp_path / "cls", **{"wsmgmap.feature_layer": "classification",
+                                                "wsmgmap.hallucination": False, "cache.tf_from": str(tmp_path / "all")})
+    m = train(cls)
+    assert m["collect"][0]["copied_from"] == str(tmp_path / "all") and np.isfinite(m["final_loss"])

@@ -40,6 +40,8 @@ collect:
   ray_address: null       # join this Ray cluster; null = start Ray on this machine
 cache:
   map_size: 68719476736   # 64 GiB of address space (file grows with the data); paper scale needs more
+  tf_from: null           # a run dir whose teacher-forcing trajectories this run copies instead of collecting
+                          # (checked: same episodes, encoders and recorded features; e.g. WS-MGMap map/aux variants)
 run_dir: outputs/train/${dataset.name}/${agent}${variant_tag:${agent}}_${schedule.name}
 out: ${run_dir}/${agent}${variant_tag:${agent}}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
 resume: true

@@ -8,6 +8,8 @@ feature_layer: last      # first | last | classification  (U-Net layer projected
 hallucination: true      # false: the semantic branch reads the observed (projected) U-Net argmax
 dagger: true             # false: teacher forcing only
 dagger_p: 0.5            # expert probability 0.5 ** n in DAgger iteration n (paper)
+record_all: false        # training data also records the other layers' maps and the observed semantic map,
+                         # so feature_layer / hallucination variants can copy it (suite.train cache.tf_from=RUN_DIR)
 loss:                    # L = semantic * l_s + alpha l_o + beta l_p + gamma l_w
   semantic: 1.0          # the paper's l_s weight (the released code uses 0.1)
   alpha: 10.0
