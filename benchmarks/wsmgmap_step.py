@@ -34,27 +34,21 @@ def _ms(fn, n: int) -> float:
     return (time.perf_counter() - t) / n * 1000
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--episodes", type=int, default=4)
-    ap.add_argument("--max-steps", type=int, default=150)
-    ap.add_argument("--checkpoint", default=None)
-    ap.add_argument("--device", default="cpu")
-    ap.add_argument("--threads", type=int, default=1)
-    a = ap.parse_args()
-    torch.set_num_threads(a.threads)
-
+def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkpoint: str | None = None,
+            threads: int = 1) -> dict[str, float]:
+    """Run the agent on val_unseen episodes; the loop's env steps/s and each piece's ms."""
+    torch.set_num_threads(threads)
     from agents.encoders import normalise_rgb
     from agents.wsmgmap import WSMGMapAgent
     from suite.cli import compose_config
     from suite.env import VLNEnv, env_config
     from suite.run import load_split
 
-    cfg = compose_config("run", ["split=val_unseen", f"env.max_steps={a.max_steps}"])
+    cfg = compose_config("run", ["split=val_unseen", f"env.max_steps={max_steps}"])
     root, eps, gt = load_split(cfg)
-    eps = eps[:: max(1, len(eps) // a.episodes)][: a.episodes]
+    eps = eps[:: max(1, len(eps) // episodes)][:episodes]
     env = VLNEnv(eps, root / "scenes", env_config(cfg, 0), gt=gt)
-    agent = WSMGMapAgent(checkpoint=a.checkpoint, device=a.device, threads=a.threads)
+    agent = WSMGMapAgent(checkpoint=checkpoint, device=device, threads=threads)
 
     # 1. The whole loop.
     steps, t_env, t0 = 0, 0.0, time.perf_counter()
@@ -95,14 +89,30 @@ def main() -> None:
     target = np.asarray(obs["pose"][:2]) + np.array([2.5, 0.5])
     plan_ms = _ms(lambda: agent.local.act(np.asarray(obs["pose"]), target), 20)
 
-    every = int(agent.control["map_every"])
-    print(f"device {a.device}, {a.threads} thread(s), {len(eps)} val_unseen episodes, {steps} steps")
-    print(f"  WS-MGMap loop:  {steps / wall:6.1f} env steps/s  ({wall / steps * 1000:.1f} ms/step)")
-    print(f"  env step alone: {steps / t_env:6.1f} steps/s  ({t_env / steps * 1000:.1f} ms/step)")
-    print(f"  map update (every {every} steps): U-Net {unet_ms:.1f} ms + projection {proj_ms:.1f} ms "
-          f"+ egocentric crop {crop_ms:.1f} ms = {unet_ms + proj_ms + crop_ms:.1f} ms")
-    print(f"  decision (every {agent.control['decision_every']} steps): network {net_ms:.1f} ms")
-    print(f"  every step: occupancy {occ_ms:.2f} ms + local planner {plan_ms:.2f} ms")
+    return {"episodes": len(eps), "steps": steps, "loop_steps_per_s": steps / wall, "env_steps_per_s": steps / t_env,
+            "unet_ms": unet_ms, "projection_ms": proj_ms, "crop_ms": crop_ms,
+            "map_update_ms": unet_ms + proj_ms + crop_ms, "decision_ms": net_ms, "occupancy_ms": occ_ms,
+            "planner_ms": plan_ms, "map_every": int(agent.control["map_every"]),
+            "decision_every": int(agent.control["decision_every"])}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--episodes", type=int, default=4)
+    ap.add_argument("--max-steps", type=int, default=150)
+    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--threads", type=int, default=1)
+    a = ap.parse_args()
+    r = measure(a.device, a.episodes, a.max_steps, a.checkpoint, a.threads)
+    steps = r["steps"]
+    print(f"device {a.device}, {a.threads} thread(s), {r['episodes']} val_unseen episodes, {steps} steps")
+    print(f"  WS-MGMap loop:  {r['loop_steps_per_s']:6.1f} env steps/s  ({1000 / r['loop_steps_per_s']:.1f} ms/step)")
+    print(f"  env step alone: {r['env_steps_per_s']:6.1f} steps/s  ({1000 / r['env_steps_per_s']:.1f} ms/step)")
+    print(f"  map update (every {r['map_every']} steps): U-Net {r['unet_ms']:.1f} ms + projection "
+          f"{r['projection_ms']:.1f} ms + egocentric crop {r['crop_ms']:.1f} ms = {r['map_update_ms']:.1f} ms")
+    print(f"  decision (every {r['decision_every']} steps): network {r['decision_ms']:.1f} ms")
+    print(f"  every step: occupancy {r['occupancy_ms']:.2f} ms + local planner {r['planner_ms']:.2f} ms")
 
 
 if __name__ == "__main__":
