@@ -427,6 +427,75 @@ def localisation_table(results: Results) -> Table:
     return t
 
 
+#: The paper's orderings (worse first), as chains of (agent, variant); FACTS.md / paper.py.
+ORDERINGS: dict[str, list[tuple[str, str]]] = {
+    "methods": [("seq2seq", DEFAULT_VARIANT), ("cma", DEFAULT_VARIANT), ("law", DEFAULT_VARIANT),
+                (WSMGMAP, DEFAULT_VARIANT)],
+    "cma_wsmgmap": [("cma", DEFAULT_VARIANT), (WSMGMAP, DEFAULT_VARIANT)],   # issue 5's headline claim
+    "map": [(WSMGMAP, "map=none"), (WSMGMAP, "map=fine"), (WSMGMAP, "map=semantic"), (WSMGMAP, "map=multi")],
+    "aux": [(WSMGMAP, "aux=none"), (WSMGMAP, "aux=hard"), (WSMGMAP, "aux=soft")],
+    "feature_layer": [(WSMGMAP, "feature_layer=first"), (WSMGMAP, "feature_layer=classification"),
+                      (WSMGMAP, "feature_layer=last")],
+    "hallucination": [(WSMGMAP, "hallucination=false"), (WSMGMAP, "hallucination=true")],
+    "dagger": [(WSMGMAP, "dagger=false"), (WSMGMAP, "dagger=true")],
+}
+
+
+def _paper_sr(agent: str, variant: str) -> float | None:
+    if agent != WSMGMAP or variant == DEFAULT_VARIANT:
+        return paper.TABLE1.get(AGENT_LABELS.get(agent, agent), {}).get("val_unseen", {}).get("SR")
+    key = variant.split("=", 1)[0]
+    return paper.ABLATIONS.get(key, {}).get(variant, {}).get("SR")
+
+
+def _study_variant(variant: str, tf_only: bool) -> str:
+    """The run variant of a chain entry: the full-model setting is the default run (or the
+    TF-only reference), anything else keeps its name (plus ,dagger=false in the TF-only study)."""
+    full = variant in FULL_MODEL.values() or variant == DEFAULT_VARIANT
+    if not tf_only:
+        return DEFAULT_VARIANT if full else variant
+    return TF_ONLY if full else f"{variant},{TF_ONLY}"
+
+
+def orderings_table(results: Results, split: str = "val_unseen") -> Table:
+    """Does each of the paper's orderings hold here? SR(better) - SR(worse), paired over the
+    episodes both runs share, with a bootstrap interval: a small split cannot separate a few
+    points, and this says so instead of ranking noise."""
+    cols = [Column("paper", "Paper ΔSR", 1, None, False), Column("ours", "Ours ΔSR", 1, None, False),
+            Column("n", "Episodes", 0, None, False)]
+    t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
+              ("Ordering", "Training", "Holds here?"), [("", cols)],
+              note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
+                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0")
+    methods = ("methods", "cma_wsmgmap")
+    chains = [(k, False) for k in ORDERINGS] + [(k, True) for k in ORDERINGS if k not in (*methods, "dagger")]
+    for key, tf_only in chains:
+        chain = ORDERINGS[key]
+        for (a1, v1), (a2, v2) in zip(chain, chain[1:]):
+            name = lambda a, v: AGENT_LABELS.get(a, a) if key in methods else v
+            label = f"{name(a1, v1)} < {name(a2, v2)}"
+            p1, p2 = _paper_sr(a1, v1), _paper_sr(a2, v2)
+            paper_cell = Cell(None if p1 is None or p2 is None else p2 - p1)
+            r1 = results.latest(a1, _study_variant(v1, tf_only) if a1 == WSMGMAP else v1, split)
+            r2 = results.latest(a2, _study_variant(v2, tf_only) if a2 == WSMGMAP else v2, split)
+            if r1 is None or r2 is None:
+                if tf_only:
+                    continue  # the TF-only study lists only what was run
+                t.rows.append(Row((label, "released", "not run"), [paper_cell, Cell(), Cell()]))
+                continue
+            e1 = results.episodes(r1).set_index("episode_id")["SR"]
+            e2 = results.episodes(r2).set_index("episode_id")["SR"]
+            shared = e1.index.intersection(e2.index)
+            diff = (pd.to_numeric(e2[shared]) - pd.to_numeric(e1[shared])).to_numpy(np.float64) * 100
+            iv = bootstrap_mean(diff, resamples=results.resamples, seed=results.seed, level=results.level)
+            verdict = ("yes" if iv.lo is not None and iv.lo > 0 else
+                       "reversed" if iv.hi is not None and iv.hi < 0 else
+                       f"not resolved ({'higher' if iv.mean > 0 else 'lower' if iv.mean < 0 else 'equal'})")
+            t.rows.append(Row((label, "TF only" if tf_only else "released", verdict),
+                              [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(len(shared)))]))
+    return t
+
+
 # -- breakdowns --------------------------------------------------------------------------------
 
 def _dataset_lengths(data_dir: str | Path | None, dataset: str, splits: Iterable[str],
@@ -526,7 +595,7 @@ def _breakdown_table(key: str, title: str, records: Sequence[plots.Breakdown],
 # -- assembling --------------------------------------------------------------------------------
 
 TABLE_KEYS = ("table1", "test", "ablation_map", "ablation_aux", "ablation_feature_layer",
-              "ablation_hallucination", "ablation_dagger", "rxr", "localisation",
+              "ablation_hallucination", "ablation_dagger", "rxr", "localisation", "orderings",
               "ambiguity", "path_length", "houses")
 
 
@@ -548,7 +617,7 @@ def build_tables(results: Results, *, data_dir: str | Path | None = None,
     """Every table (in paper order) and, if ``figures``, the breakdown PNGs."""
     tables = [table1(results), test_table(results)]
     tables += [ablation_table(results, k) for k in ABLATION_KEYS]
-    tables += [rxr_table(results), localisation_table(results)]
+    tables += [rxr_table(results), localisation_table(results), orderings_table(results)]
     b = breakdowns(results, splits, data_dir, length_edges, length_key)
     tables += [
         _breakdown_table("ambiguity", "SR by instruction ambiguity (attribute needed to pick "
@@ -641,7 +710,7 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
 _TEX_ESCAPES = {"&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
                 "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
                 "\\": r"\textbackslash{}", "<": r"$<$", ">": r"$>$", "±": r"$\pm$",
-                "✓": r"\checkmark", "✗": r"$\times$"}
+                "✓": r"\checkmark", "✗": r"$\times$", "Δ": r"$\Delta$"}
 
 
 def tex_escape(s: str) -> str:

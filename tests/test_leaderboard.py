@@ -257,6 +257,35 @@ def test_teacher_forcing_only_study_rows(store, tmp_path):
     assert loc[1].startswith("10.0")
 
 
+def _run_sr(store: ResultsStore, agent: str, variant: str, srs: list[float]) -> None:
+    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen",
+                          checkpoint_hash=None, code_revision=None, seed=0, config={"agent": agent})
+    rows = _rows(agent, "val_unseen", len(srs), 0)
+    for r, sr in zip(rows, srs):
+        r["SR"] = sr
+    store.add_episodes(run, rows)
+    store.finish_run(run, aggregate(rows))
+
+
+def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
+    store = ResultsStore(tmp_path / "o.sqlite")
+    _run_sr(store, "seq2seq", "default", [1.0] * 12)
+    _run_sr(store, "cma", "default", [0.0] * 12)
+    _run_sr(store, "wsmgmap", "default", [1.0] * 6 + [0.0] * 6)
+    _run_sr(store, "wsmgmap", "dagger=false", [1.0, 0.0] * 6)
+    _run_sr(store, "wsmgmap", "aux=hard,dagger=false", [0.0, 1.0] * 6)
+    text = tables.run(_cfg(store, tmp_path, "tables=orderings", "ci=interval"))
+    row = _md_row(text, "The paper's orderings", "CMA < WS-MGMap")
+    assert row[1:3] == ["released", "yes"] and row[3] == "6.9" and row[4].startswith("50.0 [") and row[5] == "12"
+    assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[2] == "reversed"
+    assert _md_row(text, "The paper's orderings", "CMA < LAW")[2] == "not run"
+    # the TF-only study: aux=hard,dagger=false vs dagger=false, same SR on different episodes
+    part = text.split("## The paper's orderings", 1)[1]
+    tf = [l for l in part.splitlines() if l.startswith("| aux=hard < aux=soft | TF only |")]
+    assert tf and "not resolved (equal)" in tf[0] and "0.0 [" in tf[0]
+    assert "| aux=none < aux=hard | TF only |" not in part   # aux=none,dagger=false was not run
+
+
 def test_localisation_metrics_when_present(store, tmp_path):
     _add_run(store, "wsmgmap", "val_unseen", extra={"loc_iou": 0.25, "waypoint_in_path": 0.5})
     text = tables.run(_cfg(store, tmp_path, "tables=localisation"))
