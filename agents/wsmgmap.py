@@ -60,6 +60,8 @@ def variant_name(options: dict[str, Any]) -> str:
     """'default' for the full model, else the changed options as 'key=value' joined by ','."""
     changed = []
     for k, full in DEFAULT_OPTIONS.items():
+        if k == "aux" and str(options.get("map", "multi")).lower() == "none":
+            continue  # map=none has no localisation, whatever aux says
         v = options.get(k, full)
         if str(v).lower() != str(full).lower():
             changed.append(f"{k}={str(v).lower()}")

@@ -52,7 +52,7 @@ def conv_br(cin: int, cout: int, k: int, s: int = 1, p: int = 0) -> nn.Sequentia
 
 def _check(name: str, value: str, options: Sequence[str]) -> str:
     if value not in options:
-        raise ValueError(f"agent.{name} must be one of {', '.join(options)}, not {value!r}")
+        raise ValueError(f"wsmgmap.{name} must be one of {', '.join(options)}, not {value!r}")
     return value
 
 
@@ -119,9 +119,8 @@ class WSMGMapNet(nn.Module):
                  num_classes: int = NUM_CLASSES) -> None:
         super().__init__()
         self.map_kind = _check("map", map, MAP_KINDS)
-        self.aux = _check("aux", aux, AUX_KINDS)
-        if self.map_kind == "none" and self.aux != "none":
-            raise ValueError("agent.map=none has no map to localise on: use agent.aux=none with it")
+        # No map, nothing to localise on: the paper's "no map" row has no auxiliary task either.
+        self.aux = "none" if self.map_kind == "none" else _check("aux", aux, AUX_KINDS)
         self.hallucination = bool(hallucination)
         self.num_classes = int(num_classes)
         self.uses_map = self.map_kind != "none"

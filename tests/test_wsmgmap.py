@@ -165,10 +165,12 @@ def test_sequence_forward_equals_step_by_step_for_every_map_variant(options):
 def test_bad_options_name_the_key_and_the_choices():
     from agents.wsmgmap_model import WSMGMapNet
 
-    with pytest.raises(ValueError, match="agent.map must be one of none, fine, semantic, multi"):
+    with pytest.raises(ValueError, match="wsmgmap.map must be one of none, fine, semantic, multi"):
         WSMGMapNet({"rgb": 4, "depth": 4}, map="both")
-    with pytest.raises(ValueError, match="aux=none"):
-        WSMGMapNet({"rgb": 4, "depth": 4}, map="none", aux="soft")
+    with pytest.raises(ValueError, match="wsmgmap.aux must be one of none, hard, soft"):
+        WSMGMapNet({"rgb": 4, "depth": 4}, aux="kl")
+    # no map, no localisation: aux does not apply (and is not part of the variant's name)
+    assert WSMGMapNet({"rgb": 4, "depth": 4}, map="none", aux="soft").aux == "none"
 
 
 def test_variant_names_and_checkpoint_paths_follow_the_overrides():
@@ -176,6 +178,7 @@ def test_variant_names_and_checkpoint_paths_follow_the_overrides():
 
     assert variant_name({}) == "default"
     assert variant_name({"map": "fine"}) == "map=fine"
+    assert variant_name({"map": "none", "aux": "soft"}) == variant_name({"map": "none", "aux": "none"}) == "map=none"
     assert variant_name({"hallucination": False, "aux": "hard"}) == "aux=hard,hallucination=false"
     assert checkpoint_path({"map": "fine"}).name == "wsmgmap_map-fine_r2r_mini.pt"
     assert checkpoint_path({}).name == "wsmgmap_r2r_mini.pt"

@@ -3,7 +3,7 @@
 # file) lists the ones changed, e.g. `wsmgmap.map=fine` -> variant "map=fine",
 # checkpoint agents/checkpoints/wsmgmap_map-fine_r2r_mini.pt.
 map: multi               # none | fine | semantic | multi (fine-grained + hallucinated semantic)
-aux: soft                # none | hard | soft  (localisation ground truth of l_o)
+aux: soft                # none | hard | soft  (localisation ground truth of l_o; map=none has no l_o)
 feature_layer: last      # first | last | classification  (U-Net layer projected into the fine map)
 hallucination: true      # false: the semantic branch reads the observed (projected) U-Net argmax
 dagger: true             # false: teacher forcing only
