@@ -75,6 +75,11 @@ def checkpoint_path(options: dict[str, Any], dataset: str = "r2r_mini") -> Path:
     return REPO_ROOT / "agents" / "checkpoints" / f"wsmgmap{tag}_{dataset}.pt"
 
 
+def observes_semantics(map_kind: str, hallucination: bool) -> bool:
+    """Without hallucination the semantic branch reads the observed (projected) U-Net argmax."""
+    return not hallucination and map_kind in ("semantic", "multi")
+
+
 def _rotate(yaw: float, v: np.ndarray) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
@@ -213,7 +218,7 @@ class WSMGMapAgent(Agent):
         self.net.load_state_dict(ck["state_dict"])
         self.net.eval()
         self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"], cfg["model_options"]["feature_layer"],
-                                     sem_obs=not self.net.hallucination and self.net.uses_semantic,
+                                     sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
         self._stepper: _Stepper | None = None
@@ -436,7 +441,7 @@ class WSMGMapLearner(Learner):
         model_cfg.pop("name", None)
         model_cfg.update(map=self.options["map"], aux=self.options["aux"],
                          hallucination=bool(self.options["hallucination"]))
-        sem_obs = not model_cfg["hallucination"] and model_cfg["map"] in ("semantic", "multi")
+        sem_obs = observes_semantics(model_cfg["map"], model_cfg["hallucination"])
         record_all = bool(w.get("record_all", False))
         self.perception = Perception(cfg.encoders.unet, cfg.encoders.depth, self.options["feature_layer"], sem_obs=sem_obs,
                                      stride=int(self.control.get("pixel_stride", 1)), device=device,
@@ -474,7 +479,7 @@ class WSMGMapLearner(Learner):
         control settings and whether the observed semantic map is stored decide the data."""
         opts = config.get("model_options", {})
         every = bool(config.get("record_all"))
-        sem_obs = every or (not opts.get("hallucination", True) and opts.get("map") in ("semantic", "multi"))
+        sem_obs = every or observes_semantics(opts.get("map", "multi"), opts.get("hallucination", True))
         dims = {k: v for k, v in config.get("dims", {}).items() if k != "fine"}  # "fine" follows the layer
         return {"agent": config.get("agent"), "encoders": config.get("encoders"), "dims": dims,
                 "control": config.get("control"),

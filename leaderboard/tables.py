@@ -377,8 +377,7 @@ def ablation_table(results: Results, key: str) -> Table:
               [("Val-Unseen", nav_columns())], lead_spacer=True,
               note=f"rows: runs of agent {WSMGMAP} with variant {key}=...; the full-model row "
                    f"({FULL_MODEL[key]}) falls back to variant {DEFAULT_VARIANT}")
-    tf_only = {v: f"{v},{TF_ONLY}" for v in rows} if key != "dagger" else {}
-    tf_only[FULL_MODEL[key]] = TF_ONLY
+    tf_only = {v: _study_variant(v, True) for v in rows} if key != "dagger" else {FULL_MODEL[key]: TF_ONLY}
     extra = sorted(v for a, v, s in results.run_keys()
                    if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows and v not in tf_only.values())
     for variant in list(rows) + extra:
@@ -417,8 +416,7 @@ def localisation_table(results: Results) -> Table:
         run = results.latest(WSMGMAP, variant, "val_unseen")
         t.rows.append(Row((name,), [results.cell(run, c) for c in cols]))
     for variant, name in names.items():  # the teacher-forcing-only study, where it was run
-        tv = TF_ONLY if variant == DEFAULT_VARIANT else f"{variant},{TF_ONLY}"
-        run = results.latest(WSMGMAP, tv, "val_unseen")
+        run = results.latest(WSMGMAP, _study_variant(variant, True), "val_unseen")
         if run is not None:
             t.rows.append(Row((name + " (TF only)",), [results.cell(run, c) for c in cols], compete=False))
     for variant, vals in paper.LOCALISATION.items():
