@@ -437,6 +437,10 @@ ORDERINGS: dict[str, list[tuple[str, str]]] = {
     "hallucination": [(WSMGMAP, "hallucination=false"), (WSMGMAP, "hallucination=true")],
     "dagger": [(WSMGMAP, "dagger=false"), (WSMGMAP, "dagger=true")],
 }
+#: Not the paper's claims but the benchmark's sanity floor: every learned agent must beat the
+#: non-learning agents (issue 4), judged with the same paired interval as the orderings.
+FLOOR_AGENTS = ("random", "handcrafted")
+LEARNED_AGENTS = ("seq2seq", "cma", "law", WSMGMAP)
 
 
 def _paper_sr(agent: str, variant: str) -> float | None:
@@ -464,12 +468,14 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
               ("Ordering", "Training", "Holds here?"), [("", cols)],
               note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
-                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0")
-    methods = ("methods", "cma_wsmgmap")
-    chains = [(k, False) for k in ORDERINGS] + [(k, True) for k in ORDERINGS if k not in (*methods, "dagger")]
+                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0; the "
+                   "Random / Hand-crafted rows are the benchmark's floor, not a claim of the paper")
+    methods = ("methods", "cma_wsmgmap", "floor")
+    pairs = {k: list(zip(c, c[1:])) for k, c in ORDERINGS.items()}
+    pairs["floor"] = [((f, DEFAULT_VARIANT), (a, DEFAULT_VARIANT)) for a in LEARNED_AGENTS for f in FLOOR_AGENTS]
+    chains = [(k, False) for k in pairs] + [(k, True) for k in ORDERINGS if k not in (*methods, "dagger")]
     for key, tf_only in chains:
-        chain = ORDERINGS[key]
-        for (a1, v1), (a2, v2) in zip(chain, chain[1:]):
+        for (a1, v1), (a2, v2) in pairs[key]:
             name = lambda a, v: AGENT_LABELS.get(a, a) if key in methods else v
             label = f"{name(a1, v1)} < {name(a2, v2)}"
             p1, p2 = _paper_sr(a1, v1), _paper_sr(a2, v2)

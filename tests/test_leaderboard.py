@@ -271,6 +271,7 @@ def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
     store = ResultsStore(tmp_path / "o.sqlite")
     _run_sr(store, "seq2seq", "default", [1.0] * 12)
     _run_sr(store, "cma", "default", [0.0] * 12)
+    _run_sr(store, "random", "default", [0.0] * 12)
     _run_sr(store, "wsmgmap", "default", [1.0] * 6 + [0.0] * 6)
     _run_sr(store, "wsmgmap", "dagger=false", [1.0, 0.0] * 6)
     _run_sr(store, "wsmgmap", "aux=hard,dagger=false", [0.0, 1.0] * 6)
@@ -279,6 +280,10 @@ def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
     assert row[1:3] == ["released", "yes"] and row[3] == "6.9" and row[4].startswith("50.0 [") and row[5] == "12"
     assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[2] == "reversed"
     assert _md_row(text, "The paper's orderings", "CMA < LAW")[2] == "not run"
+    # the floor: each learned agent against the non-learning agents
+    assert _md_row(text, "The paper's orderings", "Random < Seq2Seq")[2] == "yes"
+    assert _md_row(text, "The paper's orderings", "Random < CMA")[2] == "not resolved (equal)"
+    assert _md_row(text, "The paper's orderings", "Hand-crafted < CMA")[2] == "not run"
     # the TF-only study: aux=hard,dagger=false vs dagger=false, same SR on different episodes
     part = text.split("## The paper's orderings", 1)[1]
     tf = [l for l in part.splitlines() if l.startswith("| aux=hard < aux=soft | TF only |")]

@@ -10,7 +10,7 @@ tf:
   episodes: 150                # null = the whole pool (668 episodes in r2r_mini)
   epochs: 50                   # training on the cache is cheap next to collecting it
 dagger:
-  iterations: 2
+  iterations: 6
   episodes: 40
   epochs: 4
   p: 0.75                      # executed action is the expert's with probability p ** n
