@@ -221,7 +221,11 @@ class WSMGMapAgent(Agent):
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
+        self._weights = [str(path), cfg["encoders"]["unet"], cfg["encoders"]["depth"]]
         self._stepper: _Stepper | None = None
+
+    def weights(self) -> list[str]:
+        return list(self._weights)
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)

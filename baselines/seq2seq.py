@@ -132,12 +132,16 @@ class LearnedAgent(Agent):
         self.config, self.metrics = cfg, ck.get("metrics", {})
         self.extractor = FeatureExtractor(unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"],
                                           rgb_map=bool(cfg["rgb_map"]), device=self.device)
+        self._weights = [str(path), unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]]
         self.policy = build_policy(cfg["arch"], cfg["model"], cfg["dims"]).to(self.device)
         self.policy.load_state_dict(ck["state_dict"])
         self.policy.eval()
         self._instr: dict[str, torch.Tensor] | None = None
 
     arch: ClassVar[str] = ""
+
+    def weights(self) -> list[str]:
+        return list(self._weights)
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)

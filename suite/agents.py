@@ -82,6 +82,14 @@ class Agent(abc.ABC):
         """Actions for a batch of observations; by default one :meth:`act` call each."""
         return [self.act(obs) for obs in observations]
 
+    def weights(self) -> list[str]:
+        """Files whose contents decide what this agent does (checkpoint, frozen encoders).
+
+        The runner hashes them into the run's ``checkpoint_hash``, so resuming an evaluation
+        after retraining refuses to mix two models' episodes. Agents without files return [].
+        """
+        return []
+
 
 AGENTS: Registry[Callable[..., Agent]] = Registry("agent", entry_point_group="suite.agents")
 

@@ -3,13 +3,16 @@
 Evaluates an agent on a split: episodes run in K worker processes (houses grouped so each
 worker reuses its Physics), results stream back and are appended to `episodes.jsonl` as
 each episode finishes, so an interrupted run resumed with the same arguments skips what is
-done and ends with the same metrics. Writes `metrics.json` and records the run in the
+done and ends with the same metrics. A run folder remembers what decided its results (agent,
+options, a hash of the weight files, environment, seed); resuming with anything else, e.g. a
+retrained checkpoint, is refused unless ``resume=false`` discards the old episodes. Writes `metrics.json` and records the run in the
 results store. The run folder is Hydra's run directory (`hydra.run.dir=PATH` picks it).
 If the dataset is not built yet, it is built first.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import multiprocessing
@@ -171,15 +174,41 @@ def agent_arguments(cfg: DictConfig) -> dict[str, Any]:
     return args
 
 
-def _check_agent(cfg: DictConfig) -> None:
+def _check_agent(cfg: DictConfig) -> Any:
     """Build the agent once up front, so a missing checkpoint or a bad option is one clear line
     before any worker starts."""
     from suite.agents import make_agent
 
     try:
-        make_agent(str(cfg.agent), **agent_arguments(cfg))
+        return make_agent(str(cfg.agent), **agent_arguments(cfg))
     except (FileNotFoundError, ValueError, TypeError) as exc:
         raise RunError(str(exc)) from None
+
+
+def weights_hash(files: list[str]) -> str | None:
+    """SHA-256 (16 hex digits) over the contents of an agent's weight files, in order; None
+    for agents without any. Relative paths are taken from here, else from the repository."""
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        path = Path(f)
+        if not path.is_absolute() and not path.exists():
+            path = Path(__file__).resolve().parents[1] / path
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()[:16]
+
+
+def run_fingerprint(cfg: DictConfig, checkpoint_hash: str | None, env_yaml: str) -> dict[str, Any]:
+    """What decides every episode's result: finished episodes of a run folder are reused only
+    when this matches (the episode count is not part of it: a prefix run's rows stay valid)."""
+    return {"agent": str(cfg.agent), "variant": str(cfg.variant),
+            "agent_args": json.loads(json.dumps(agent_arguments(cfg), sort_keys=True, default=str)),
+            "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "split": str(cfg.split),
+            "seed": int(cfg.seed), "mode": str(cfg.mode),
+            "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
 
 
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
@@ -193,7 +222,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
                            f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
-    _check_agent(cfg)
+    checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)
     if mode not in ("eval", "inference"):
@@ -205,24 +234,35 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
                        f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
+    from suite.env import env_config
+
+    env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
+    fingerprint = run_fingerprint(cfg, checkpoint_hash, env_yaml)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows_path = out_dir / "episodes.jsonl"
+    run_file = out_dir / "run.json"
     done = _read_done(rows_path)
+    previous = json.loads(run_file.read_text()) if run_file.exists() and done else None
+    if previous is not None and previous.get("fingerprint") != fingerprint:
+        if cfg.resume:
+            old = previous.get("fingerprint") or {}
+            diff = [f"{k}: {old.get(k, '(not recorded)')} -> {v}" for k, v in fingerprint.items() if old.get(k) != v]
+            raise RunError(f"{out_dir} holds {len(done)} finished episodes of a different run ({'; '.join(diff)}); "
+                           f"re-run with resume=false to discard them, or pick another hydra.run.dir")
+        log.warning("resume=false: discarding %d finished episodes in %s", len(done), out_dir)
+        done, previous = {}, None
+        rows_path.unlink()
     if rows_path.exists():  # drop a line cut by an interruption before appending
         atomic_write(rows_path, "".join(json.dumps(r) + "\n" for r in done.values()))
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
-    run_file = out_dir / "run.json"
-    run_id = json.loads(run_file.read_text())["run_id"] if run_file.exists() and done else None
+    run_id = previous["run_id"] if previous is not None else None
     if run_id is None:
         run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
-                                 split=str(cfg.split), checkpoint_hash=None, code_revision=_git_revision(),
+                                 split=str(cfg.split), checkpoint_hash=checkpoint_hash, code_revision=_git_revision(),
                                  seed=int(cfg.seed), config=OmegaConf.to_container(cfg, resolve=True))
-        run_file.write_text(json.dumps({"run_id": run_id}) + "\n")
+        run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint}, indent=1) + "\n")
     scenes_dir = root / "scenes"
-    from suite.env import env_config
-
-    env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
     agent_args = agent_arguments(cfg)
     video_dir = None
     if cfg.video:
@@ -247,7 +287,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
             run_on_ray(todo, scenes_dir, env_yaml, str(cfg.agent), agent_args, int(cfg.seed), mode, gt, video_dir,
                        workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
-        elif k == 1:
+        elif k == 1 and todo:
             for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
                                     int(cfg.seed), mode, gt, video_dir):
                 record(row)

@@ -113,6 +113,27 @@ def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
         assert resumed[k] == pytest.approx(full[k]), k
 
 
+def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tiny, tmp_path):
+    from suite.run import RunError, evaluate, weights_hash
+
+    out = tmp_path / "run"
+    first = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), out)
+    again = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), out)  # nothing left to run
+    assert again["SR"] == first["SR"] and again["num_episodes"] == 2
+    with pytest.raises(RunError, match=r"2 finished episodes of a different run \(agent: random -> handcrafted"):
+        evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2"), out)
+    fresh = evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2", "resume=false"), out)
+    rows = [json.loads(l) for l in (out / "episodes.jsonl").read_text().splitlines()]
+    assert fresh["num_episodes"] == len(rows) == 2
+    assert json.loads((out / "run.json").read_text())["fingerprint"]["agent"] == "handcrafted"
+    # a retrained checkpoint is a different run: its hash changes with the file contents
+    w = tmp_path / "w.pt"
+    w.write_bytes(b"one")
+    h1 = weights_hash([str(w)])
+    w.write_bytes(b"two")
+    assert weights_hash([str(w)]) != h1 and weights_hash([]) is None
+
+
 def test_two_workers_give_the_same_metrics(tiny, tmp_path):
     from suite.run import evaluate
 

@@ -22,6 +22,7 @@ ray_chunk: 8          # episodes per Ray task (a dead worker's chunk is re-run)
 seed: 0
 mode: eval            # eval | inference (writes VLN-CE style predictions, for the test split)
 video: false
+resume: true          # reuse this run folder's finished episodes; false discards them (required when the agent changed)
 data_dir: ${oc.env:SUITE_DATA_DIR,data}
 results_store: ${data_dir}/results.sqlite
 
