@@ -1,8 +1,10 @@
 # CPU-sized schedule for r2r_mini. Measured on the 2-core CPU with 1 thread: collection
-# (render + frozen encoders + expert) ~31 env steps/s for seq2seq, ~20 for cma/law (RGB map,
+# (render + frozen encoders + expert) ~31 env steps/s for seq2seq, ~20-25 for cma/law (RGB map,
 # policy in the loop); training on cached features ~2,300 trajectory-steps/s for seq2seq and
-# ~350 for cma at the paper sizes. Expert episodes average ~80 steps. Estimated from those
-# rates (not timed end to end): seq2seq ~15 min, cma / law ~35 min.
+# ~450 for cma at the paper sizes. Expert episodes average ~83 steps; DAgger episodes grow from
+# ~82 to ~150 steps as the policy takes over. Measured end to end (the released checkpoints,
+# two or three jobs sharing the 2 cores): cma 76 min (collection 30, training 46), law about
+# the same; seq2seq about 30 min. tf.epochs is most of cma's training time.
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
