@@ -3,8 +3,9 @@
 # policy in the loop); training on cached features ~2,300 trajectory-steps/s for seq2seq and
 # ~450 for cma at the paper sizes. Expert episodes average ~83 steps; DAgger episodes grow from
 # ~82 to ~150 steps as the policy takes over. Measured end to end (the released checkpoints,
-# two or three jobs sharing the 2 cores): cma 76 min (collection 30, training 46), law about
-# the same; seq2seq about 30 min. tf.epochs is most of cma's training time.
+# two or three jobs sharing the 2 cores): cma 76 min (collection 30, training 46), law 89 min
+# (33 + 57), seq2seq 43 min (30 + 13): over the hour for the CMA-based agents; the 50
+# teacher-forcing epochs are ~40% of it (tf.epochs=20 would bring cma under an hour, untested).
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
