@@ -5,8 +5,8 @@ worker reuses its Physics), results stream back and are appended to `episodes.js
 each episode finishes, so an interrupted run resumed with the same arguments skips what is
 done and ends with the same metrics. A run folder remembers what decided its results (agent,
 options, a hash of the weight files, environment, seed); resuming with anything else, e.g. a
-retrained checkpoint, is refused unless ``resume=false`` discards the old episodes. Writes `metrics.json` and records the run in the
-results store. The run folder is Hydra's run directory (`hydra.run.dir=PATH` picks it).
+retrained checkpoint, is refused unless `resume=false` discards the old episodes. Writes
+`metrics.json` and records the run in the results store. The run folder is Hydra's run directory (`hydra.run.dir=PATH` picks it).
 If the dataset is not built yet, it is built first.
 """
 
