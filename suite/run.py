@@ -6,8 +6,8 @@ each episode finishes, so an interrupted run resumed with the same arguments ski
 done and ends with the same metrics. A run folder remembers what decided its results (agent,
 options, a hash of the weight files, environment, seed); resuming with anything else, e.g. a
 retrained checkpoint, is refused unless `resume=false` discards the old episodes. Writes
-`metrics.json` and records the run in the results store. The run folder is Hydra's run directory (`hydra.run.dir=PATH` picks it).
-If the dataset is not built yet, it is built first.
+`metrics.json` and records the run in the results store. The run folder is Hydra's run
+directory (`hydra.run.dir=PATH` picks it). If the dataset is not built yet, it is built first.
 """
 
 from __future__ import annotations
