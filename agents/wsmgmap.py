@@ -37,7 +37,7 @@ import torch
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
-from agents.trainer import Learner, pad_tokens
+from agents.trainer import Learner, _resolve, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from suite.agents import Agent, EpisodeLike, register_agent
 
@@ -49,11 +49,6 @@ STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 #: The full model; every ablation changes one of these (suite/conf/wsmgmap/default.yaml).
 DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
 _LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
-
-
-def _resolve(path: str | Path) -> Path:
-    p = Path(path)
-    return p if p.is_absolute() or p.exists() else REPO_ROOT / p
 
 
 def variant_name(options: dict[str, Any]) -> str:
@@ -221,7 +216,7 @@ class WSMGMapAgent(Agent):
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
-        self._weights = [str(path), cfg["encoders"]["unet"], cfg["encoders"]["depth"]]
+        self._weights = [str(_resolve(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
         self._stepper: _Stepper | None = None
 
     def weights(self) -> list[str]:

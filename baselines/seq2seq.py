@@ -113,7 +113,7 @@ class LearnedAgent(Agent):
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  unet: str | None = None, depth: str | None = None) -> None:
-        from agents.trainer import FeatureExtractor, build_policy
+        from agents.trainer import FeatureExtractor, _resolve, build_policy
 
         if threads:
             torch.set_num_threads(int(threads))
@@ -130,9 +130,9 @@ class LearnedAgent(Agent):
                              f"agent {self.name!r} needs a {self.arch!r} one")
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
-        self.extractor = FeatureExtractor(unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"],
-                                          rgb_map=bool(cfg["rgb_map"]), device=self.device)
-        self._weights = [str(path), unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]]
+        unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
+        self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
+        self._weights = [str(_resolve(f)) for f in (path, unet, depth)]
         self.policy = build_policy(cfg["arch"], cfg["model"], cfg["dims"]).to(self.device)
         self.policy.load_state_dict(ck["state_dict"])
         self.policy.eval()

@@ -83,7 +83,8 @@ class Agent(abc.ABC):
         return [self.act(obs) for obs in observations]
 
     def weights(self) -> list[str]:
-        """Files whose contents decide what this agent does (checkpoint, frozen encoders).
+        """Paths of the files whose contents decide what this agent does (checkpoint, frozen
+        encoders), as the agent opened them.
 
         The runner hashes them into the run's ``checkpoint_hash``, so resuming an evaluation
         after retraining refuses to mix two models' episodes. Agents without files return [].

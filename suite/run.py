@@ -187,25 +187,23 @@ def _check_agent(cfg: DictConfig) -> Any:
 
 def weights_hash(files: list[str]) -> str | None:
     """SHA-256 (16 hex digits) over the contents of an agent's weight files, in order; None
-    for agents without any. Relative paths are taken from here, else from the repository."""
+    for agents without any."""
     if not files:
         return None
     h = hashlib.sha256()
     for f in files:
-        path = Path(f)
-        if not path.is_absolute() and not path.exists():
-            path = Path(__file__).resolve().parents[1] / path
-        with open(path, "rb") as fh:
+        with open(f, "rb") as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 h.update(block)
     return h.hexdigest()[:16]
 
 
-def run_fingerprint(cfg: DictConfig, checkpoint_hash: str | None, env_yaml: str) -> dict[str, Any]:
+def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash: str | None,
+                    env_yaml: str) -> dict[str, Any]:
     """What decides every episode's result: finished episodes of a run folder are reused only
     when this matches (the episode count is not part of it: a prefix run's rows stay valid)."""
     return {"agent": str(cfg.agent), "variant": str(cfg.variant),
-            "agent_args": json.loads(json.dumps(agent_arguments(cfg), sort_keys=True, default=str)),
+            "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
             "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "split": str(cfg.split),
             "seed": int(cfg.seed), "mode": str(cfg.mode),
             "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
@@ -237,7 +235,8 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from suite.env import env_config
 
     env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
-    fingerprint = run_fingerprint(cfg, checkpoint_hash, env_yaml)
+    agent_args = agent_arguments(cfg)
+    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows_path = out_dir / "episodes.jsonl"
     run_file = out_dir / "run.json"
@@ -263,7 +262,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                                  seed=int(cfg.seed), config=OmegaConf.to_container(cfg, resolve=True))
         run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint}, indent=1) + "\n")
     scenes_dir = root / "scenes"
-    agent_args = agent_arguments(cfg)
     video_dir = None
     if cfg.video:
         video_dir = out_dir / "videos"
