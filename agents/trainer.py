@@ -57,6 +57,45 @@ def _resolve(path: str | Path) -> Path:
     return p if p.is_absolute() or p.exists() else REPO_ROOT / p
 
 
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, 16 hex digits (enough to tell two releases apart)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(_resolve(path), "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:16]
+
+
+def encoder_record(unet: str | Path, depth: str | Path) -> dict[str, Any]:
+    """The ``encoders`` entry of a checkpoint config: paths plus the content hash of each file.
+
+    A policy is only valid on the features it was trained on; the hash lets the agent refuse
+    an encoder file that was replaced (a retrained U-Net released under the same name) instead
+    of silently acting on different features.
+    """
+    return {"unet": str(unet), "depth": str(depth),
+            "sha256": {"unet": file_sha256(unet), "depth": file_sha256(depth)}}
+
+
+def check_encoders(record: dict[str, Any], checkpoint: str | Path, unet: str | Path, depth: str | Path) -> None:
+    """Raise if ``unet`` / ``depth`` are not the files ``checkpoint`` was trained with.
+
+    Checkpoints written before the hashes were recorded carry none and are not checked.
+    """
+    pinned = record.get("sha256") or {}
+    for name, path in (("unet", unet), ("depth", depth)):
+        want = pinned.get(name)
+        if want is None:
+            continue
+        have = file_sha256(path)
+        if have != want:
+            raise ValueError(f"{checkpoint}: trained on the {name} encoder with sha256 {want} "
+                             f"(config encoders.{name} = {record.get(name)}), but {_resolve(path)} has "
+                             f"sha256 {have}; pass the encoder it was trained with or retrain the agent")
+
+
 # -- features ------------------------------------------------------------------------------------
 
 class FeatureExtractor:
@@ -454,7 +493,7 @@ class BaselineLearner(Learner):
         self.policy = build_policy(self.arch, model_cfg, self.extractor.dims).to(device)
         self.config = {"agent": agent, "arch": self.arch, "expert": self.expert, "model": model_cfg,
                        "dims": self.extractor.dims, "rgb_map": uses_map,
-                       "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)}}
+                       "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
                 ) -> dict[str, np.ndarray]:

@@ -37,7 +37,7 @@ import torch
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
-from agents.trainer import Learner, _resolve, pad_tokens
+from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from suite.agents import Agent, EpisodeLike, register_agent
 
@@ -212,6 +212,7 @@ class WSMGMapAgent(Agent):
         self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)
         self.net.load_state_dict(ck["state_dict"])
         self.net.eval()
+        check_encoders(cfg["encoders"], path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])
         self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"], cfg["model_options"]["feature_layer"],
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
@@ -450,7 +451,7 @@ class WSMGMapLearner(Learner):
         self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
                        "model_options": self.options, "variant": variant_name(self.options),
                        "dims": self.perception.dims, "control": self.control, "loss": self.weights,
-                       "encoders": {"unet": str(cfg.encoders.unet), "depth": str(cfg.encoders.depth)}}
+                       "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
         if record_all:
             self.config["record_all"] = True
         self.log_fields = ["l_s", "l_o", "l_p", "l_w"]

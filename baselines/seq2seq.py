@@ -113,7 +113,7 @@ class LearnedAgent(Agent):
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  unet: str | None = None, depth: str | None = None) -> None:
-        from agents.trainer import FeatureExtractor, _resolve, build_policy
+        from agents.trainer import FeatureExtractor, _resolve, build_policy, check_encoders
 
         if threads:
             torch.set_num_threads(int(threads))
@@ -131,6 +131,7 @@ class LearnedAgent(Agent):
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
         unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
+        check_encoders(cfg["encoders"], path, unet, depth)
         self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
         self._weights = [str(_resolve(f)) for f in (path, unet, depth)]
         self.policy = build_policy(cfg["arch"], cfg["model"], cfg["dims"]).to(self.device)

@@ -31,6 +31,21 @@ def test_checkpoint_is_small_and_self_describing(path):
     assert isinstance(ck.get("config"), dict) and ck["config"], f"{path.name}: no training config"
 
 
+@pytest.mark.parametrize("path", sorted(p for p in CHECKPOINTS.glob("*.pt") if not p.name.startswith(("unet", "depth"))),
+                         ids=lambda p: p.name)
+def test_released_agent_finds_the_released_encoders_it_was_trained_on(path):
+    """An agent's encoders must be committed files, and the very bytes it was trained on where it
+    pinned them (checkpoints from before pinning record paths only)."""
+    from agents.trainer import REPO_ROOT, file_sha256
+
+    enc = torch.load(path, map_location="cpu", weights_only=True)["config"]["encoders"]
+    for name in ("unet", "depth"):
+        f = REPO_ROOT / enc[name]
+        assert f.parent == CHECKPOINTS and f.exists(), f"{path.name}: encoders.{name} = {enc[name]} is not released"
+        if "sha256" in enc:
+            assert file_sha256(f) == enc["sha256"][name], f"{path.name}: {f.name} is not the {name} it was trained on"
+
+
 @pytest.mark.parametrize("name", RELEASED_AGENTS)
 def test_agent_loads_its_released_checkpoint_by_name_and_acts(name):
     assert (CHECKPOINTS / f"{name}_r2r_mini.pt").exists(), f"{name}: no released checkpoint"

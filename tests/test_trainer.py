@@ -180,6 +180,25 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
     assert len(row) == 1
 
 
+def test_an_agent_refuses_an_encoder_file_other_than_the_one_it_was_trained_on(seq2seq_run, tmp_path):
+    """Releasing a retrained U-Net under the old name must not silently feed old policies new features."""
+    from agents.encoders import SemanticUNet, save_encoder
+    from agents.trainer import file_sha256
+    from suite.agents import make_agent
+
+    out = seq2seq_run[0].out
+    pins = torch.load(out, weights_only=True)["config"]["encoders"]
+    assert pins["sha256"]["unet"] == file_sha256(pins["unet"])
+    unet, depth = Path(pins["unet"]), Path(pins["depth"])
+    copy = tmp_path / "same_unet.pt"
+    copy.write_bytes(unet.read_bytes())
+    make_agent("seq2seq", checkpoint=str(out), unet=str(copy))  # same bytes elsewhere: fine
+    torch.manual_seed(1)
+    other = save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), tmp_path / "other_unet.pt")
+    with pytest.raises(ValueError, match=r"unet encoder with sha256 .*other_unet\.pt has sha256"):
+        make_agent("seq2seq", checkpoint=str(out), unet=str(other))
+
+
 def test_resume_may_change_training_settings_but_nothing_that_shaped_the_cache(tiny_data, tiny_encoders, tmp_path):
     from agents.trainer import train
 

@@ -13,8 +13,10 @@ device: auto               # auto | cpu | cuda
 frame_size: 224            # rendered frame size (agents see 224x224)
 max_train_houses: null     # null = every train house of the dataset
 val_split: val_unseen      # house group the metrics are reported on
-out: agents/checkpoints/${encoder.name}_${dataset.name}.pt
 run_dir: outputs/pretrain/${dataset.name}/${encoder.name}   # resumable state (optimizer, epoch)
+# Copy to agents/checkpoints/ under a new name to release it: agents pin the encoder files they were
+# trained on by hash, so overwriting a released encoder would orphan every agent trained on it.
+out: ${run_dir}/${encoder.name}_${dataset.name}.pt
 resume: true
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (resume later)
 progress: true
