@@ -84,16 +84,21 @@ class TrajectoryCache:
             raise KeyError(f"trajectory {i} is not in the cache {self.path} ({len(self)} stored)")
         return decode_trajectory(data)
 
-    def extend_from(self, other: "TrajectoryCache", n: int) -> int:
-        """Append the first ``n`` trajectories of another cache (stored bytes, not re-encoded) in one
-        transaction: a run killed meanwhile has copied nothing. Returns the new count."""
+    def extend_from(self, other: "TrajectoryCache", n: int, drop: tuple[str, ...] = ()) -> int:
+        """Append the first ``n`` trajectories of another cache in one transaction (a run killed
+        meanwhile has copied nothing): the stored bytes as they are, or re-encoded without the
+        arrays named in ``drop`` (features this run does not read). Returns the new count."""
         if len(other) < n:
             raise KeyError(f"{other.path} holds {len(other)} trajectories, {n} were asked for")
         with other.env.begin() as src, self.env.begin(write=True) as txn:
             v = txn.get(_COUNT_KEY)
             i = int(v) if v is not None else 0
             for j in range(n):
-                txn.put(self._key(i + j), src.get(self._key(j)))
+                data = src.get(self._key(j))
+                if drop:
+                    traj = decode_trajectory(data)
+                    data = encode_trajectory({k: a for k, a in traj.items() if k not in drop})
+                txn.put(self._key(i + j), data)
             txn.put(_COUNT_KEY, str(i + n).encode())
         return i + n
 

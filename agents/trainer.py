@@ -473,6 +473,12 @@ class Learner:
         """Keys of ``need`` (a run's :func:`teacher_data`) that data recorded as ``have`` does not meet."""
         return [k for k in need if need[k] != have.get(k)]
 
+    @staticmethod
+    def unneeded(have: dict[str, Any], need: dict[str, Any]) -> tuple[str, ...]:
+        """Arrays that data recorded as ``have`` stores and a run needing ``need`` never reads
+        (dropped when it copies the data)."""
+        return ()
+
 
 class BaselineLearner(Learner):
     """Seq2Seq / CMA / LAW: frozen-encoder features per step, action labels from an expert."""
@@ -508,7 +514,18 @@ class BaselineLearner(Learner):
 
     @staticmethod
     def recorded(config: dict[str, Any]) -> dict[str, Any]:
-        return {k: config.get(k) for k in ("agent", "expert", "rgb_map", "encoders", "dims")}
+        """Seq2Seq and CMA record the same teacher-forcing data but for CMA's spatial RGB
+        features, so a Seq2Seq run can copy a CMA run's (LAW's expert differs)."""
+        return {k: config.get(k) for k in ("expert", "rgb_map", "encoders", "dims")}
+
+    @staticmethod
+    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
+        bad = [k for k in need if k != "rgb_map" and need[k] != have.get(k)]
+        return bad + (["rgb_map"] if need.get("rgb_map") and not have.get("rgb_map") else [])
+
+    @staticmethod
+    def unneeded(have: dict[str, Any], need: dict[str, Any]) -> tuple[str, ...]:
+        return ("rgb_map",) if have.get("rgb_map") and not need.get("rgb_map") else ()
 
 
 def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
@@ -544,7 +561,7 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
                          + "; ".join(f"{k} ({theirs.get(k)!r} there, {mine[k]!r} here)" for k in diff))
     src_cache = TrajectoryCache(source / "cache.lmdb", readonly=True)
     try:
-        cache.extend_from(src_cache, int(done[0]["episodes"]))
+        cache.extend_from(src_cache, int(done[0]["episodes"]), drop=learner.unneeded(theirs, mine))
     finally:
         src_cache.close()
     return {**done[0], "copied_from": str(source)}

@@ -77,6 +77,35 @@ def test_two_episode_training_lowers_the_loss(seq2seq_run):
     assert ck["config"]["model"]["hidden"] == 32 and ck["metrics"]["final_loss"] == losses[-1]
 
 
+def test_seq2seq_copies_a_cma_runs_teacher_forcing_data_but_law_and_cma_do_not(seq2seq_run, tiny_data,
+                                                                              tiny_encoders, tmp_path):
+    """Seq2Seq records CMA's teacher-forcing data minus the spatial RGB cells: copying a CMA run's
+    (with those dropped) gives exactly the trajectories Seq2Seq collects itself; LAW's expert
+    differs and Seq2Seq data lacks what CMA attends over, so both are refused by name."""
+    from agents.cache import TrajectoryCache
+    from agents.trainer import train
+
+    same = ("schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=0",
+            "schedule.collect_max_steps=30")
+    cma_dir = tmp_path / "cma"
+    train(train_cfg(tiny_data, tiny_encoders, cma_dir, "agent=cma", *same))
+    m = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "s2s", "agent=seq2seq", *same, f"cache.tf_from={cma_dir}"))
+    assert m["collect"][0]["copied_from"] == str(cma_dir)
+    own = TrajectoryCache(Path(seq2seq_run[0].run_dir) / "cache.lmdb", readonly=True)
+    copied, src = TrajectoryCache(tmp_path / "s2s" / "cache.lmdb"), TrajectoryCache(cma_dir / "cache.lmdb")
+    assert len(copied) == 2 and "rgb_map" in src.get(0)
+    for i in range(2):
+        a, b = own.get(i), copied.get(i)
+        assert set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    for c in (own, copied, src):
+        c.close()
+    with pytest.raises(SystemExit, match=r"differs .* in expert \('shortest_path' there, 'path_aligned' here\)"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path / "law", "agent=law", *same, f"cache.tf_from={cma_dir}"))
+    with pytest.raises(SystemExit, match=r"differs .* in rgb_map \(False there, True here\)"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cma2", "agent=cma", *same,
+                        f"cache.tf_from={seq2seq_run[0].run_dir}"))
+
+
 class _TurnLeft(nn.Module):
     """A 'policy' that always says TURN_LEFT: it never stops or collides, so episodes stay long."""
 
