@@ -32,7 +32,7 @@ from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer, load_scene
 
 __all__ = ["CAMERA_HEIGHT", "sample_poses", "ego_free", "render_house", "house_frames",
-           "split_frames", "dataset_root", "FRAME_KEYS"]
+           "split_frames", "houses_frames", "dataset_root", "FRAME_KEYS"]
 
 CAMERA_HEIGHT = 1.25
 FRAME_KEYS = ("rgb", "depth", "seg", "free", "poses")
@@ -132,9 +132,16 @@ def split_frames(data_dir: str | Path, dataset: str, split: str, n_per_house: in
     houses: list[str] = list(info["houses"][split])[:max_houses]
     if not houses:
         raise ValueError(f"{root}: no houses in group {split!r}")
-    cache = Path(data_dir) / "frames" / dataset
-    return concat_frames(house_frames(root / "scenes" / h, cache, n_per_house, seed, size, ego_cells, ego_res)
-                         for h in _progress(houses, f"frames {split}", progress))
+    return houses_frames([root / "scenes" / h for h in houses], Path(data_dir) / "frames" / dataset, n_per_house,
+                         seed, size, ego_cells, ego_res, desc=f"frames {split}", progress=progress)
+
+
+def houses_frames(scene_dirs: list[Path], cache_dir: str | Path, n_per_house: int, seed: int, size: int = 224,
+                  ego_cells: int = 32, ego_res: float = 0.2, desc: str = "frames",
+                  progress: bool = True) -> dict[str, np.ndarray]:
+    """Concatenated (cached) frames of the given house folders, in order."""
+    return concat_frames(house_frames(d, cache_dir, n_per_house, seed, size, ego_cells, ego_res)
+                         for d in _progress(list(scene_dirs), desc, progress))
 
 
 def concat_frames(parts: Iterable[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:

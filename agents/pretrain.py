@@ -1,6 +1,7 @@
 """Pretrain the suite's frozen encoders: ``python -m agents.pretrain encoder=unet|depth``.
 
-Read top to bottom (CleanRL style): render / load cached frames of the train houses, build
+Read top to bottom (CleanRL style): render / load cached frames of the train houses (plus any
+encoder-only houses, ``encoder.extra_train_houses``), build
 the model, train with Adam + cosine schedule, evaluate on val_unseen-house frames, save.
 
 * ``encoder=unet``: 27-class segmentation from RGB against the simulator's segmentation
@@ -31,7 +32,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb,
                              save_encoder)
-from agents.frames import split_frames
+from agents.frames import concat_frames, houses_frames, split_frames
 from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
 from suite.cli import hydra_main
 
@@ -58,6 +59,41 @@ def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | 
     e = cfg.encoder
     return split_frames(cfg.data_dir, cfg.dataset.name, split, n_per_house, cfg.seed, cfg.frame_size,
                         int(e.get("ego_cells", 32)), float(e.get("ego_res", 0.2)), max_houses, cfg.progress)
+
+
+def extra_train_seeds(cfg: DictConfig) -> list[int]:
+    """``encoder.extra_train_houses``, checked to be disjoint from the dataset's held-out houses.
+
+    Six train houses (r2r_mini) are too few for a segmenter that generalises to unseen houses;
+    the house generator makes more for free. They are encoder-only: in no episode split, and
+    never one of the val_unseen / test houses the metrics (and the agents) are judged on.
+    """
+    seeds = [int(s) for s in cfg.encoder.get("extra_train_houses") or []]
+    taken = {int(s): g for g in ("train", "val_unseen", "test") for s in cfg.dataset.houses[g]}
+    clash = sorted(s for s in seeds if s in taken)
+    if clash:
+        raise ValueError(f"encoder.extra_train_houses: seeds {clash} are already dataset {cfg.dataset.name}'s "
+                         f"houses.{taken[clash[0]]}; pick seeds in none of its house groups")
+    return sorted(set(seeds))
+
+
+def load_train(cfg: DictConfig) -> dict[str, np.ndarray]:
+    """Frames of the dataset's train houses, then of the extra encoder-only houses (built here,
+    resumably, under ``extra_houses_dir``; frames cached under ``<data_dir>/frames/extra/``)."""
+    n = int(cfg.encoder.frames_per_house)
+    train = load_split(cfg, "train", n, cfg.max_train_houses)
+    seeds = extra_train_seeds(cfg)
+    if not seeds:
+        return train
+    from scenes.batch import build_many, house_dir
+
+    out = Path(cfg.extra_houses_dir)
+    build_many(seeds, out, cfg, workers=int(cfg.workers), progress=cfg.progress)
+    e = cfg.encoder
+    extra = houses_frames([house_dir(out, s) for s in seeds], Path(cfg.data_dir) / "frames" / "extra", n,
+                          int(cfg.seed), int(cfg.frame_size), int(e.get("ego_cells", 32)),
+                          float(e.get("ego_res", 0.2)), desc="frames extra", progress=cfg.progress)
+    return concat_frames([train, extra])
 
 
 def class_weights(seg: np.ndarray, power: float) -> torch.Tensor:
@@ -174,7 +210,7 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     run_dir.mkdir(parents=True, exist_ok=True)
 
     # 1. Frames (rendered once, cached under <data_dir>/frames/<dataset>/).
-    train = load_split(cfg, "train", int(e.frames_per_house), cfg.max_train_houses)
+    train = load_train(cfg)
     val = load_split(cfg, cfg.val_split, int(e.val_frames_per_house), None)
     n_train = len(train["poses"])
 

@@ -42,7 +42,8 @@ def _cfg(data_dir: Path, tmp: Path, encoder: str, *extra: str):
              "depth": ["encoder.width=8", "encoder.batch_size=4", "encoder.lr=3e-3"]}[encoder]
     return compose_config("pretrain", [f"encoder={encoder}", f"data_dir={data_dir}", "dataset.name=tiny",
                                        "encoder.frames_per_house=12", "encoder.val_frames_per_house=3",
-                                       "encoder.epochs=2", "progress=false", "preview_rows=2",
+                                       "encoder.epochs=2", "encoder.extra_train_houses=[]", "progress=false",
+                                       "preview_rows=2",
                                        f"out={tmp}/{encoder}.pt", f"run_dir={tmp}/run_{encoder}", *small, *extra])
 
 
@@ -99,6 +100,22 @@ def test_frames_cache_round_trip_and_determinism(tiny_data: Path, tmp_path: Path
     assert np.allclose(a["poses"][:, 2] - a["poses"][0, 2], 0)   # one camera height
     assert len(np.unique(a["seg"])) >= 3                      # walls, floor and something else
     assert 0 < a["free"].mean() < 1
+
+
+def test_extra_encoder_houses_are_generated_and_join_the_train_frames(tiny_data: Path, tmp_path: Path) -> None:
+    from agents.pretrain import load_train
+
+    extra = ["encoder.extra_train_houses=[7001]", "house.max_rooms=4", "workers=1",
+             f"extra_houses_dir={tmp_path}/extra_houses"]
+    train = load_train(_cfg(tiny_data, tmp_path, "unet", *extra))
+    assert (tmp_path / "extra_houses" / "house_7001" / "navgrid.npz").exists()
+    assert len(train["rgb"]) == 2 * 12                        # the dataset's house, then the extra one
+    own = load_train(_cfg(tiny_data, tmp_path, "unet"))
+    assert np.array_equal(train["rgb"][:12], own["rgb"])
+    assert not np.array_equal(train["rgb"][12:], own["rgb"])
+    # A seed of a house the agents are evaluated on is refused, naming the key and the group.
+    with pytest.raises(ValueError, match=r"extra_train_houses.*\[200\].*houses.val_unseen"):
+        load_train(_cfg(tiny_data, tmp_path, "unet", "encoder.extra_train_houses=[200,7001]"))
 
 
 @pytest.mark.parametrize("encoder", ["unet", "depth"])

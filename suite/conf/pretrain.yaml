@@ -2,6 +2,8 @@
 defaults:
   - dataset: r2r_mini
   - encoder: unet
+  - house: default           # generator settings for encoder.extra_train_houses
+  - convert: default
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
@@ -12,6 +14,8 @@ threads: 1                 # torch intra-op threads (the CPUs are shared)
 device: auto               # auto | cpu | cuda
 frame_size: 224            # rendered frame size (agents see 224x224)
 max_train_houses: null     # null = every train house of the dataset
+extra_houses_dir: ${data_dir}/scenes/extra   # where encoder.extra_train_houses are generated
+workers: 2                 # processes generating extra houses
 val_split: val_unseen      # house group the metrics are reported on
 run_dir: outputs/pretrain/${dataset.name}/${encoder.name}   # resumable state (optimizer, epoch)
 # Copy to agents/checkpoints/ under a new name to release it: agents pin the encoder files they were
