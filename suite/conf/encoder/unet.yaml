@@ -5,9 +5,9 @@ dec_out: 64                # last decoder layer channels (WS-MGMap projects this
 blocks: [2, 2, 2, 2]
 frames_per_house: 60       # per house: 6 dataset train houses + 60 extra = 3,960 frames (r2r_mini)
 extra_train_houses: ${range:400,460}   # encoder-only houses (no episodes, never val_unseen / test);
-                                       # six houses' furniture did not generalise (v1: sofa IoU 5.5%)
+                                       # (v1, six houses only: val_unseen bed IoU 0.3%, sofa 5.5%)
 val_frames_per_house: 60
-epochs: 22                 # ~46 min on the 2 cores (threads=2)
+epochs: 22                 # 33 min on the 2 cores (threads=2)
 batch_size: 8
 lr: 2.0e-3
 weight_decay: 1.0e-4
