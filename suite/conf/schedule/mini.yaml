@@ -8,8 +8,9 @@
 # teacher-forcing epochs are ~40% of it (tf.epochs=20 would bring cma under an hour, untested).
 # Since then the frozen encoders run channels_last: CMA's teacher-forcing collection measured
 # ~36 env steps/s with two jobs sharing the cores, so these wall times are now lower (not re-timed).
-# Shortening DAgger is not the way: 300 TF episodes x 10 epochs + DAgger 6 x 40 x 2 (45 min for
-# CMA) left CMA / LAW pressing into walls (~180-210 collisions per episode; README "Training").
+# A shorter schedule, 300 TF episodes x 10 epochs + DAgger 6 x 40 x 2 (45 min for CMA), tried
+# together with U-Net v2, left CMA / LAW pressing into walls (~180-210 collisions per episode;
+# README "Training learned agents"); which of the two changes did it is not separated.
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
