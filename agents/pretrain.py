@@ -189,11 +189,23 @@ def colourise(ids: np.ndarray) -> np.ndarray:
     return np.asarray(CLASS_COLOURS, np.uint8)[ids]
 
 
+LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
+
+
+def preview_frames(seg: np.ndarray, rows: int) -> np.ndarray:
+    """Indices of the preview rows: half spread evenly over the set (mostly walls and floor), half
+    the frames with the most large-furniture pixels, where a weak segmenter shows its errors."""
+    spread = np.linspace(0, len(seg) - 1, rows - rows // 2).round().astype(int)
+    large = np.isin(seg, [CLASSES.index(c) for c in LARGE_OBJECTS]).sum((1, 2))
+    ranked = [i for i in np.argsort(-large, kind="stable") if i not in set(spread)]
+    return np.concatenate([spread, np.asarray(ranked[:rows // 2], int)])
+
+
 def write_preview(path: Path, frames: dict[str, np.ndarray], pred: np.ndarray, rows: int) -> Path:
-    """frame | GT | prediction, ``rows`` val frames spread over the set."""
+    """frame | GT | prediction for the ``rows`` val frames of ``preview_frames``."""
     import cv2
 
-    pick = np.linspace(0, len(pred) - 1, rows).round().astype(int)
+    pick = preview_frames(frames["seg"], rows)
     img = np.concatenate([np.concatenate([frames["rgb"][i], colourise(frames["seg"][i]), colourise(pred[i])], 1)
                           for i in pick], 0)
     cv2.imwrite(str(path), img[..., ::-1])

@@ -102,6 +102,19 @@ def test_frames_cache_round_trip_and_determinism(tiny_data: Path, tmp_path: Path
     assert 0 < a["free"].mean() < 1
 
 
+def test_preview_shows_spread_frames_and_the_ones_with_most_furniture() -> None:
+    from agents.pretrain import preview_frames
+    from scenes.categories import CLASSES
+
+    seg = np.full((20, 8, 8), CLASSES.index("structure"), np.uint8)
+    seg[7, :4] = CLASSES.index("sofa")          # most furniture
+    seg[12, :2] = CLASSES.index("bed")          # second most
+    seg[3, :1] = CLASSES.index("chair")         # small objects do not count
+    pick = preview_frames(seg, 6)
+    assert len(pick) == len(set(pick.tolist())) == 6
+    assert list(pick[:3]) == [0, 10, 19] and list(pick[3:5]) == [7, 12]
+
+
 def test_extra_encoder_houses_are_generated_and_join_the_train_frames(tiny_data: Path, tmp_path: Path) -> None:
     from agents.pretrain import load_train
 

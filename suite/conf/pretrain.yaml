@@ -24,7 +24,7 @@ out: ${run_dir}/${encoder.name}_${dataset.name}.pt
 resume: true
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (resume later)
 progress: true
-preview_rows: 6            # unet only: frame | GT | prediction PNG next to the checkpoint
+preview_rows: 8            # unet only: frame | GT | prediction PNG next to the checkpoint (half of the rows: most furniture)
 
 hydra:
   output_subdir: null
