@@ -62,7 +62,7 @@ def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | 
 
 
 def extra_train_seeds(cfg: DictConfig) -> list[int]:
-    """``encoder.extra_train_houses``, checked to be disjoint from the dataset's held-out houses.
+    """``encoder.extra_train_houses``, checked to be disjoint from every house of the dataset.
 
     Six train houses (r2r_mini) are too few for a segmenter that generalises to unseen houses;
     the house generator makes more for free. They are encoder-only: in no episode split, and
@@ -79,18 +79,20 @@ def extra_train_seeds(cfg: DictConfig) -> list[int]:
 
 def load_train(cfg: DictConfig) -> dict[str, np.ndarray]:
     """Frames of the dataset's train houses, then of the extra encoder-only houses (built here,
-    resumably, under ``extra_houses_dir``; frames cached under ``<data_dir>/frames/extra/``)."""
+    resumably, under ``extra_houses_dir``; frames cached under ``<data_dir>/frames/extra/<house
+    config hash>/``, so a changed generator setting never reads stale frames)."""
     n = int(cfg.encoder.frames_per_house)
     train = load_split(cfg, "train", n, cfg.max_train_houses)
     seeds = extra_train_seeds(cfg)
     if not seeds:
         return train
-    from scenes.batch import build_many, house_dir
+    from scenes.batch import build_many, config_hash, house_dir
 
     out = Path(cfg.extra_houses_dir)
     build_many(seeds, out, cfg, workers=int(cfg.workers), progress=cfg.progress)
     e = cfg.encoder
-    extra = houses_frames([house_dir(out, s) for s in seeds], Path(cfg.data_dir) / "frames" / "extra", n,
+    cache = Path(cfg.data_dir) / "frames" / "extra" / config_hash(cfg)
+    extra = houses_frames([house_dir(out, s) for s in seeds], cache, n,
                           int(cfg.seed), int(cfg.frame_size), int(e.get("ego_cells", 32)),
                           float(e.get("ego_res", 0.2)), desc="frames extra", progress=cfg.progress)
     return concat_frames([train, extra])
@@ -197,7 +199,8 @@ def preview_frames(seg: np.ndarray, rows: int) -> np.ndarray:
     the frames with the most large-furniture pixels, where a weak segmenter shows its errors."""
     spread = np.linspace(0, len(seg) - 1, rows - rows // 2).round().astype(int)
     large = np.isin(seg, [CLASSES.index(c) for c in LARGE_OBJECTS]).sum((1, 2))
-    ranked = [i for i in np.argsort(-large, kind="stable") if i not in set(spread)]
+    shown = set(spread.tolist())
+    ranked = [i for i in np.argsort(-large, kind="stable") if i not in shown]
     return np.concatenate([spread, np.asarray(ranked[:rows // 2], int)])
 
 
