@@ -55,10 +55,15 @@ def build_model(cfg: DictConfig) -> Encoder:
     raise ValueError(f"encoder.name must be unet or depth, not {e.name!r}")
 
 
-def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | None) -> dict[str, np.ndarray]:
+def _frame_settings(cfg: DictConfig) -> tuple[int, int, int, float]:
+    """(seed, size, ego_cells, ego_res): every setting that shapes a house's frames."""
     e = cfg.encoder
-    return split_frames(cfg.data_dir, cfg.dataset.name, split, n_per_house, cfg.seed, cfg.frame_size,
-                        int(e.get("ego_cells", 32)), float(e.get("ego_res", 0.2)), max_houses, cfg.progress)
+    return int(cfg.seed), int(cfg.frame_size), int(e.get("ego_cells", 32)), float(e.get("ego_res", 0.2))
+
+
+def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | None) -> dict[str, np.ndarray]:
+    return split_frames(cfg.data_dir, cfg.dataset.name, split, n_per_house, *_frame_settings(cfg), max_houses,
+                        cfg.progress)
 
 
 def extra_train_seeds(cfg: DictConfig) -> list[int]:
@@ -90,11 +95,9 @@ def load_train(cfg: DictConfig) -> dict[str, np.ndarray]:
 
     out = Path(cfg.extra_houses_dir)
     build_many(seeds, out, cfg, workers=int(cfg.workers), progress=cfg.progress)
-    e = cfg.encoder
     cache = Path(cfg.data_dir) / "frames" / "extra" / config_hash(cfg)
-    extra = houses_frames([house_dir(out, s) for s in seeds], cache, n,
-                          int(cfg.seed), int(cfg.frame_size), int(e.get("ego_cells", 32)),
-                          float(e.get("ego_res", 0.2)), desc="frames extra", progress=cfg.progress)
+    extra = houses_frames([house_dir(out, s) for s in seeds], cache, n, *_frame_settings(cfg),
+                          desc="frames extra", progress=cfg.progress)
     return concat_frames([train, extra])
 
 
