@@ -4,12 +4,17 @@ Architecture (VLN-CE, FACTS.md "Reference model details"):
   * instruction: 50-d learned embeddings -> bidirectional LSTM, 256 per token;
   * GRU1 (512) on [rgb 256 (pooled U-Net bottleneck), depth 128, previous action 32];
   * the GRU1 state attends over the tokens -> text vector;
-  * the text vector attends over the 7x7 RGB cells and the 7x7 depth cells;
+  * the text vector attends over the 7x7 RGB cells and the 7x7 depth cells, keys and values
+    linear in the cell features (VLN-CE's 1x1 ``rgb_kv`` / ``depth_kv``), one query for both;
   * GRU2 (512) on [GRU1 state, text, attended rgb, attended depth, previous action], compressed
     by a linear layer first, as VLN-CE does; 4-way head and progress monitor on GRU2's output.
 
 Attention is scaled dot product with learned key projections and a padding mask over tokens.
-GRU1's inputs do not depend on its own state, so training runs both GRUs over whole padded
+Because the cell keys and values are linear, ``CellAttention`` never projects the 49 cells: the
+query is mapped back to feature space (``q . W x = (W^T q) . x``; the key bias adds the same
+score to every cell and cancels in the softmax) and the value projection is applied once to the
+attention-weighted mean of the raw cells. Same function, ~2x faster CMA training on the CPU
+(``benchmarks/train_throughput.py``). GRU1's inputs do not depend on its own state, so training runs both GRUs over whole padded
 trajectories with no per-step Python loop; the agent runs the same modules with ``T = 1``.
 
 LAW (Raychaudhuri et al. 2021) changes only the supervision: the expert heads for the nearest
@@ -28,7 +33,7 @@ import torch.nn as nn
 from baselines.seq2seq import NUM_ACTIONS, InstructionEncoder, LearnedAgent
 from suite.agents import register_agent
 
-__all__ = ["CMAPolicy", "CMAAgent", "LAWAgent"]
+__all__ = ["CellAttention", "CMAPolicy", "CMAAgent", "LAWAgent"]
 
 
 def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
@@ -37,6 +42,25 @@ def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tenso
     if mask is not None:
         scores = scores.masked_fill(~mask, float("-inf"))
     return (torch.softmax(scores, -1).unsqueeze(-2) @ v).squeeze(-2)
+
+
+class CellAttention(nn.Module):
+    """A query attends over feature-map cells with linear keys ``W_k x + b_k`` and values ``W_v x + b_v``.
+
+    ``forward(q (..., d), cells (..., C, N)) -> (..., out_dim)`` equals
+    ``_attend(q, key(x_i), value(x_i))`` over the cells ``x_i`` (tested), computed without
+    projecting every cell.
+    """
+
+    def __init__(self, in_dim: int, query_dim: int, out_dim: int) -> None:
+        super().__init__()
+        self.key = nn.Linear(in_dim, query_dim)
+        self.value = nn.Linear(in_dim, out_dim)
+
+    def forward(self, q: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
+        q_in = (q @ self.key.weight) / math.sqrt(q.shape[-1])               # (..., C)
+        weights = torch.softmax((q_in.unsqueeze(-2) @ cells).squeeze(-2), -1)  # (..., N)
+        return self.value((cells @ weights.unsqueeze(-1)).squeeze(-1))
 
 
 class CMAPolicy(nn.Module):
@@ -54,12 +78,9 @@ class CMAPolicy(nn.Module):
         self.gru1 = nn.GRU(rgb_dim + depth_dim + prev_action_dim, hidden)
         self.state_q = nn.Linear(hidden, attn_dim)
         self.text_k = nn.Linear(t, attn_dim)
-        self.rgb_q = nn.Linear(t, attn_dim)
-        self.rgb_k = nn.Linear(dims["rgb_map"], attn_dim)
-        self.rgb_v = nn.Sequential(nn.Linear(dims["rgb_map"], rgb_dim), nn.ReLU())
-        self.depth_q = nn.Linear(t, attn_dim)
-        self.depth_k = nn.Linear(dims["depth_map"], attn_dim)
-        self.depth_v = nn.Sequential(nn.Linear(dims["depth_map"], depth_dim), nn.ReLU())
+        self.text_q = nn.Linear(t, attn_dim)
+        self.rgb_att = CellAttention(dims["rgb_map"], attn_dim, rgb_dim)
+        self.depth_att = CellAttention(dims["depth_map"], attn_dim, depth_dim)
         self.compress = nn.Sequential(nn.Linear(hidden + t + rgb_dim + depth_dim + prev_action_dim, hidden), nn.ReLU())
         self.gru2 = nn.GRU(hidden, hidden)
         self.action_head = nn.Linear(hidden, NUM_ACTIONS)
@@ -87,11 +108,10 @@ class CMAPolicy(nn.Module):
         keys = instr["keys"].unsqueeze(0).expand(T, -1, -1, -1)
         toks = instr["tokens"].unsqueeze(0).expand(T, -1, -1, -1)
         text = _attend(self.state_q(h1), keys, toks, instr["mask"].unsqueeze(0).expand(T, -1, -1))
-        # text -> visual cells: (T, B, C, 7, 7) -> (T, B, 49, C)
-        rgb_cells = feats["rgb_map"].flatten(3).transpose(2, 3)
-        depth_cells = feats["depth_map"].flatten(3).transpose(2, 3)
-        rgb_att = _attend(self.rgb_q(text), self.rgb_k(rgb_cells), self.rgb_v(rgb_cells))
-        depth_att = _attend(self.depth_q(text), self.depth_k(depth_cells), self.depth_v(depth_cells))
+        # text -> visual cells: (T, B, C, 7, 7) -> (T, B, C, 49)
+        q = self.text_q(text)
+        rgb_att = self.rgb_att(q, feats["rgb_map"].flatten(3))
+        depth_att = self.depth_att(q, feats["depth_map"].flatten(3))
         x = self.compress(torch.cat([h1, text, rgb_att, depth_att, pa], -1))
         h2, s2 = self.gru2(x, state[1:].contiguous())
         return self.action_head(h2), torch.tanh(self.progress_head(h2)).squeeze(-1), torch.cat([s1, s2], 0)

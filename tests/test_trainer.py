@@ -192,6 +192,20 @@ def test_cma_sequence_forward_equals_step_by_step():
     assert prog.shape == (T, B) and prog.abs().max() <= 1
 
 
+def test_cell_attention_equals_attending_over_projected_cells():
+    """CellAttention's shortcut is exactly VLN-CE's attention over linearly projected cells."""
+    from baselines.cma import CellAttention, _attend
+
+    torch.manual_seed(0)
+    att = CellAttention(in_dim=12, query_dim=8, out_dim=6)
+    with torch.no_grad():
+        att.key.bias.normal_()  # a non-zero key bias must cancel in the softmax
+        q, cells = torch.randn(3, 2, 8), torch.randn(3, 2, 12, 49)
+        x = cells.transpose(-1, -2)  # (..., 49, 12): one row per cell
+        expected = _attend(q, att.key(x), att.value(x))
+        assert torch.allclose(att(q, cells), expected, atol=1e-5)
+
+
 def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, tmp_path):
     from suite.agents import agent_names, make_agent
     from suite.run import evaluate
