@@ -618,8 +618,6 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                              "collect": [], "config": json.loads(json.dumps(ck_config))}
     if cfg.resume and state_path.exists():
         saved = torch.load(state_path, map_location=device, weights_only=True)
-        policy.load_state_dict(saved["policy"])
-        optim.load_state_dict(saved["optim"])
         state = json.loads(saved["state"])
         new_config = json.loads(json.dumps(ck_config))
         changed = _training_only_changes(state.get("config", {}), new_config)
@@ -627,6 +625,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             raise SystemExit(f"error: {run_dir} holds a run with a different configuration; resume it with the "
                              f"same settings (only {', '.join(TRAINING_ONLY)} may change), or start over with "
                              f"resume=false (or another run_dir)")
+        mine, theirs = set(policy.state_dict()), set(saved["policy"])
+        if mine != theirs:  # same config, different code: e.g. a run saved before a network change
+            raise SystemExit(f"error: {state_path} holds a {learner.config.get('arch')!r} network whose parameters "
+                             f"do not match this code's (saved only: {', '.join(sorted(theirs - mine)) or '-'}; "
+                             f"expected: {', '.join(sorted(mine - theirs)) or '-'}); start over with resume=false "
+                             f"(or another run_dir)")
+        policy.load_state_dict(saved["policy"])
+        optim.load_state_dict(saved["optim"])
         if changed:
             # The cached trajectories do not depend on these; later epochs use the new values.
             print(f"resuming with changed training settings: {', '.join(changed)}")

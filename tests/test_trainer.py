@@ -255,3 +255,17 @@ def test_resume_may_change_training_settings_but_nothing_that_shaped_the_cache(t
     with pytest.raises(SystemExit, match="different configuration"):
         train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common[:1], "schedule.tf.episodes=3",
                         *common[2:], "schedule.tf.epochs=3", "optim.lr=1e-3"))
+
+
+def test_resuming_a_run_saved_by_another_network_version_names_the_state_file(tiny_data, tiny_encoders, tmp_path):
+    """Same config, changed code (a renamed layer): a clear error, not a raw load_state_dict trace."""
+    from agents.trainer import train
+
+    common = ["agent=seq2seq", "schedule.tf.episodes=2", "schedule.dagger.iterations=0", "schedule.collect_max_steps=20",
+              "schedule.tf.epochs=2"]
+    train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common, "stop_after_epochs=1"))
+    saved = torch.load(tmp_path / "state.pt", weights_only=True)
+    saved["policy"] = {k.replace("action_head", "old_head"): v for k, v in saved["policy"].items()}
+    torch.save(saved, tmp_path / "state.pt")
+    with pytest.raises(SystemExit, match=r"state\.pt holds a 'seq2seq' network .*old_head.*resume=false"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
