@@ -121,7 +121,7 @@ class LearnedAgent(Agent):
         if not path.exists():
             raise FileNotFoundError(
                 f"agent {self.name!r}: no checkpoint at {path}. Train one with "
-                f"`python -m suite.train agent={self.name}` (then pass agent_args.checkpoint=PATH "
+                f"`python -m suite.train agent={self.name}` (then pass +agent_args.checkpoint=PATH "
                 f"or copy it to agents/checkpoints/{self.name}_r2r_mini.pt)")
         ck = torch.load(path, map_location="cpu", weights_only=True)
         cfg = ck["config"]

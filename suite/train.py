@@ -12,6 +12,12 @@ from typing import Any
 from suite.cli import hydra_main
 
 
+def eval_overrides(cfg: Any) -> list[str]:
+    """The ``suite.run`` overrides that evaluate this run's checkpoint (``agent_args`` starts empty,
+    hence Hydra's ``+``)."""
+    return [f"agent={cfg.agent}", "split=val_unseen", f"+agent_args.checkpoint={cfg.out}"]
+
+
 @hydra_main("train")
 def main(cfg: Any) -> None:
     from agents.trainer import train
@@ -24,7 +30,7 @@ def main(cfg: Any) -> None:
                       if isinstance(last.get(k), float) and last[k] == last[k])
     print(f"{cfg.agent} ({cfg.schedule.name}) on {cfg.dataset.name}: {m['trajectories']} cached trajectories, "
           f"final loss {last.get('loss', float('nan')):.4f} ({terms}) -> {cfg.out}")
-    print(f"evaluate: python -m suite.run agent={cfg.agent} split=val_unseen agent_args.checkpoint={cfg.out}")
+    print(f"evaluate: python -m suite.run {' '.join(eval_overrides(cfg))}")
 
 
 if __name__ == "__main__":

@@ -215,8 +215,12 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
         make_agent("law", checkpoint=str(tmp_path / "missing.pt"))
     with pytest.raises(ValueError, match="needs a 'cma'"):
         make_agent("cma", checkpoint=str(seq2seq_run[0].out))
-    cfg = compose_config("run", ["dataset=r2r_tiny", f"data_dir={tiny_data}", "agent=seq2seq", "split=val_unseen",
-                                 "episodes=1", "env.max_steps=40", f"+agent_args.checkpoint={seq2seq_run[0].out}"])
+    from suite.train import eval_overrides
+
+    # The command `suite.train` prints at the end must itself work.
+    cfg = compose_config("run", ["dataset=r2r_tiny", f"data_dir={tiny_data}", "episodes=1", "env.max_steps=40",
+                                 *eval_overrides(seq2seq_run[0])])
+    assert cfg.agent_args.checkpoint == str(seq2seq_run[0].out)
     m = evaluate(cfg, tmp_path / "eval")
     assert m["num_episodes"] == 1 and 1 <= m["steps"] <= 40
     row = (tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()
