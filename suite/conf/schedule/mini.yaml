@@ -1,16 +1,13 @@
-# CPU-sized schedule for r2r_mini. Measured on the 2-core CPU with 1 thread: collection
-# (render + frozen encoders + expert) ~31 env steps/s for seq2seq, ~20-25 for cma/law (RGB map,
-# policy in the loop); training on cached features ~2,300 trajectory-steps/s for seq2seq and
-# ~450 for cma at the paper sizes. Expert episodes average ~83 steps; DAgger episodes grow from
-# ~82 to ~150 steps as the policy takes over. Measured end to end (the released checkpoints,
-# two or three jobs sharing the 2 cores): cma 76 min (collection 30, training 46), law 89 min
-# (33 + 57), seq2seq 43 min (30 + 13): over the hour for the CMA-based agents; the 50
-# teacher-forcing epochs are ~40% of it (tf.epochs=20 would bring cma under an hour, untested).
-# Since then the frozen encoders run channels_last: CMA's teacher-forcing collection measured
-# ~36 env steps/s with two jobs sharing the cores, so these wall times are now lower (not re-timed).
-# A shorter schedule, 300 TF episodes x 10 epochs + DAgger 6 x 40 x 2 (45 min for CMA), tried
-# together with U-Net v2, left CMA / LAW pressing into walls (~180-210 collisions per episode;
-# README "Training learned agents"); which of the two changes did it is not separated.
+# CPU-sized schedule for r2r_mini. Expert episodes average ~83 steps; DAgger episodes grow from
+# ~85 to ~140 steps as the policy takes over: 390 trajectories, ~40k env steps in all.
+# Measured end to end with CMA and LAW training at once on the 2 cores (1 thread each, the
+# released checkpoints): CMA 42 min (collection 18.5 at ~36 env steps/s, training 23 at ~1,100
+# trajectory-steps/s), LAW 48 min. Seq2Seq copies CMA's teacher-forcing data (cache.tf_from)
+# and trains ~2.5x faster per step. Before CMA's cell attention was computed without projecting
+# every cell (baselines/cma.py) and the encoders ran channels_last, CMA took 76 min.
+# A shorter schedule, 300 TF episodes x 10 epochs + DAgger 6 x 40 x 2, tried together with
+# U-Net v2, left CMA / LAW pressing into walls (~180-210 collisions per episode; README
+# "Training learned agents"); which of the two changes did it is not separated.
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
