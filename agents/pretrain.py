@@ -36,8 +36,8 @@ from agents.frames import concat_frames, houses_frames, split_frames
 from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
 from suite.cli import hydra_main
 
-REPORT_CLASSES = ("structure", "free_space", "door", "bed", "sofa", "table", "counter", "cabinet",
-                  "chest_of_drawers", "appliances")
+LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
+REPORT_CLASSES = ("structure", "free_space", "door", *LARGE_OBJECTS)
 
 
 def pick_device(name: str) -> torch.device:
@@ -192,9 +192,6 @@ def evaluate(model: Encoder, frames: dict[str, np.ndarray], kind: str, device: t
 
 def colourise(ids: np.ndarray) -> np.ndarray:
     return np.asarray(CLASS_COLOURS, np.uint8)[ids]
-
-
-LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
 
 
 def preview_frames(seg: np.ndarray, rows: int) -> np.ndarray:

@@ -3,11 +3,8 @@
 # Measured end to end with CMA and LAW training at once on the 2 cores (1 thread each, the
 # released checkpoints): CMA 42 min (collection 18.5 at ~36 env steps/s, training 23 at ~1,100
 # trajectory-steps/s), LAW 48 min. Seq2Seq copies CMA's teacher-forcing data (cache.tf_from)
-# and trains ~2.5x faster per step. Before CMA's cell attention was computed without projecting
-# every cell (baselines/cma.py) and the encoders ran channels_last, CMA took 76 min.
-# A shorter schedule, 300 TF episodes x 10 epochs + DAgger 6 x 40 x 2, tried together with
-# U-Net v2, left CMA / LAW pressing into walls (~180-210 collisions per episode; README
-# "Training learned agents"); which of the two changes did it is not separated.
+# and trains ~2.5x faster per step. Earlier timings and a shorter schedule that did worse:
+# README "Training learned agents".
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
