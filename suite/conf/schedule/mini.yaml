@@ -3,8 +3,8 @@
 # Measured end to end with CMA and LAW training at once on the 2 cores (1 thread each, the
 # released checkpoints): CMA 42 min (collection 18.5 at ~36 env steps/s, training 23 at ~1,100
 # trajectory-steps/s), LAW 48 min. Seq2Seq copies CMA's teacher-forcing data (cache.tf_from)
-# and trains ~2.5x faster per step. Earlier timings and a shorter schedule that did worse:
-# README "Training learned agents".
+# and trains ~2.5x faster per step. Earlier timings, and two variants that did worse (a shorter
+# schedule; teacher forcing on the whole pool, tf.episodes: null): README "Training learned agents".
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
