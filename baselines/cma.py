@@ -13,9 +13,10 @@ Attention is scaled dot product with learned key projections and a padding mask 
 Because the cell keys and values are linear, ``CellAttention`` never projects the 49 cells: the
 query is mapped back to feature space (``q . W x = (W^T q) . x``; the key bias adds the same
 score to every cell and cancels in the softmax) and the value projection is applied once to the
-attention-weighted mean of the raw cells. The result is that of projecting every cell; CMA
-training went from 1,070 to 1,508 trajectory-steps/s on 1 CPU thread (the earlier network had
-a ReLU on the cell values, which VLN-CE has not, and could not take this shortcut).
+attention-weighted mean of the raw cells. The result is that of projecting every cell, at
+about 1.5x the CMA training throughput (``benchmarks/train_throughput.py``; figures in the
+README). The earlier network had a ReLU on the cell values, which VLN-CE has not, and could not
+take this shortcut.
 GRU1's inputs do not depend on its own state, so training runs both GRUs over whole padded
 trajectories with no per-step Python loop; the agent runs the same modules with ``T = 1``.
 
