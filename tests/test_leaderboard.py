@@ -345,3 +345,38 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert "unknown format 'docx'" in r.stderr.strip().splitlines()[-1]
+
+
+def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle(house):
+    """A trajectory that stops for 60 steps is one stuck run; where it ends is classified by its
+    depth inside the nav grid's blocked area (real house, real nav grid)."""
+    from scipy import ndimage
+
+    from leaderboard.failures import depth_off_grid, stationary_runs, stuck_runs, summarise
+    from scenes.navgrid import NavGrid
+
+    ng = NavGrid.load(house / "navgrid.npz")
+    # cells by their distance to the nearest free cell: one on the grid, one just off, one deep inside
+    dist = ndimage.distance_transform_edt(~ng.free) * ng.resolution
+    on = ng.cell_to_world(np.argwhere(ng.free)[0])
+    near = ng.cell_to_world(np.argwhere((dist > 0.02) & (dist <= 0.05))[0])
+    deep = ng.cell_to_world(np.argwhere(dist >= 0.3)[0])
+    assert depth_off_grid(ng, on) == 0.0
+    assert 0.0 < depth_off_grid(ng, near) <= 0.07
+    assert depth_off_grid(ng, deep) >= 0.25
+
+    rng = np.random.default_rng(0)
+
+    def trajectory(end):
+        moving = [end - np.array([0.25 * k, 0.0]) for k in (3, 2, 1)]
+        still = [end + rng.uniform(-0.001, 0.001, 2) for _ in range(60)]
+        return [[*p, 0.0] for p in moving + still]
+
+    assert [n for _, n in stationary_runs(np.asarray(trajectory(on))[:, :2]) if n >= 50] == [59]
+    rows = [{"episode_id": "1", "scene_id": "h", "steps": 500, "trajectory": trajectory(near)},
+            {"episode_id": "2", "scene_id": "h", "steps": 63, "trajectory": trajectory(deep)},
+            {"episode_id": "3", "scene_id": "h", "steps": 4, "trajectory": trajectory(on)[:4]}]
+    runs = stuck_runs(rows, lambda scene: ng)
+    assert [r.episode_id for r in runs] == ["1", "2"]
+    s = summarise(rows, runs, max_steps=500, under_m=0.12)
+    assert (s["step_limit"], s["with_stuck_run"], s["under_furniture_runs"], s["under_furniture_steps"]) == (1, 2, 1, 59)

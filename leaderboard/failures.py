@@ -1,0 +1,114 @@
+"""`python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/val_unseen/cma,...]"`
+
+Where evaluated agents get stuck. An episode's trajectory (``episodes.jsonl`` of a run folder)
+is split into *stationary runs*: consecutive steps during which the base stays within
+``radius`` of where the run began (turning in place counts, since only the position is
+recorded). A run of at least ``min_steps`` is reported as stuck, and classified by where it
+ends on the house's nav grid:
+
+- *at an obstacle*: on the grid or within ``under_m`` of it, i.e. pressed against a wall or a
+  piece of furniture that the nav grid's robot-radius margin keeps the expert away from;
+- *under furniture*: deeper inside the blocked area than the robot's radius allows, which
+  only happens where the chassis fits under something (a bench seat, a table) and the mast is
+  caught by it, with the obstacle below the camera's view.
+
+Printed per run: episodes that reached the step limit, episodes with a stuck run, stuck runs
+and their steps by class. The numbers in README "Training learned agents" come from here.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class StuckRun:
+    episode_id: str
+    start: int          # step index at which the base stopped moving
+    steps: int
+    position: tuple[float, float]
+    depth_off_grid: float   # metres from the nearest navigable point (0 = on the grid)
+
+
+def stationary_runs(xy: np.ndarray, radius: float = 0.05) -> list[tuple[int, int]]:
+    """(start, length) of every maximal run of steps whose positions stay within radius of its first."""
+    runs, i = [], 0
+    while i < len(xy):
+        j = i
+        while j + 1 < len(xy) and np.hypot(*(xy[j + 1] - xy[i])) < radius:
+            j += 1
+        runs.append((i, j - i))
+        i = j + 1
+    return runs
+
+
+def depth_off_grid(navgrid: Any, xy: np.ndarray, limit: float = 0.6, step: float = 0.01) -> float:
+    """Distance from xy to the nearest navigable point (searched on rings 1 cm apart, up to limit)."""
+    angles = np.linspace(0.0, 2 * np.pi, 36, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], 1)
+    for r in np.arange(0.0, limit, step):
+        if np.any(navgrid.is_navigable(xy[None] + r * ring)):
+            return float(r)
+    return float(limit)
+
+
+def stuck_runs(rows: list[dict[str, Any]], navgrids: Any, min_steps: int = 50,
+               radius: float = 0.05) -> list[StuckRun]:
+    out = []
+    for r in rows:
+        xy = np.asarray(r["trajectory"], float)[:, :2]
+        for start, n in stationary_runs(xy, radius):
+            if n >= min_steps:
+                end = xy[start + n]
+                out.append(StuckRun(str(r["episode_id"]), start, n, (float(end[0]), float(end[1])),
+                                    depth_off_grid(navgrids(r["scene_id"]), end)))
+    return out
+
+
+def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, under_m: float) -> dict[str, Any]:
+    under = [s for s in runs if s.depth_off_grid > under_m]
+    return {"episodes": len(rows), "steps": sum(int(r["steps"]) for r in rows), "step_limit": sum(int(r["steps"]) >= max_steps for r in rows),
+            "with_stuck_run": len({s.episode_id for s in runs}), "stuck_runs": len(runs),
+            "stuck_steps": sum(s.steps for s in runs), "under_furniture_runs": len(under),
+            "under_furniture_steps": sum(s.steps for s in under)}
+
+
+def main() -> None:
+    from suite.cli import hydra_main
+
+    @hydra_main("failures")
+    def _main(cfg: Any) -> None:
+        from scenes.navgrid import NavGrid
+
+        if not cfg.runs:
+            raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/val_unseen/cma]"')
+        grids: dict[str, Any] = {}
+        scenes = Path(cfg.data_dir) / "datasets" / str(cfg.dataset) / "scenes"
+
+        def navgrid(scene_id: str) -> Any:
+            if scene_id not in grids:
+                grids[scene_id] = NavGrid.load(scenes / scene_id / "navgrid.npz")
+            return grids[scene_id]
+
+        for run in cfg.runs:
+            f = Path(run) / "episodes.jsonl"
+            if not f.exists():
+                raise SystemExit(f"error: {f} does not exist (a run folder of `python -m suite.run`)")
+            rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+            s = summarise(rows, stuck_runs(rows, navgrid, int(cfg.min_steps), float(cfg.radius)),
+                          int(cfg.max_steps), float(cfg.under_m))
+            print(f"{run}: {s['episodes']} episodes, {s['step_limit']} at the step limit, {s['with_stuck_run']} with a "
+                  f"stuck run (>= {cfg.min_steps} steps within {cfg.radius} m); {s['stuck_runs']} stuck runs, "
+                  f"{s['stuck_steps']} of {s['steps']} steps; under furniture: {s['under_furniture_runs']} runs, "
+                  f"{s['under_furniture_steps']} steps")
+
+    _main()
+
+
+if __name__ == "__main__":
+    main()
