@@ -88,7 +88,7 @@ def main() -> None:
         if not cfg.runs:
             raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/val_unseen/cma]"')
         grids: dict[str, Any] = {}
-        scenes = Path(cfg.data_dir) / "datasets" / str(cfg.dataset) / "scenes"
+        scenes = Path(cfg.data_dir) / "datasets" / str(cfg.dataset.name) / "scenes"
 
         def navgrid(scene_id: str) -> Any:
             if scene_id not in grids:

@@ -1,11 +1,11 @@
 # python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/val_unseen/cma]" [dataset=r2r_mini]
 defaults:
+  - dataset: r2r_mini      # whose nav grids classify where a stuck run ends
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
 runs: []                  # run folders of `python -m suite.run` (their episodes.jsonl)
-dataset: r2r_mini         # whose nav grids classify where a stuck run ends
 data_dir: ${oc.env:SUITE_DATA_DIR,data}
 min_steps: 50             # a stationary run at least this long is "stuck"
 radius: 0.05              # m: the base stays within this of where the run began
