@@ -103,3 +103,22 @@ def test_start_yaw_survives_the_file_round_trip(tmp_path):
     save(tmp_path / "e.json.gz", eps, Vocab(["<PAD>", "<UNK>", "x"]))
     got, _ = load(tmp_path / "e.json.gz")
     assert [e.start_yaw for e in got] == yaws
+
+
+def test_r2r_small_keeps_r2r_minis_unseen_task():
+    """r2r_small only adds train houses: every shard input of its val_unseen / test houses (the
+    dataset seed, graph settings and per-house counts) is r2r_mini's, so both datasets hold the
+    same unseen episodes and results on them compare; its train houses stay clear of the
+    encoder-only houses."""
+    from suite.cli import compose_config
+
+    mini = compose_config("build", ["dataset=r2r_mini"]).dataset
+    small = compose_config("build", ["dataset=r2r_small"]).dataset
+    for key in ("seed", "graph", "paths_per_house", "instructions_per_path"):
+        assert small[key] == mini[key], key
+    assert list(small.houses.val_unseen) == list(mini.houses.val_unseen)
+    assert list(small.houses.test) == list(mini.houses.test)
+    train = [int(s) for s in small.houses.train]
+    assert train[:len(mini.houses.train)] == [int(s) for s in mini.houses.train] and len(train) == 24
+    encoder_only = {int(s) for s in compose_config("pretrain", ["encoder=unet"]).encoder.extra_train_houses}
+    assert not encoder_only & set(train)
