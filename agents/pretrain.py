@@ -30,7 +30,7 @@ import torch
 import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
-from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb,
+from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, load_encoder, normalise_depth, normalise_rgb,
                              save_encoder)
 from agents.frames import concat_frames, houses_frames, split_frames
 from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
@@ -231,6 +231,12 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
 
     # 2. Model, loss, optimizer, schedule.
     model = build_model(cfg).to(device)
+    if cfg.get("init"):  # fine-tune: start from a released encoder of the same architecture
+        start = load_encoder(cfg.init, frozen=False)
+        if start.config() != model.config():
+            raise ValueError(f"init={cfg.init}: its encoder {start.config()} is not encoder={e.name}'s "
+                             f"{model.config()}")
+        model.load_state_dict(start.state_dict())
     if e.name == "unet":
         weights = class_weights(train["seg"], float(e.class_weight_power)).to(device)
     else:  # balance free / not-free cells
@@ -295,7 +301,8 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     metrics.update({"loss_history": [round(h, 5) for h in history], "train_seconds": round(train_seconds, 1),
                     "epochs": int(e.epochs), "start_epoch": start_epoch, "train_frames": n_train,
                     "val_frames": len(val["poses"]), "dataset": cfg.dataset.name, "val_split": cfg.val_split,
-                    "device": str(device), "params": sum(p.numel() for p in model.parameters())})
+                    "device": str(device), "params": sum(p.numel() for p in model.parameters()),
+                    "init": str(cfg.init) if cfg.get("init") else None})
     out = save_encoder(model, cfg.out, metrics)
     metrics["checkpoint_bytes"] = out.stat().st_size
     if e.name == "unet" and cfg.preview_rows:

@@ -170,3 +170,14 @@ def test_resume_continues_from_saved_epoch(tiny_data: Path, tmp_path: Path) -> N
     a = torch.load(tmp_path / "a" / "run_depth" / "state.pt", weights_only=True)["model"]
     b = torch.load(tmp_path / "b" / "run_depth" / "state.pt", weights_only=True)["model"]
     assert all(torch.allclose(a[k].float(), b[k].float(), atol=1e-5) for k in a)
+
+
+def test_init_fine_tunes_a_released_encoder_and_refuses_another_architecture(tiny_data: Path, tmp_path: Path) -> None:
+    from agents.pretrain import pretrain
+
+    scratch = pretrain(_cfg(tiny_data, tmp_path / "a", "depth"))
+    tuned = pretrain(_cfg(tiny_data, tmp_path / "b", "depth", "encoder.epochs=1", f"init={tmp_path}/a/depth.pt"))
+    # starting from trained weights, the first epoch's loss is already below the scratch run's first
+    assert tuned["loss_history"][0] < scratch["loss_history"][0] and tuned["init"] == f"{tmp_path}/a/depth.pt"
+    with pytest.raises(ValueError, match=r"init=.*depth\.pt.*not encoder=depth"):
+        pretrain(_cfg(tiny_data, tmp_path / "c", "depth", "encoder.width=4", f"init={tmp_path}/a/depth.pt"))

@@ -22,6 +22,7 @@ run_dir: outputs/pretrain/${dataset.name}/${encoder.name}   # resumable state (o
 # trained on by hash, so overwriting a released encoder would orphan every agent trained on it.
 out: ${run_dir}/${encoder.name}_${dataset.name}.pt
 resume: true
+init: null                 # an encoder checkpoint to start from (fine-tuning, e.g. encoder.crop=null on a released U-Net)
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (resume later)
 progress: true
 preview_rows: 8            # unet only: frame | GT | prediction PNG next to the checkpoint (half of the rows: most furniture)
