@@ -72,7 +72,8 @@ def stuck_runs(rows: list[dict[str, Any]], navgrids: Any, min_steps: int = 50,
 
 def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, under_m: float) -> dict[str, Any]:
     under = [s for s in runs if s.depth_off_grid > under_m]
-    return {"episodes": len(rows), "steps": sum(int(r["steps"]) for r in rows), "step_limit": sum(int(r["steps"]) >= max_steps for r in rows),
+    steps = [int(r["steps"]) for r in rows]
+    return {"episodes": len(rows), "steps": sum(steps), "step_limit": sum(n >= max_steps for n in steps),
             "with_stuck_run": len({s.episode_id for s in runs}), "stuck_runs": len(runs),
             "stuck_steps": sum(s.steps for s in runs), "under_furniture_runs": len(under),
             "under_furniture_steps": sum(s.steps for s in under)}
