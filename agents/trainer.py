@@ -41,6 +41,7 @@ import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
+from baselines.seq2seq import BLOCKED, prev_token
 
 __all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
            "train", "Stage", "plan_stages"]
@@ -159,6 +160,7 @@ class _PolicyStepper:
 
     @torch.no_grad()
     def __call__(self, feats: dict[str, np.ndarray], prev: int) -> int:
+        """One greedy action given this step's features and the previous-action token."""
         t = FeatureExtractor.as_tensors(feats, self.device)
         logits, _, self.state = self.policy(self.instr, t, torch.tensor([[prev]], device=self.device), self.state)
         return int(logits[0, 0].argmax())
@@ -177,9 +179,10 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
     oracle = env.oracle()
     expert_fn: Callable = oracle.shortest_path_action if expert == "shortest_path" else oracle.path_aligned_action
     stepper = _PolicyStepper(policy, np.asarray(episode.instruction_tokens), device) if beta < 1.0 else None
-    steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress")}
+    bump = bool(getattr(policy, "bump", False))
+    steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress", "blocked")}
     feats: dict[str, list] = {}
-    last_pos, last_action, prev = None, None, 0
+    last_pos, last_action, last_xy = None, None, None
     while True:
         pos = env.trajectory[-1]
         if last_pos is not None and pos == last_pos and last_action == 1:
@@ -187,9 +190,14 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
         oracle.tick()
         pose = env.pose()
         a_exp = int(expert_fn(pose))
+        xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
+        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
+        # recorded for every policy; only a bump policy reads it (collate, prev_token)
+        steps["blocked"].append(int(moved is not None and prev_token(last_action, moved, True) == BLOCKED))
         f = extractor(ts.observation["rgb"], ts.observation["depth"])
         for k, v in f.items():
             feats.setdefault(k, []).append(v)
+        prev = 0 if moved is None else prev_token(last_action, moved, bump)
         a_pol = stepper(f, prev) if stepper is not None else -1
         from_expert = stepper is None or bool(rng.random() < beta)
         a = a_exp if from_expert else a_pol
@@ -199,11 +207,11 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
         steps["policy"].append(a_pol)
         steps["progress"].append(oracle.progress(np.asarray(pose[:2])))
         ts = env.step(a)
-        last_pos, last_action, prev = pos, a, a + 1
+        last_pos, last_action, last_xy = pos, a, xy
         if ts.last() or len(steps["expert"]) >= max_steps:
             break
     traj = {k: np.stack(v) for k, v in feats.items()}
-    traj.update({k: np.asarray(steps[k], np.int8) for k in ("expert", "executed", "source", "policy")})
+    traj.update({k: np.asarray(steps[k], np.int8) for k in ("expert", "executed", "source", "policy", "blocked")})
     traj["progress"] = np.asarray(steps["progress"], np.float32)
     traj["tokens"] = np.asarray(episode.instruction_tokens, np.int16)
     return traj
@@ -211,10 +219,12 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
 
 # -- training ------------------------------------------------------------------------------------
 
-def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.device) -> dict[str, torch.Tensor]:
+def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.device, bump: bool = False
+            ) -> dict[str, torch.Tensor]:
     """Pad trajectories to the longest (time-major (T, B, ...)); ``mask`` marks real steps.
 
-    prev_actions[t] = executed[t-1] + 1 (0 = start), i.e. what the policy saw when it acted.
+    prev_actions[t] = executed[t-1] + 1 (0 = start), i.e. what the policy saw when it acted;
+    with ``bump``, BLOCKED where the trajectory recorded the FORWARD at t-1 as blocked.
     """
     T, B = max(len(t["expert"]) for t in trajs), len(trajs)
     out: dict[str, torch.Tensor] = {}
@@ -234,6 +244,11 @@ def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.d
         mask[:n, b] = True
         expert[:n, b] = t["expert"]
         prev[1:n, b] = t["executed"][: n - 1].astype(np.int64) + 1
+        if bump:
+            if "blocked" not in t:
+                raise ValueError("a bump policy needs trajectories that record 'blocked'; this cache was "
+                                 "collected before it was recorded (collect again: a new run_dir)")
+            prev[:n, b][t["blocked"][:n].astype(bool)] = BLOCKED
         progress[:n, b] = t["progress"]
         e = t["expert"]
         infl[:n, b] = np.concatenate([[True], e[1:] != e[:-1]])  # VLN-CE: first step counts as one
@@ -499,7 +514,7 @@ class BaselineLearner(Learner):
         torch.manual_seed(int(cfg.seed))
         self.policy = build_policy(self.arch, model_cfg, self.extractor.dims).to(device)
         self.config = {"agent": agent, "arch": self.arch, "expert": self.expert, "model": model_cfg,
-                       "dims": self.extractor.dims, "rgb_map": uses_map,
+                       "dims": self.extractor.dims, "rgb_map": uses_map, "records_blocked": True,
                        "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
@@ -509,7 +524,7 @@ class BaselineLearner(Learner):
 
     def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
              ) -> tuple[torch.Tensor, dict[str, float]]:
-        batch = collate(trajs, self.feat_keys, self.device)
+        batch = collate(trajs, self.feat_keys, self.device, bump=self.policy.bump)
         return loss_fn(self.policy, batch, self.feat_keys, float(self.ocfg.inflection_weight),
                        float(self.ocfg.progress_weight), norm)
 
@@ -517,7 +532,7 @@ class BaselineLearner(Learner):
     def recorded(config: dict[str, Any]) -> dict[str, Any]:
         """Seq2Seq and CMA record the same teacher-forcing data but for CMA's spatial RGB
         features, so a Seq2Seq run can copy a CMA run's (LAW's expert differs)."""
-        return {k: config.get(k) for k in ("expert", "rgb_map", "encoders", "dims")}
+        return {k: config.get(k) for k in ("expert", "rgb_map", "encoders", "dims", "records_blocked")}
 
     @staticmethod
     def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:

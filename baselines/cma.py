@@ -71,13 +71,15 @@ class CMAPolicy(nn.Module):
 
     def __init__(self, dims: dict[str, int], vocab_size: int = 2504, embed_dim: int = 50, instr_hidden: int = 128,
                  rgb_dim: int = 256, depth_dim: int = 128, prev_action_dim: int = 32, hidden: int = 512,
-                 attn_dim: int = 128) -> None:
+                 attn_dim: int = 128, bump: bool = False) -> None:
         super().__init__()
+        self.bump = bool(bump)
         self.instr = InstructionEncoder(vocab_size, embed_dim, instr_hidden, bidirectional=True)
         t = self.instr.out_dim
         self.rgb_fc = nn.Sequential(nn.Linear(dims["rgb"], rgb_dim), nn.ReLU())
         self.depth_fc = nn.Sequential(nn.Linear(dims["depth"], depth_dim), nn.ReLU())
-        self.prev_embed = nn.Embedding(NUM_ACTIONS + 1, prev_action_dim)  # 0 = start, a + 1 = action a
+        # 0 = start, a + 1 = action a, and BLOCKED (baselines.seq2seq.prev_token) when bump
+        self.prev_embed = nn.Embedding(NUM_ACTIONS + 1 + int(self.bump), prev_action_dim)
         self.gru1 = nn.GRU(rgb_dim + depth_dim + prev_action_dim, hidden)
         self.state_q = nn.Linear(hidden, attn_dim)
         self.text_k = nn.Linear(t, attn_dim)
@@ -100,7 +102,7 @@ class CMAPolicy(nn.Module):
     def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
                 state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """feats: rgb (T, B, C), depth (T, B, C), rgb_map (T, B, C, 7, 7), depth_map (T, B, C, 7, 7);
-        prev_actions (T, B) with 0 = start. Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
+        prev_actions (T, B) with 0 = start (tokens: baselines.seq2seq.prev_token). Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
         T, B = feats["rgb"].shape[:2]
         if state is None:
             state = self.initial_state(B, feats["rgb"].device)

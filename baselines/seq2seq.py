@@ -9,6 +9,14 @@ Every policy of this module and of ``baselines.cma`` has the same sequence inter
 what lets one trainer (``agents/trainer.py``) train them all and makes training and acting the
 same computation: ``forward`` takes time-major features ``(T, B, ...)`` and a recurrent state;
 training calls it once on whole padded trajectories, the agent once per step with ``T = 1``.
+
+Previous-action tokens: 0 = start, ``a + 1`` = action ``a``, and ``BLOCKED`` for a FORWARD that
+the GPS says went nowhere (:func:`prev_token`). Our differential-drive robot does not slide along
+walls as VLN-CE's agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the
+chassis; a policy that is told nothing keeps pushing (README "Training learned agents"). With
+``bump: true`` in the model config a policy reads the blocked token (CMA: one more embedding
+row; Seq2Seq, which has no previous-action input, one more GRU input); with ``bump: false`` (the
+default, VLN-CE's inputs) ``BLOCKED`` is never fed.
 """
 
 from __future__ import annotations
@@ -23,11 +31,24 @@ import torch.nn.functional as F
 
 from suite.agents import Agent, EpisodeLike, register_agent
 
-__all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT"]
+__all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT", "BLOCKED",
+           "prev_token"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 NUM_ACTIONS = 4
 UNK = 1
+FORWARD = 1
+BLOCKED = NUM_ACTIONS + 1    # previous-action token of a FORWARD that did not move the robot
+BLOCKED_BELOW = 0.05         # metres: a FORWARD is 0.25 m; less than this counts as blocked
+
+
+def prev_token(action: int, moved: float, bump: bool) -> int:
+    """The previous-action token a policy sees after executing ``action``, which moved the
+    robot ``moved`` metres (from the GPS): ``action + 1``, or ``BLOCKED`` for a FORWARD that
+    moved less than ``BLOCKED_BELOW`` when the policy reads it (``bump``)."""
+    if bump and action == FORWARD and moved < BLOCKED_BELOW:
+        return BLOCKED
+    return int(action) + 1
 
 
 class InstructionEncoder(nn.Module):
@@ -66,13 +87,14 @@ class Seq2SeqPolicy(nn.Module):
     uses_rgb_map: ClassVar[bool] = False
 
     def __init__(self, dims: dict[str, int], vocab_size: int = 2504, embed_dim: int = 50, instr_hidden: int = 128,
-                 rgb_dim: int = 256, depth_dim: int = 128, hidden: int = 512) -> None:
+                 rgb_dim: int = 256, depth_dim: int = 128, hidden: int = 512, bump: bool = False) -> None:
         super().__init__()
+        self.bump = bool(bump)
         self.instr = InstructionEncoder(vocab_size, embed_dim, instr_hidden, bidirectional=False)
         self.rgb_fc = nn.Sequential(nn.Linear(dims["rgb"], rgb_dim), nn.ReLU())
         # VLN-CE trains the depth encoder's last fc on top of the frozen ResNet; same here.
         self.depth_fc = nn.Sequential(nn.Linear(dims["depth"], depth_dim), nn.ReLU())
-        self.gru = nn.GRU(self.instr.out_dim + rgb_dim + depth_dim, hidden)
+        self.gru = nn.GRU(self.instr.out_dim + rgb_dim + depth_dim + int(self.bump), hidden)
         self.action_head = nn.Linear(hidden, NUM_ACTIONS)
         self.progress_head = nn.Linear(hidden, 1)
         self.hidden_size = int(hidden)
@@ -86,13 +108,16 @@ class Seq2SeqPolicy(nn.Module):
 
     def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
                 state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """feats: rgb (T, B, C), depth (T, B, C); prev_actions (T, B) unused (VLN-CE's Seq2Seq has none).
+        """feats: rgb (T, B, C), depth (T, B, C); prev_actions (T, B): unused (VLN-CE's Seq2Seq has
+        none) but for the blocked flag when ``bump``.
 
         Returns logits (T, B, 4), progress (T, B) in [-1, 1], new state.
         """
         T, B = feats["rgb"].shape[:2]
-        x = torch.cat([instr["final"].unsqueeze(0).expand(T, B, -1), self.rgb_fc(feats["rgb"]),
-                       self.depth_fc(feats["depth"])], -1)
+        parts = [instr["final"].unsqueeze(0).expand(T, B, -1), self.rgb_fc(feats["rgb"]), self.depth_fc(feats["depth"])]
+        if self.bump:
+            parts.append((prev_actions == BLOCKED).to(parts[1].dtype).unsqueeze(-1))
+        x = torch.cat(parts, -1)
         if state is None:
             state = self.initial_state(B, x.device)
         out, state = self.gru(x, state)
@@ -150,17 +175,22 @@ class LearnedAgent(Agent):
         with torch.no_grad():
             self._instr = self.policy.encode_instruction(tokens)
         self._state = None
-        self._prev = 0  # start token; action a is fed back as a + 1
+        self._prev = 0  # start token; action a is fed back as prev_token(a, ...)
+        self._last: tuple[int, np.ndarray] | None = None  # (action, GPS position) of the last step
 
     @torch.no_grad()
     def act(self, observation: dict) -> int:
         if self._instr is None:
             raise RuntimeError(f"{type(self).__name__}.act() called before reset(episode)")
+        xy = np.asarray(observation["pose"][:2], np.float64)
+        if self._last is not None:
+            a, xy0 = self._last
+            self._prev = prev_token(a, float(np.linalg.norm(xy - xy0)), self.policy.bump)
         feats = self.extractor.as_tensors(self.extractor(observation["rgb"], observation["depth"]), self.device)
         prev = torch.tensor([[self._prev]], device=self.device)
         logits, _, self._state = self.policy(self._instr, feats, prev, self._state)
         a = int(logits[0, 0].argmax())
-        self._prev = a + 1
+        self._last = (a, xy)
         return a  # 0 is STOP
 
 

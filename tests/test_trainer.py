@@ -273,3 +273,112 @@ def test_resuming_a_run_saved_by_another_network_version_names_the_state_file(ti
     torch.save(saved, tmp_path / "state.pt")
     with pytest.raises(SystemExit, match=r"state\.pt holds a 'seq2seq' network .*old_head.*resume=false"):
         train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
+
+
+def test_prev_token_marks_a_forward_the_gps_says_went_nowhere():
+    from baselines.seq2seq import BLOCKED, prev_token
+
+    assert prev_token(1, 0.01, bump=True) == BLOCKED
+    assert prev_token(1, 0.01, bump=False) == 2   # VLN-CE's inputs: no blocked token
+    assert prev_token(1, 0.24, bump=True) == 2
+    assert prev_token(2, 0.0, bump=True) == 3     # a turn never moves the base
+    assert prev_token(0, 0.0, bump=True) == 1
+
+
+class _ForwardRecorder(nn.Module):
+    """A bump 'policy' that always says FORWARD (so it ends up pushing against a wall) and
+    records the previous-action tokens it was given."""
+
+    bump = True
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: list[int] = []
+
+    def encode_instruction(self, tokens):
+        return {}
+
+    def forward(self, instr, feats, prev, state=None):
+        self.seen.extend(int(v) for v in prev.reshape(-1))
+        T, B = prev.shape
+        logits = torch.zeros(T, B, 4)
+        logits[..., 1] = 1.0
+        return logits, torch.zeros(T, B), state
+
+
+def test_a_bump_policy_is_trained_on_the_blocked_tokens_it_saw_while_acting(tiny_data, tiny_encoders, tmp_path):
+    """DAgger collection feeds the acting policy BLOCKED after a FORWARD that did not move; the
+    trajectory records it, and collate rebuilds exactly the tokens the policy saw."""
+    from agents.trainer import FeatureExtractor, _episode_pool, collate, collect_episode
+    from baselines.seq2seq import BLOCKED
+    from suite.env import VLNEnv, env_config
+
+    cfg = train_cfg(tiny_data, tiny_encoders, tmp_path)
+    pool, gt, root = _episode_pool(cfg, ["train"])
+    env = VLNEnv(pool, root / "scenes", env_config(cfg, 0), gt=gt)
+    ex = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=False)
+    trajs, seen = [], []
+    try:
+        for i, ep in enumerate(pool[:2]):
+            pol = _ForwardRecorder()
+            trajs.append(collect_episode(env, ep, ex, "shortest_path", 0.0, np.random.default_rng(i), pol, 80,
+                                         torch.device("cpu")))
+            seen.append(pol.seen)
+            # the recorded flag is exactly "a FORWARD that moved < 5 cm", measured on the trajectory
+            xy = np.asarray(env.trajectory)[:, :2]
+            moved = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+            n = len(trajs[-1]["blocked"])
+            assert list(trajs[-1]["blocked"]) == [0] + [int(m < 0.05) for m in moved[: n - 1]]
+    finally:
+        env.close()
+    blocked = np.concatenate([t["blocked"] for t in trajs])
+    assert blocked.sum() >= 5 and blocked[0] == 0   # always-FORWARD hits walls
+    batch = collate(trajs, ["rgb", "depth"], torch.device("cpu"), bump=True)
+    for b, s in enumerate(seen):
+        assert batch["prev"][: len(s), b].tolist() == s
+        assert BLOCKED in s
+    plain = collate(trajs, ["rgb", "depth"], torch.device("cpu"))
+    assert BLOCKED not in plain["prev"].tolist() and (plain["prev"] <= 4).all()
+    with pytest.raises(ValueError, match="record 'blocked'"):
+        collate([{k: v for k, v in trajs[0].items() if k != "blocked"}], ["rgb", "depth"], torch.device("cpu"),
+                bump=True)
+
+
+def test_a_bump_agent_feeds_blocked_after_a_forward_that_did_not_move(seq2seq_run):
+    """The agent reads the same GPS rule from its observations as the trainer does."""
+    from baselines.seq2seq import BLOCKED
+    from suite.agents import make_agent
+
+    agent = make_agent("seq2seq", checkpoint=str(seq2seq_run[0].out))
+    agent.policy = _ForwardRecorder()
+    agent.reset(type("E", (), {"instruction_tokens": [5, 6, 7]})())
+    obs = {"rgb": np.zeros((32, 32, 3), np.uint8), "depth": np.ones((32, 32, 1), np.float32)}
+    for xy in ([0.0, 0.0], [0.25, 0.0], [0.26, 0.0], [0.26, 0.0]):
+        assert agent.act({**obs, "pose": np.array([*xy, 0.0], np.float32)}) == 1
+    assert agent.policy.seen == [0, 2, BLOCKED, BLOCKED]
+
+
+@pytest.mark.parametrize("arch", ["seq2seq", "cma"])
+def test_only_a_bump_policy_reads_the_blocked_token(arch):
+    from agents.trainer import build_policy
+    from baselines.seq2seq import BLOCKED
+
+    torch.manual_seed(0)
+    dims = {"rgb": 12, "rgb_map": 12, "depth": 10, "depth_map": 6}
+    sizes = {"vocab_size": 50, "embed_dim": 8, "instr_hidden": 8, "rgb_dim": 8, "depth_dim": 8, "hidden": 16}
+    if arch == "cma":
+        sizes.update(prev_action_dim=4, attn_dim=8)
+    feats = {"rgb": torch.randn(1, 1, 12), "depth": torch.randn(1, 1, 10),
+             "rgb_map": torch.randn(1, 1, 12, 7, 7), "depth_map": torch.randn(1, 1, 6, 7, 7)}
+    for bump in (False, True):
+        p = build_policy(arch, {**sizes, "bump": bump}, dims).eval()
+        with torch.no_grad():
+            instr = p.encode_instruction(torch.tensor([[5, 9, 3]]))
+            fwd = p(instr, feats, torch.tensor([[2]]))[0]
+            if bump:
+                assert not torch.allclose(fwd, p(instr, feats, torch.tensor([[BLOCKED]]))[0])
+            elif arch == "seq2seq":  # VLN-CE's Seq2Seq ignores the previous action altogether
+                assert torch.equal(fwd, p(instr, feats, torch.tensor([[BLOCKED]]))[0])
+            else:                    # VLN-CE's CMA has no embedding row for it
+                with pytest.raises(IndexError):
+                    p(instr, feats, torch.tensor([[BLOCKED]]))
