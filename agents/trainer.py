@@ -42,6 +42,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from baselines.seq2seq import BLOCKED, prev_token
+from suite.oracle import blocked_forward
 
 __all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
            "train", "Stage", "plan_stages"]
@@ -171,9 +172,10 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
                     device: torch.device) -> dict[str, np.ndarray]:
     """One trajectory: per step features, expert label, executed action and its source.
 
-    beta = 1 is teacher forcing (the policy is not even run). Collisions are reported to the
-    oracle as the oracle agent does (a forward step that did not move the robot), so the expert
-    label after a bump turns away instead of repeating the blocked move.
+    beta = 1 is teacher forcing (the policy is not even run). Blocked FORWARDs
+    (:func:`suite.oracle.blocked_forward`, measured by the GPS) are reported to the oracle as
+    the oracle agent does, so the expert label after a bump turns away instead of repeating the
+    blocked move, and recorded as ``blocked`` for a bump policy.
     """
     ts = env.reset(episode)
     oracle = env.oracle()
@@ -182,18 +184,17 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
     bump = bool(getattr(policy, "bump", False))
     steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress", "blocked")}
     feats: dict[str, list] = {}
-    last_pos, last_action, last_xy = None, None, None
+    last_action, last_xy = None, None
     while True:
-        pos = env.trajectory[-1]
-        if last_pos is not None and pos == last_pos and last_action == 1:
+        xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
+        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
+        blocked = moved is not None and blocked_forward(last_action, moved)
+        if blocked:
             oracle.note_collision(env.pose())
         oracle.tick()
         pose = env.pose()
         a_exp = int(expert_fn(pose))
-        xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
-        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
-        # recorded for every policy; only a bump policy reads it (collate, prev_token)
-        steps["blocked"].append(int(moved is not None and prev_token(last_action, moved, True) == BLOCKED))
+        steps["blocked"].append(int(blocked))   # recorded for every policy; a bump policy reads it
         f = extractor(ts.observation["rgb"], ts.observation["depth"])
         for k, v in f.items():
             feats.setdefault(k, []).append(v)
@@ -207,7 +208,7 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
         steps["policy"].append(a_pol)
         steps["progress"].append(oracle.progress(np.asarray(pose[:2])))
         ts = env.step(a)
-        last_pos, last_action, last_xy = pos, a, xy
+        last_action, last_xy = a, xy
         if ts.last() or len(steps["expert"]) >= max_steps:
             break
     traj = {k: np.stack(v) for k, v in feats.items()}

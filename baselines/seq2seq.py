@@ -30,6 +30,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from suite.agents import Agent, EpisodeLike, register_agent
+from suite.oracle import blocked_forward
 
 __all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT", "BLOCKED",
            "prev_token"]
@@ -37,16 +38,14 @@ __all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent"
 REPO_ROOT = Path(__file__).resolve().parents[1]
 NUM_ACTIONS = 4
 UNK = 1
-FORWARD = 1
 BLOCKED = NUM_ACTIONS + 1    # previous-action token of a FORWARD that did not move the robot
-BLOCKED_BELOW = 0.05         # metres: a FORWARD is 0.25 m; less than this counts as blocked
 
 
 def prev_token(action: int, moved: float, bump: bool) -> int:
     """The previous-action token a policy sees after executing ``action``, which moved the
-    robot ``moved`` metres (from the GPS): ``action + 1``, or ``BLOCKED`` for a FORWARD that
-    moved less than ``BLOCKED_BELOW`` when the policy reads it (``bump``)."""
-    if bump and action == FORWARD and moved < BLOCKED_BELOW:
+    robot ``moved`` metres (from the GPS): ``action + 1``, or ``BLOCKED`` for a blocked FORWARD
+    (:func:`suite.oracle.blocked_forward`) when the policy reads it (``bump``)."""
+    if bump and blocked_forward(action, moved):
         return BLOCKED
     return int(action) + 1
 

@@ -18,6 +18,14 @@ import numpy as np
 from scenes.navgrid import NavGrid
 
 STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
+BLOCKED_BELOW = 0.05   # metres; a FORWARD is 0.25 m
+
+
+def blocked_forward(action: int | None, moved: float) -> bool:
+    """Whether a step was a FORWARD the controller aborted against an obstacle: it moved the
+    base less than BLOCKED_BELOW. Pushing into a wall still creeps a few millimetres per step,
+    so an exact same-position test misses almost every such step."""
+    return action == FORWARD and moved < BLOCKED_BELOW
 
 
 def _wrap(a: float) -> float:
