@@ -42,7 +42,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from baselines.seq2seq import BLOCKED, prev_token
-from suite.oracle import blocked_forward
+from suite.oracle import BLOCKED_BELOW, blocked_forward
 
 __all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
            "train", "Stage", "plan_stages"]
@@ -516,6 +516,8 @@ class BaselineLearner(Learner):
         self.policy = build_policy(self.arch, model_cfg, self.extractor.dims).to(device)
         self.config = {"agent": agent, "arch": self.arch, "expert": self.expert, "model": model_cfg,
                        "dims": self.extractor.dims, "rgb_map": uses_map, "records_blocked": True,
+                       # the expert hears of a bump below this (checkpoints without it: exact-position rule)
+                       "blocked_below": BLOCKED_BELOW,
                        "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int

@@ -1,0 +1,51 @@
+"""Closed-loop evaluation of a learned baseline on episodes it was teacher-forced on.
+
+    python scripts/eval_tf_episodes.py agent=cma n=24 [checkpoint=PATH] [any suite.train override]
+
+A sanity check that separates "the pipeline is broken" from "the policy does not generalise":
+a policy trained to ~98% accuracy on its teacher-forcing trajectories should also *reach the
+goal* on those very episodes when it acts on its own (same features, same controller, greedy
+actions). The episodes are the ones ``suite.train`` picks for its teacher-forcing stage (same
+config, seed and pool), ``n`` of them drawn with a fixed seed. Prints one line per episode and
+the means; nothing is written to the results store (these are training episodes).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def main(argv: list[str]) -> dict[str, float]:
+    from agents.trainer import _episode_pool, _pick
+    from suite.cli import compose_config
+    from suite.env import env_config
+    from suite.run import run_episodes
+
+    own = {k: v for k, v in (a.split("=", 1) for a in argv if a.split("=", 1)[0] in ("n", "checkpoint"))}
+    cfg = compose_config("train", [a for a in argv if a.split("=", 1)[0] not in own])
+    pool, gt, root = _episode_pool(cfg, list(cfg.schedule.tf.splits))
+    taught = _pick(pool, cfg.schedule.tf.episodes, int(cfg.seed), 0)
+    n = min(int(own.get("n", 24)), len(taught))
+    pick = sorted(np.random.default_rng(1).choice(len(taught), n, replace=False))
+    args = {"checkpoint": own["checkpoint"]} if "checkpoint" in own else {}
+    rows = []
+    for r in run_episodes([taught[i] for i in pick], root / "scenes", env_config(cfg, 0), str(cfg.agent), args,
+                          int(cfg.seed), gt=gt):
+        rows.append(r)
+        print(f"{r['episode_id']}: SR {r['SR']:.0f} OS {r['OS']:.0f} NE {r['NE']:.2f} steps {r['steps']:.0f} "
+              f"collisions {r['collisions']:.0f}", flush=True)
+    means = {k: float(np.mean([r[k] for r in rows])) for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "steps", "collisions")}
+    print(json.dumps({"agent": str(cfg.agent), "episodes": n, **means}))
+    return means
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
