@@ -15,8 +15,9 @@ Read top to bottom (CleanRL style), :func:`train` does:
    a progress-monitor MSE; Adam 2.5e-4. DAgger retrains on the whole aggregate cache.
 4. **Resume.** After collection and after every epoch ``<run_dir>/state.pt`` (model,
    optimizer, stage, epoch, cache count) is written atomically, with ``state.json`` as a
-   readable mirror. A restarted run truncates the LMDB cache to the recorded count and
-   continues; every random draw is seeded by (seed, stage, epoch / episode), so the resumed
+   readable mirror; while a stage collects, ``collect.json`` counts its finished episodes. A
+   restarted run truncates the LMDB cache to the recorded count (plus the finished episodes of
+   an interrupted collection, which it does not collect again) and continues; every random draw is seeded by (seed, stage, epoch / episode), so the resumed
    run ends with the same weights as an uninterrupted one (tested).
 5. **Output.** ``out`` is ``{"state_dict", "config", "metrics"}`` (plain types only, so
    ``torch.load(weights_only=True)`` reads it) after every stage; ``log.csv`` (and TensorBoard
@@ -447,6 +448,12 @@ def _pick(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
     return sorted(chosen, key=lambda e: e.scene_id)  # stable: keeps the seeded order within a house
 
 
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
 def _save_atomic(obj: Any, path: Path) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     torch.save(obj, tmp)
@@ -662,8 +669,15 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
               f"{state['cache_count']} cached trajectories")
     cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))
+    # A stage interrupted while collecting keeps the episodes it finished (collect.json, written
+    # after each one): they do not depend on when the run stopped.
+    partial_path = run_dir / "collect.json"
+    partial = json.loads(partial_path.read_text()) if cfg.resume and partial_path.exists() else None
+    if not (partial and not state["collected"] and partial["stage"] == state["stage"]
+            and partial["start"] == state["cache_count"] and partial.get("config") == state["config"]):
+        partial = None
     if lead:
-        dropped = cache.truncate(int(state["cache_count"]))
+        dropped = cache.truncate(int(state["cache_count"]) + (int(partial["done"]) if partial else 0))
         if dropped:
             print(f"dropped {dropped} trajectories collected after the last saved state")
     log_path = run_dir / "log.csv"
@@ -719,6 +733,13 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 episodes = _pick(pool, st["episodes"], seed, si)
                 policy.eval()
                 t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
+                start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
+                if start:
+                    print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
+                for i in range(int(state["cache_count"]), len(cache)):
+                    traj = cache.get(i)
+                    n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
+                    src, n_src = src + int(traj["source"].sum()), n_src + len(traj["source"])
 
                 def bar_wrap(it: Any, n: int, st: Stage = st) -> Any:
                     return tqdm(it, total=n, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})",
@@ -731,14 +752,18 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                     stream = (t for _, t in collect_on_ray(
                         OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, episodes, weights,
                         float(st["beta"]), si, int(cfg.collect.max_steps), int(cfg.collect.workers),
-                        cfg.collect.get("ray_address")))
+                        cfg.collect.get("ray_address"), start=start))
                 else:
                     if env is None:
                         env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
                     stream = (learner.collect(env, ep, float(st["beta"]), np.random.default_rng([seed, si, ei]),
-                                              int(cfg.collect.max_steps)) for ei, ep in enumerate(episodes))
-                for traj in bar_wrap(stream, len(episodes)):
+                                              int(cfg.collect.max_steps))
+                              for ei, ep in enumerate(episodes) if ei >= start)
+                for traj in bar_wrap(stream, len(episodes) - start):
                     cache.append(traj)
+                    _write_atomic(partial_path, json.dumps({"stage": si, "start": int(state["cache_count"]),
+                                                            "done": len(cache) - int(state["cache_count"]),
+                                                            "config": state["config"]}))
                     n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
                     src += int(traj["source"].sum())
                     n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
@@ -748,6 +773,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                                          "env_steps_per_s": n_steps / max(wall, 1e-9)})
                 state["collected"], state["epoch"] = True, 0
                 save_state()
+                partial_path.unlink(missing_ok=True)
                 if world > 1:
                     dist.barrier()
             # 2. Train E epochs on the aggregate cache.

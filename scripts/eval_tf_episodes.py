@@ -23,7 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def main(argv: list[str]) -> dict[str, float]:
+def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
+    """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
     from agents.trainer import _episode_pool, _pick
     from suite.cli import compose_config
     from suite.env import env_config
@@ -44,7 +45,7 @@ def main(argv: list[str]) -> dict[str, float]:
               f"collisions {r['collisions']:.0f}", flush=True)
     means = {k: float(np.mean([r[k] for r in rows])) for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "steps", "collisions")}
     print(json.dumps({"agent": str(cfg.agent), "episodes": n, **means}))
-    return means
+    return means, rows
 
 
 if __name__ == "__main__":

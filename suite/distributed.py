@@ -163,8 +163,9 @@ class CollectWorker:
 
 def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, weights: Any, beta: float,
                    stage: int, max_steps: int, workers: int, address: str | None = None, chunk: int = 4,
-                   max_restarts: int = 3):
-    """Yield (index, trajectory) for every episode of a collection stage, in index order.
+                   max_restarts: int = 3, start: int = 0):
+    """Yield (index, trajectory) for every episode of a collection stage from index ``start`` on
+    (a resumed stage), in index order.
 
     The same per-episode random streams as the local loop ((seed, stage, index)) make the
     trajectories, and so the cache, identical to a local collection; episodes are grouped by
@@ -174,7 +175,7 @@ def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, we
 
     with _ray_session(workers, address):
         actor_cls = ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(CollectWorker)
-        indexed = list(enumerate(episodes))
+        indexed = [(i, e) for i, e in enumerate(episodes) if i >= start]
         by_house: dict[str, list] = {}
         for i, e in indexed:
             by_house.setdefault(e.scene_id, []).append((i, e))
@@ -186,7 +187,7 @@ def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, we
         pending = [actor.run.remote(part[s: s + chunk], wref, beta, stage, max_steps)
                    for actor, part in zip(actors, parts, strict=True) for s in range(0, len(part), chunk)]
         ready: dict[int, Any] = {}
-        nxt = 0
+        nxt = start
         while pending or ready:
             if nxt in ready:
                 yield nxt, ready.pop(nxt)

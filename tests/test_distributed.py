@@ -106,3 +106,37 @@ def test_dagger_collection_on_ray_fills_the_same_cache_and_trains_the_same_weigh
     ca.close(), cb.close()
     wa, wb = (torch.load(c.out, weights_only=True)["state_dict"] for c in (a, b))
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def test_a_resumed_ray_collection_starts_at_its_first_unfinished_episode(tiny_dataset, tmp_path):
+    """collect_on_ray(start=k) (a stage resumed after k finished episodes) yields episodes k.. in
+    order, each the trajectory the local loop collects for that index."""
+    import numpy as np
+    import torch
+    from omegaconf import OmegaConf
+
+    from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
+    from agents.trainer import _episode_pool, make_learner
+    from suite.distributed import collect_on_ray
+    from suite.env import VLNEnv, env_config
+    from test_trainer import TINY_MODEL
+
+    torch.manual_seed(0)
+    enc = (save_encoder(SemanticUNet(width=8, blocks=(1, 1, 1, 1)).eval(), tmp_path / "unet.pt"),
+           save_encoder(DepthEncoder(width=4, out_dim=16).eval(), tmp_path / "depth.pt"))
+    cfg = compose_config("train", ["agent=seq2seq", "dataset=r2r_tiny", f"data_dir={tiny_dataset}",
+                                   f"encoders.unet={enc[0]}", f"encoders.depth={enc[1]}", f"run_dir={tmp_path}",
+                                   "threads=1", *TINY_MODEL])
+    pool, gt, root = _episode_pool(cfg, ["train"])
+    eps = pool[:3]
+    got = list(collect_on_ray(OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, eps, None, 1.0, 0, 25,
+                              workers=2, start=1))
+    assert [i for i, _ in got] == [1, 2]
+    learner = make_learner(cfg, torch.device("cpu"))
+    env = VLNEnv(pool, root / "scenes", env_config(cfg, 0), gt=gt)
+    try:
+        for i, traj in got:
+            want = learner.collect(env, eps[i], 1.0, np.random.default_rng([0, 0, i]), 25)
+            assert want.keys() == traj.keys() and all(np.array_equal(want[k], traj[k]) for k in want), i
+    finally:
+        env.close()

@@ -382,3 +382,66 @@ def test_only_a_bump_policy_reads_the_blocked_token(arch):
             else:                    # VLN-CE's CMA has no embedding row for it
                 with pytest.raises(IndexError):
                     p(instr, feats, torch.tensor([[BLOCKED]]))
+
+
+@pytest.mark.parametrize("kill_at", [1, 3])  # during teacher forcing (no state.pt yet) / during DAgger
+def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, tiny_encoders, tmp_path, monkeypatch,
+                                                                   kill_at):
+    """Episodes collected before the kill are not collected again, and the resumed run ends
+    with the weights of an uninterrupted one."""
+    import agents.trainer as trainer
+
+    common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=1",
+              "schedule.dagger.episodes=2", "schedule.dagger.epochs=1", "schedule.dagger.p=0.5",
+              "schedule.collect_max_steps=20"]
+    full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
+    real, calls = trainer.collect_episode, []
+
+    def dies_after(n):
+        def collect(*args, **kwargs):
+            if len(calls) == n:
+                raise KeyboardInterrupt("killed")
+            calls.append(args[1].episode_id)
+            return real(*args, **kwargs)
+        return collect
+
+    monkeypatch.setattr(trainer, "collect_episode", dies_after(kill_at))
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert (tmp_path / "cut" / "collect.json").exists()
+    before = list(calls)
+    monkeypatch.setattr(trainer, "collect_episode", dies_after(10 ** 6))
+    resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert len(calls) - len(before) == 4 - kill_at      # nothing collected twice
+    assert not (tmp_path / "cut" / "collect.json").exists()
+    assert resumed["trajectories"] == full["trajectories"] == 4
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
+def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_encoders, tmp_path):
+    """A policy fitted to its two teacher-forcing trajectories follows them closed loop: the
+    script picks exactly the taught episodes, and features, controller and policy agree."""
+    import importlib.util
+
+    from agents.trainer import REPO_ROOT, train
+
+    over = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=200", "schedule.dagger.iterations=0",
+            "schedule.collect_max_steps=200", "optim.lr=1e-2", "model.cma.hidden=64"]
+    cfg = train_cfg(tiny_data, tiny_encoders, tmp_path, *over)
+    m = train(cfg)
+    assert m["history"][-1]["accuracy"] == 1.0
+    spec = importlib.util.spec_from_file_location("eval_tf", REPO_ROOT / "scripts" / "eval_tf_episodes.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    means, rows = mod.main(["dataset=r2r_tiny", f"data_dir={tiny_data}", f"encoders.unet={tiny_encoders[0]}",
+                            f"encoders.depth={tiny_encoders[1]}", *TINY_MODEL, *over, "n=2", f"checkpoint={cfg.out}"])
+    from agents.cache import TrajectoryCache
+
+    cache = TrajectoryCache(Path(cfg.run_dir) / "cache.lmdb", readonly=True)
+    taught = [len(cache.get(i)["expert"]) for i in range(len(cache))]
+    cache.close()
+    assert means["SR"] == 1.0, means
+    assert [r["steps"] for r in rows] == taught   # the expert's own episodes, step for step
