@@ -17,8 +17,9 @@ Read top to bottom (CleanRL style), :func:`train` does:
    optimizer, stage, epoch, cache count) is written atomically, with ``state.json`` as a
    readable mirror; while a stage collects, ``collect.json`` counts its finished episodes. A
    restarted run truncates the LMDB cache to the recorded count (plus the finished episodes of
-   an interrupted collection, which it does not collect again) and continues; every random draw is seeded by (seed, stage, epoch / episode), so the resumed
-   run ends with the same weights as an uninterrupted one (tested).
+   an interrupted collection, which it does not collect again) and continues; every random
+   draw is seeded by (seed, stage, epoch / episode), so the resumed run ends with the same
+   weights as an uninterrupted one (tested).
 5. **Output.** ``out`` is ``{"state_dict", "config", "metrics"}`` (plain types only, so
    ``torch.load(weights_only=True)`` reads it) after every stage; ``log.csv`` (and TensorBoard
    when installed) in the run dir.

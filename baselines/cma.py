@@ -102,7 +102,8 @@ class CMAPolicy(nn.Module):
     def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
                 state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """feats: rgb (T, B, C), depth (T, B, C), rgb_map (T, B, C, 7, 7), depth_map (T, B, C, 7, 7);
-        prev_actions (T, B) with 0 = start (tokens: baselines.seq2seq.prev_token). Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
+        prev_actions (T, B): tokens of baselines.seq2seq.prev_token, 0 = start.
+        Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
         T, B = feats["rgb"].shape[:2]
         if state is None:
             state = self.initial_state(B, feats["rgb"].device)

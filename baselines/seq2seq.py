@@ -13,10 +13,10 @@ training calls it once on whole padded trajectories, the agent once per step wit
 Previous-action tokens: 0 = start, ``a + 1`` = action ``a``, and ``BLOCKED`` for a FORWARD that
 the GPS says went nowhere (:func:`prev_token`). Our differential-drive robot does not slide along
 walls as VLN-CE's agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the
-chassis; a policy that is told nothing keeps pushing (README "Training learned agents"). With
-``bump: true`` in the model config a policy reads the blocked token (CMA: one more embedding
-row; Seq2Seq, which has no previous-action input, one more GRU input); with ``bump: false`` (the
-default, VLN-CE's inputs) ``BLOCKED`` is never fed.
+chassis, so the released policies keep pushing. With ``bump: true`` in the model config a policy
+reads the blocked token (CMA: one more embedding row; Seq2Seq, which has no previous-action
+input, one more GRU input); with ``bump: false`` (the default, VLN-CE's inputs) ``BLOCKED`` is
+never fed. Tried on CMA, it pushed less but navigated no better (README "Told of bumps").
 """
 
 from __future__ import annotations

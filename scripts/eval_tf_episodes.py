@@ -43,7 +43,8 @@ def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
         rows.append(r)
         print(f"{r['episode_id']}: SR {r['SR']:.0f} OS {r['OS']:.0f} NE {r['NE']:.2f} steps {r['steps']:.0f} "
               f"collisions {r['collisions']:.0f}", flush=True)
-    means = {k: float(np.mean([r[k] for r in rows])) for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "steps", "collisions")}
+    keys = ("TL", "NE", "OS", "SR", "SPL", "nDTW", "steps", "collisions")
+    means = {k: float(np.mean([r[k] for r in rows])) for k in keys}
     print(json.dumps({"agent": str(cfg.agent), "episodes": n, **means}))
     return means, rows
 
