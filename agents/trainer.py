@@ -737,10 +737,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
                 if start:
                     print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
-                for i in range(int(state["cache_count"]), len(cache)):
-                    traj = cache.get(i)
+                def tally(traj: dict[str, np.ndarray]) -> None:
+                    nonlocal n_steps, src, n_src
                     n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
-                    src, n_src = src + int(traj["source"].sum()), n_src + len(traj["source"])
+                    src += int(traj["source"].sum())
+                    n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
+
+                for i in range(int(state["cache_count"]), len(cache)):
+                    tally(cache.get(i))
 
                 def bar_wrap(it: Any, n: int, st: Stage = st) -> Any:
                     return tqdm(it, total=n, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})",
@@ -765,9 +769,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                     _write_atomic(partial_path, json.dumps({"stage": si, "start": int(state["cache_count"]),
                                                             "done": len(cache) - int(state["cache_count"]),
                                                             "config": state["config"]}))
-                    n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
-                    src += int(traj["source"].sum())
-                    n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
+                    tally(traj)
                 wall = time.perf_counter() - t0
                 state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
                                          "expert_share": src / max(1, n_src), "wall_s": wall,

@@ -30,8 +30,9 @@ def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     from suite.env import env_config
     from suite.run import run_episodes
 
-    own = {k: v for k, v in (a.split("=", 1) for a in argv if a.split("=", 1)[0] in ("n", "checkpoint"))}
-    cfg = compose_config("train", [a for a in argv if a.split("=", 1)[0] not in own])
+    pairs = [a.split("=", 1) for a in argv]
+    own = {k: v for k, v in pairs if k in ("n", "checkpoint")}
+    cfg = compose_config("train", [a for a, (k, _) in zip(argv, pairs) if k not in own])
     pool, gt, root = _episode_pool(cfg, list(cfg.schedule.tf.splits))
     taught = _pick(pool, cfg.schedule.tf.episodes, int(cfg.seed), 0)
     n = min(int(own.get("n", 24)), len(taught))
