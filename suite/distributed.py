@@ -161,6 +161,22 @@ class CollectWorker:
                 for i, ep in items]
 
 
+def house_parts(indexed: list[tuple[int, Any]], workers: int) -> list[list[tuple[int, Any]]]:
+    """Split (index, episode) pairs into one list per worker, whole houses each, balanced by count.
+
+    Each list is in index order: trajectories are yielded (and saved for resume) in index order,
+    so a worker that started on a late house would hold every finished episode of the other back
+    until the end of the stage, and a kill would lose them.
+    """
+    by_house: dict[str, list] = {}
+    for i, e in indexed:
+        by_house.setdefault(e.scene_id, []).append((i, e))
+    parts: list[list] = [[] for _ in range(max(1, min(workers, len(by_house))))]
+    for house in sorted(by_house, key=lambda h: -len(by_house[h])):
+        min(parts, key=len).extend(by_house[house])
+    return [sorted(p, key=lambda t: t[0]) for p in parts]
+
+
 def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, weights: Any, beta: float,
                    stage: int, max_steps: int, workers: int, address: str | None = None, chunk: int = 4,
                    max_restarts: int = 3, start: int = 0):
@@ -175,13 +191,7 @@ def collect_on_ray(cfg_yaml: str, scenes_dir: Path, gt: dict, episodes: list, we
 
     with _ray_session(workers, address):
         actor_cls = ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(CollectWorker)
-        indexed = [(i, e) for i, e in enumerate(episodes) if i >= start]
-        by_house: dict[str, list] = {}
-        for i, e in indexed:
-            by_house.setdefault(e.scene_id, []).append((i, e))
-        parts: list[list] = [[] for _ in range(max(1, min(workers, len(by_house))))]
-        for house in sorted(by_house, key=lambda h: -len(by_house[h])):
-            min(parts, key=len).extend(by_house[house])
+        parts = house_parts([(i, e) for i, e in enumerate(episodes) if i >= start], workers)
         wref = ray.put(weights)
         actors = [actor_cls.remote(cfg_yaml, str(scenes_dir), gt) for _ in parts]
         pending = [actor.run.remote(part[s: s + chunk], wref, beta, stage, max_steps)

@@ -140,3 +140,26 @@ def test_a_resumed_ray_collection_starts_at_its_first_unfinished_episode(tiny_da
             assert want.keys() == traj.keys() and all(np.array_equal(want[k], traj[k]) for k in want), i
     finally:
         env.close()
+
+
+def test_house_parts_keep_whole_houses_balanced_and_in_index_order():
+    from types import SimpleNamespace
+
+    from suite.distributed import house_parts
+
+    # Houses contiguous in index order, as the trainer's stages are; the biggest house comes last.
+    sizes = {"house_a": 3, "house_b": 2, "house_c": 2, "house_d": 5}
+    indexed, i = [], 0
+    for house, n in sizes.items():
+        for _ in range(n):
+            indexed.append((i, SimpleNamespace(scene_id=house)))
+            i += 1
+    parts = house_parts(indexed, workers=2)
+    assert sorted(i for p in parts for i, _ in p) == list(range(12))
+    homes = [{e.scene_id for _, e in p} for p in parts]
+    assert not homes[0] & homes[1]  # whole houses: a worker keeps its Physics
+    assert sorted(len(p) for p in parts) == [5, 7]  # biggest first, each to the emptier worker
+    for p in parts:
+        assert [i for i, _ in p] == sorted(i for i, _ in p)  # so in-order yields are not held back
+    assert [i for i, _ in parts[1]] == [0, 1, 2, 3, 4]  # starts on the first house, not after the biggest
+    assert house_parts(indexed[:3], workers=4) == [indexed[:3]]
