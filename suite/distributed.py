@@ -162,18 +162,15 @@ class CollectWorker:
 
 
 def house_parts(indexed: list[tuple[int, Any]], workers: int) -> list[list[tuple[int, Any]]]:
-    """Split (index, episode) pairs into one list per worker, whole houses each, balanced by count.
+    """Split (index, episode) pairs into one list per worker as suite.run._split_by_house does.
 
     Each list is in index order: trajectories are yielded (and saved for resume) in index order,
     so a worker that started on a late house would hold every finished episode of the other back
     until the end of the stage, and a kill would lose them.
     """
-    by_house: dict[str, list] = {}
-    for i, e in indexed:
-        by_house.setdefault(e.scene_id, []).append((i, e))
-    parts: list[list] = [[] for _ in range(max(1, min(workers, len(by_house))))]
-    for house in sorted(by_house, key=lambda h: -len(by_house[h])):
-        min(parts, key=len).extend(by_house[house])
+    from suite.run import _split_by_house
+
+    parts = _split_by_house(indexed, workers, house=lambda t: t[1].scene_id)
     return [sorted(p, key=lambda t: t[0]) for p in parts]
 
 

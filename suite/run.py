@@ -21,7 +21,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -139,11 +139,12 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
         env.close()
 
 
-def _split_by_house(episodes: list, k: int) -> list[list]:
-    """Give each worker whole houses, balancing episode counts (greedy, deterministic)."""
+def _split_by_house(episodes: list, k: int, house: Callable[[Any], str] = lambda e: e.scene_id) -> list[list]:
+    """Give each worker whole houses, balancing episode counts (greedy, deterministic).
+    ``house`` names an item's house (items need not be episodes)."""
     by_house: dict[str, list] = {}
     for e in episodes:
-        by_house.setdefault(e.scene_id, []).append(e)
+        by_house.setdefault(house(e), []).append(e)
     buckets: list[list] = [[] for _ in range(k)]
     for house in sorted(by_house, key=lambda h: (-len(by_house[h]), h)):
         min(buckets, key=len).extend(by_house[house])
