@@ -439,6 +439,13 @@ def _episode_pool(cfg: DictConfig, splits: list[str]) -> tuple[list[Any], dict[s
     return pool, gts, root
 
 
+def dataset_vocab(root: Path, split: str) -> list[str]:
+    """The word list the dataset's instruction ids index (recorded in checkpoints)."""
+    from suite.episodes import load
+
+    return load(root / f"{split}.json.gz")[1].words
+
+
 def _pick(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
     """A seeded subset of the pool, grouped by house so the env reloads as few houses as possible."""
     rng = np.random.default_rng([seed, 7919, stage])
@@ -634,7 +641,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     learner = make_learner(cfg, device)
     policy = learner.policy
     optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
+    pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
     ck_config = {**learner.config, "dataset": str(cfg.dataset.name),
+                 "vocab": dataset_vocab(root, str(sched.tf.splits[0])),
                  "schedule": OmegaConf.to_container(sched, resolve=True),
                  "optim": OmegaConf.to_container(ocfg, resolve=True), "seed": seed}
 
@@ -708,7 +717,6 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         tb = SummaryWriter(str(run_dir / "tb"))
 
     stages = plan_stages(sched, **_stage_overrides(cfg))
-    pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
     env = None
     epochs_this_run = 0
     stop_after = None if cfg.stop_after_epochs is None else int(cfg.stop_after_epochs)

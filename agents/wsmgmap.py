@@ -40,6 +40,7 @@ from agents.mapping import FeatureMapper, MapSpec
 from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from suite.agents import Agent, EpisodeLike, register_agent
+from suite.episodes import instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
 
@@ -228,7 +229,7 @@ class WSMGMapAgent(Agent):
         self.perception.reset()
         self.occ = Occupancy()
         self.local = PointGoalController(self.occ)
-        self._stepper = _Stepper(self.net, np.asarray(episode.instruction_tokens), self.device)
+        self._stepper = _Stepper(self.net, instruction_tokens(episode, self.config.get("vocab")), self.device)
         self.t = 0
         self.target: np.ndarray | None = None
         self._last: tuple[np.ndarray, int] | None = None

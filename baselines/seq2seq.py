@@ -30,6 +30,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from suite.agents import Agent, EpisodeLike, register_agent
+from suite.episodes import instruction_tokens
 from suite.oracle import blocked_forward
 
 __all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT", "BLOCKED",
@@ -170,7 +171,7 @@ class LearnedAgent(Agent):
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)
-        tokens = torch.as_tensor(np.asarray(episode.instruction_tokens, np.int64))[None].to(self.device)
+        tokens = torch.as_tensor(instruction_tokens(episode, self.config.get("vocab")))[None].to(self.device)
         with torch.no_grad():
             self._instr = self.policy.encode_instruction(tokens)
         self._state = None

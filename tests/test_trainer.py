@@ -445,3 +445,33 @@ def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_
     cache.close()
     assert means["SR"] == 1.0, means
     assert [r["steps"] for r in rows] == taught   # the expert's own episodes, step for step
+
+
+def test_a_checkpoint_reads_instructions_with_the_vocabulary_it_was_trained_on(seq2seq_run, tiny_data):
+    """Ids index a dataset's sorted train word list, so another dataset gives the same word another
+    id: the agent re-tokenises the text with the checkpoint's own list instead of trusting the ids."""
+    import dataclasses
+
+    from suite.agents import make_agent
+    from suite.episodes import Vocab, instruction_tokens, load
+    from suite.instructions import tokenize
+
+    cfg, _ = seq2seq_run
+    episodes, vocab = load(Path(tiny_data) / "datasets" / "r2r_tiny" / "train.json.gz")
+    agent = make_agent("seq2seq", checkpoint=str(cfg.out))
+    assert agent.config["vocab"] == vocab.words
+    # On its own dataset the re-tokenised ids are exactly the episode's.
+    for ep in episodes:
+        assert (instruction_tokens(ep, agent.config["vocab"]) == np.asarray(ep.instruction_tokens)).all()
+    # A dataset with one more train word ("aardvark" sorts first) shifts every id by one; the
+    # agent still sees its own ids, and the policy's instruction encoding is unchanged.
+    ep = episodes[0]
+    grown = Vocab(["<PAD>", "<UNK>", "aardvark", *vocab.words[2:]])
+    shifted = dataclasses.replace(ep, instruction_tokens=grown.encode(tokenize(ep.instruction_text)))
+    assert list(shifted.instruction_tokens) != list(ep.instruction_tokens)
+    agent.reset(ep)
+    mine = {k: v.clone() for k, v in agent._instr.items()}
+    agent.reset(shifted)
+    assert all(torch.equal(mine[k], agent._instr[k]) for k in mine)
+    # Without a recorded list (checkpoints trained before it was recorded) the ids are used as given.
+    assert (instruction_tokens(shifted, None) == np.asarray(shifted.instruction_tokens)).all()
