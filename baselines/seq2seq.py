@@ -55,8 +55,9 @@ class InstructionEncoder(nn.Module):
     """Word embeddings (index 0 is padding) -> (bi)LSTM over the non-padded tokens.
 
     Returns per-token outputs (B, L, D), the padding mask (B, L) and the final state (B, D);
-    tokens outside the vocabulary become UNK rather than an index error, so a checkpoint works on
-    a dataset whose vocabulary grew.
+    ids beyond the embedding table become UNK rather than an index error. (Which word an id
+    means is the agent's concern: it re-tokenises with the checkpoint's word list,
+    :func:`suite.episodes.instruction_tokens`.)
     """
 
     def __init__(self, vocab_size: int, embed_dim: int, hidden: int, bidirectional: bool) -> None:
