@@ -351,7 +351,7 @@ def test_a_bump_agent_feeds_blocked_after_a_forward_that_did_not_move(seq2seq_ru
 
     agent = make_agent("seq2seq", checkpoint=str(seq2seq_run[0].out))
     agent.policy = _ForwardRecorder()
-    agent.reset(type("E", (), {"instruction_tokens": [5, 6, 7]})())
+    agent.reset(type("E", (), {"instruction_text": "walk past the door", "instruction_tokens": [5, 6, 7]})())
     obs = {"rgb": np.zeros((32, 32, 3), np.uint8), "depth": np.ones((32, 32, 1), np.float32)}
     for xy in ([0.0, 0.0], [0.25, 0.0], [0.26, 0.0], [0.26, 0.0]):
         assert agent.act({**obs, "pose": np.array([*xy, 0.0], np.float32)}) == 1
