@@ -40,7 +40,7 @@ from agents.mapping import FeatureMapper, MapSpec
 from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from suite.agents import Agent, EpisodeLike, register_agent
-from suite.episodes import instruction_tokens
+from suite.episodes import Vocab, instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
 
@@ -208,6 +208,7 @@ class WSMGMapAgent(Agent):
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
+        self.vocab = Vocab(cfg["vocab"]) if cfg.get("vocab") else None  # see suite.episodes.instruction_tokens
         ctl = cfg["control"]
         self.control = ctl
         self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)
@@ -229,7 +230,7 @@ class WSMGMapAgent(Agent):
         self.perception.reset()
         self.occ = Occupancy()
         self.local = PointGoalController(self.occ)
-        self._stepper = _Stepper(self.net, instruction_tokens(episode, self.config.get("vocab")), self.device)
+        self._stepper = _Stepper(self.net, instruction_tokens(episode, self.vocab), self.device)
         self.t = 0
         self.target: np.ndarray | None = None
         self._last: tuple[np.ndarray, int] | None = None

@@ -30,7 +30,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from suite.agents import Agent, EpisodeLike, register_agent
-from suite.episodes import instruction_tokens
+from suite.episodes import Vocab, instruction_tokens
 from suite.oracle import blocked_forward
 
 __all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT", "BLOCKED",
@@ -156,6 +156,7 @@ class LearnedAgent(Agent):
                              f"agent {self.name!r} needs a {self.arch!r} one")
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
+        self.vocab = Vocab(cfg["vocab"]) if cfg.get("vocab") else None  # see suite.episodes.instruction_tokens
         unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
         check_encoders(cfg["encoders"], path, unet, depth)
         self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
@@ -172,7 +173,7 @@ class LearnedAgent(Agent):
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)
-        tokens = torch.as_tensor(instruction_tokens(episode, self.config.get("vocab")))[None].to(self.device)
+        tokens = torch.as_tensor(instruction_tokens(episode, self.vocab))[None].to(self.device)
         with torch.no_grad():
             self._instr = self.policy.encode_instruction(tokens)
         self._state = None

@@ -20,6 +20,7 @@ import numpy as np
 
 from scenes.fileio import atomic_write
 from scenes.navgrid import NavGrid
+from suite.instructions import tokenize
 
 FRAME = "mujoco-z-up"
 MAX_TOKENS = 200
@@ -111,19 +112,18 @@ class Vocab:
         return {"word_list": self.words, "num_vocab": len(self.words), "PAD_INDEX": PAD, "UNK_INDEX": UNK}
 
 
-def instruction_tokens(episode: Any, vocab: list[str] | None) -> np.ndarray:
+def instruction_tokens(episode: Any, vocab: Vocab | None) -> np.ndarray:
     """The episode's instruction as token ids of the vocabulary the policy was trained with.
 
     A dataset's ids index its own word list, built from its train text and sorted, so the same
     word gets a different id in a dataset with more train houses: a checkpoint that recorded its
-    word list (``config["vocab"]``) re-tokenises the text with it (unknown words become UNK),
+    word list (``config["vocab"]``, passed here as a :class:`Vocab`) re-tokenises the text with it
+    (unknown words become UNK),
     exactly as the build tokenised its training episodes. Checkpoints without one use the
     episode's ids, which is right only on the dataset they were trained on."""
     if vocab is None:
         return np.asarray(episode.instruction_tokens, np.int64)
-    from suite.instructions import tokenize
-
-    return np.asarray(Vocab(list(vocab)).encode(tokenize(episode.instruction_text)), np.int64)
+    return np.asarray(vocab.encode(tokenize(episode.instruction_text)), np.int64)
 
 
 # -- file io ----------------------------------------------------------------------------------

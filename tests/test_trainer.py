@@ -462,7 +462,7 @@ def test_a_checkpoint_reads_instructions_with_the_vocabulary_it_was_trained_on(s
     assert agent.config["vocab"] == vocab.words
     # On its own dataset the re-tokenised ids are exactly the episode's.
     for ep in episodes:
-        assert (instruction_tokens(ep, agent.config["vocab"]) == np.asarray(ep.instruction_tokens)).all()
+        assert (instruction_tokens(ep, agent.vocab) == np.asarray(ep.instruction_tokens)).all()
     # A dataset with one more train word ("aardvark" sorts first) shifts every id by one; the
     # agent still sees its own ids, and the policy's instruction encoding is unchanged.
     ep = episodes[0]
