@@ -45,6 +45,7 @@ from omegaconf import DictConfig, OmegaConf
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from baselines.seq2seq import BLOCKED, prev_token
 from suite.oracle import BLOCKED_BELOW, blocked_forward
+from suite.rules import RULES, contact_rule
 
 __all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
            "train", "Stage", "plan_stages"]
@@ -564,10 +565,12 @@ class BaselineLearner(Learner):
 
 def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     """What decides a run's teacher-forcing trajectories: which episodes (dataset, seed, splits,
-    count, step cap; :func:`_pick` is seeded by these) and what is recorded of them."""
+    count, step cap; :func:`_pick` is seeded by these), the contact rule they were driven under
+    and what is recorded of them."""
     sched = config.get("schedule", {})
     tf = sched.get("tf", {})
-    return {"dataset": config.get("dataset"), "seed": config.get("seed"), "splits": tf.get("splits"),
+    return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": config.get("seed"),
+            "splits": tf.get("splits"),
             "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
             **learner.recorded(config)}
 
@@ -643,6 +646,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
     pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
     ck_config = {**learner.config, "dataset": str(cfg.dataset.name),
+                 # the contact rule the policy was trained under (checkpoints without it: no_sliding)
+                 "rule": contact_rule(bool(cfg.env.allow_sliding)),
                  "vocab": dataset_vocab(root, str(sched.tf.splits[0])),
                  "schedule": OmegaConf.to_container(sched, resolve=True),
                  "optim": OmegaConf.to_container(ocfg, resolve=True), "seed": seed}

@@ -53,9 +53,9 @@ def measure(scene_dir: Path, cfg, n_forward: int, n_turn: int, rng: np.random.Ge
             episode_len: int = 12, margin: float = 0.2) -> dict[str, list[float]]:
     """Run random free-space action sequences in one house; per-action errors and timings."""
     ng = NavGrid.load(scene_dir / "navgrid.npz")
-    model = build_model(scene_dir / "scene.xml", cfg)
+    model = build_model(scene_dir / "scene.xml", cfg, allow_sliding=False)
     data = mujoco.MjData(model)
-    robot = DiffDrive(model, data, cfg)
+    robot = DiffDrive(model, data, cfg, allow_sliding=False)
     out: dict[str, list[float]] = {k: [] for k in ("fwd_err_m", "lat_err_m", "fwd_yaw_deg", "turn_err_deg",
                                                    "turn_disp_m", "ms", "steps", "fwd_ms", "turn_ms",
                                                    "fwd_steps", "turn_steps")}

@@ -36,6 +36,8 @@ from typing import Any
 
 import numpy as np
 
+from suite.rules import RULES
+
 __all__ = [
     "DatasetError",
     "Limits",
@@ -361,7 +363,7 @@ def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
     config = OmegaConf.to_container(cfg, resolve=True)
     config["predictions_sha256"] = digest
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant),
-                             dataset=str(cfg.dataset.name), split=str(cfg.split),
+                             dataset=str(cfg.dataset.name), split=str(cfg.split), rule=str(cfg.rule),
                              checkpoint_hash=None, code_revision=None, seed=int(cfg.seed),
                              config=config)
     store.add_episodes(run_id, rows)
@@ -375,6 +377,9 @@ def run(cfg: Any) -> dict:
 
     if cfg.predictions is None:
         raise SubmissionError("no file given: pass predictions=FILE")
+    if cfg.rule not in RULES:
+        raise DatasetError(f"rule must be the contact rule the predictions were produced under, one of "
+                           f"{', '.join(RULES)}; got {cfg.rule!r}")
     if cfg.record and not cfg.agent:
         raise DatasetError("record=true needs agent=NAME (the row label in the tables)")
     if str(cfg.split) not in SPLITS:
@@ -393,7 +398,7 @@ def run(cfg: Any) -> dict:
                           episodes=None if cfg.episodes is None else int(cfg.episodes))
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     result = {"predictions": str(path), "sha256": digest, "dataset": str(cfg.dataset.name),
-              "split": str(cfg.split), "metrics": metrics, "episodes": rows}
+              "split": str(cfg.split), "rule": str(cfg.rule), "metrics": metrics, "episodes": rows}
     if cfg.record:
         result["run_id"] = _record(cfg, digest, metrics, rows)
     if cfg.out is not None:
@@ -419,7 +424,7 @@ def main() -> None:
             raise SystemExit(f"error: internal error while scoring {cfg.predictions}: "
                              f"{type(e).__name__}: {msg}") from None
         m = result["metrics"]
-        print(f"{result['predictions']} on {result['dataset']}/{result['split']} "
+        print(f"{result['predictions']} on {result['dataset']}/{result['split']}, {result['rule']} rule "
               f"({m['num_episodes']} episodes): "
               + " ".join(f"{k} {m[k]:.3f}" for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW"))
               + f" | steps {m['steps']:.1f}"

@@ -33,18 +33,24 @@ from typing import Any, Callable, TypeVar
 import numpy as np
 import pandas as pd
 
-__all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION"]
+from suite.rules import RULES
+
+__all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION", "RULES"]
 
 #: Where results land unless a path is given (relative to the working directory).
 DEFAULT_PATH = Path("data") / "results.sqlite"
 
-#: Bump when the schema changes; a file written by a newer schema is refused.
-SCHEMA_VERSION = 1
+#: Bump when the schema changes; a file written by a newer schema is refused, an older one is
+#: migrated. 2: runs.rule, the contact rule a run was evaluated under ("sliding" | "no_sliding").
+SCHEMA_VERSION = 2
+
+#: Version 1 predates the sliding rule: every run it holds was evaluated without sliding.
+_V1_RULE = "no_sliding"
 
 _BUSY_TIMEOUT_MS = 30_000
 _MAX_RETRIES = 20
 
-_RUN_COLUMNS = ("agent", "variant", "dataset", "split", "checkpoint_hash", "code_revision",
+_RUN_COLUMNS = ("agent", "variant", "dataset", "split", "rule", "checkpoint_hash", "code_revision",
                 "seed")
 _FILTERABLE = ("run_id",) + _RUN_COLUMNS
 
@@ -58,6 +64,7 @@ CREATE TABLE IF NOT EXISTS runs (
     variant         TEXT NOT NULL,
     dataset         TEXT NOT NULL,
     split           TEXT NOT NULL,
+    rule            TEXT NOT NULL,
     checkpoint_hash TEXT,
     code_revision   TEXT,
     seed            INTEGER NOT NULL,
@@ -66,7 +73,7 @@ CREATE TABLE IF NOT EXISTS runs (
     finished_at     TEXT,
     metrics         TEXT
 );
-CREATE INDEX IF NOT EXISTS runs_key ON runs (agent, variant, dataset, split);
+CREATE INDEX IF NOT EXISTS runs_key ON runs (agent, variant, dataset, split, rule);
 CREATE TABLE IF NOT EXISTS episodes (
     run_id      INTEGER NOT NULL REFERENCES runs (run_id) ON DELETE CASCADE,
     episode_id  TEXT NOT NULL,
@@ -178,43 +185,52 @@ class ResultsStore:
                 raise ValueError(
                     f"results store {self.path}: SQLite file without a schema_version table "
                     f"(tables: {', '.join(sorted(tables))}); not a results store")
+            version = None
+            if "schema_version" in tables:
+                version = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()[0]
+            if version is not None and version > SCHEMA_VERSION:
+                raise ValueError(
+                    f"results store {self.path}: schema version {version} is newer than this "
+                    f"code understands ({SCHEMA_VERSION}); upgrade the package")
+            if version == 1:
+                conn.execute("DROP INDEX IF EXISTS runs_key")
+                conn.execute(f"ALTER TABLE runs ADD COLUMN rule TEXT NOT NULL DEFAULT '{_V1_RULE}'")
             for statement in _SCHEMA.split(";"):
                 if statement.strip():
                     conn.execute(statement)
-            row = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()
-            if row[0] is None:
+            if version is None:
                 conn.execute("INSERT INTO schema_version (version) VALUES (?)",
                              (SCHEMA_VERSION,))
-            elif row[0] > SCHEMA_VERSION:
-                raise ValueError(
-                    f"results store {self.path}: schema version {row[0]} is newer than this "
-                    f"code understands ({SCHEMA_VERSION}); upgrade the package")
+            elif version < SCHEMA_VERSION:
+                conn.execute("UPDATE schema_version SET version = ?", (SCHEMA_VERSION,))
 
         self._retry(wal, write=False)
         self._retry(setup, write=True)
 
     # -- writing ------------------------------------------------------------------------
-    def start_run(self, *, agent: str, variant: str, dataset: str, split: str,
+    def start_run(self, *, agent: str, variant: str, dataset: str, split: str, rule: str,
                   checkpoint_hash: str | None, code_revision: str | None, seed: int,
                   config: dict) -> int:
         """Record the start of an evaluation run; returns its id.
 
-        Everything needed to reproduce the run (checkpoint hash, code revision, seed, full
-        config) is stored with it, so a leaderboard number can be traced back.
+        Everything needed to reproduce the run (contact rule, checkpoint hash, code revision,
+        seed, full config) is stored with it, so a leaderboard number can be traced back.
         """
         for name, value in (("agent", agent), ("variant", variant), ("dataset", dataset),
                             ("split", split)):
             if not isinstance(value, str) or not value:
                 raise ValueError(f"start_run: {name} must be a non-empty string, got {value!r}")
+        if rule not in RULES:
+            raise ValueError(f"start_run: rule must be one of {', '.join(RULES)}, got {rule!r}")
         if int(seed) != seed:
             raise ValueError(f"start_run: seed must be an integer, got {seed!r}")
         config_json = _dumps(config, "start_run config")
 
         def insert(conn: sqlite3.Connection) -> int:
             cur = conn.execute(
-                "INSERT INTO runs (agent, variant, dataset, split, checkpoint_hash, "
-                "code_revision, seed, config, started_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (agent, variant, dataset, split, checkpoint_hash, code_revision, int(seed),
+                "INSERT INTO runs (agent, variant, dataset, split, rule, checkpoint_hash, "
+                "code_revision, seed, config, started_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (agent, variant, dataset, split, rule, checkpoint_hash, code_revision, int(seed),
                  config_json, _now()))
             return int(cur.lastrowid)
 
@@ -269,7 +285,7 @@ class ResultsStore:
     def runs(self, **filters: Any) -> pd.DataFrame:
         """Runs matching ``filters`` (column=value; ``None`` matches NULL), oldest first.
 
-        Columns: run_id, agent, variant, dataset, split, checkpoint_hash, code_revision,
+        Columns: run_id, agent, variant, dataset, split, rule, checkpoint_hash, code_revision,
         seed, config (dict), started_at, finished_at, metrics (dict or None), then one
         column per aggregate metric key found in any run.
         """
@@ -333,21 +349,22 @@ class ResultsStore:
         cols = ["episode_id"] + [c for c in df.columns if c not in ("episode_id", "annotations")]
         return df[cols + ["annotations"]]
 
-    def latest_run(self, agent: str, variant: str, dataset: str, split: str, *,
+    def latest_run(self, agent: str, variant: str, dataset: str, split: str, rule: str, *,
                    finished_only: bool = True) -> int | None:
         """Id of the most recently started run for this key, or ``None``.
 
         By default only finished runs count, so a crashed or still-running evaluation never
-        shadows the last complete one in the tables.
+        shadows the last complete one in the tables. The contact rule is part of the key: runs
+        under different rules are different tracks, never each other's latest.
         """
         sql = ("SELECT run_id FROM runs WHERE agent = ? AND variant = ? AND dataset = ? "
-               "AND split = ?")
+               "AND split = ? AND rule = ?")
         if finished_only:
             sql += " AND finished_at IS NOT NULL"
         sql += " ORDER BY started_at DESC, run_id DESC LIMIT 1"
 
         def read(conn: sqlite3.Connection) -> int | None:
-            row = conn.execute(sql, (agent, variant, dataset, split)).fetchone()
+            row = conn.execute(sql, (agent, variant, dataset, split, rule)).fetchone()
             return None if row is None else int(row[0])
 
         return self._retry(read, write=False)

@@ -1,4 +1,4 @@
-"""`python -m leaderboard.tables [format=md|latex|csv|html] [dataset=NAME] [out=PATH]`
+"""`python -m leaderboard.tables [rule=sliding|no_sliding] [format=md|latex|csv|html] [dataset=NAME] [out=PATH]`
 
 Renders the paper's tables from the results store: Table 1 (methods x val-seen/val-unseen),
 the test-split table, the WS-MGMap ablations (map type, auxiliary task x ground-truth type,
@@ -8,8 +8,12 @@ waypoint figures, and breakdowns (instruction ambiguity, path length, per house)
 Rules that make the tables trustworthy:
 
 - Every number comes from the store alone: the latest *finished* run of each
-  (agent, variant, dataset, split) (``ResultsStore.latest_run``), so re-rendering gives
+  (agent, variant, dataset, split, rule) (``ResultsStore.latest_run``), so re-rendering gives
   identical text, and a crashed run never shadows the last good one.
+- One contact rule per report (``rule=sliding``, the R2R-CE default track, or
+  ``rule=no_sliding``): rows of different rules are different tracks and never share a table.
+  The paper's reference rows belong to the sliding track (VLN-CE's R2R-CE rule) and appear only
+  there.
 - A missing run is an empty cell, never an error: the layout is fixed by the paper, not by
   what happens to be in the store.
 - Our numbers carry a seeded bootstrap 95% interval over episodes.
@@ -39,6 +43,7 @@ import pandas as pd
 from leaderboard import paper, plots
 from scenes.fileio import atomic_write
 from leaderboard.bootstrap import Interval, bootstrap_mean
+from suite.rules import RULES
 
 __all__ = [
     "FORMATS",
@@ -186,9 +191,13 @@ class Results:
     used: a run limited with ``episodes=N`` is a smoke test, not a leaderboard entry.
     """
 
-    def __init__(self, store_path: str | Path | None, dataset: str, *, resamples: int = 1000,
+    def __init__(self, store_path: str | Path | None, dataset: str, *, rule: str, resamples: int = 1000,
                  seed: int = 0, level: float = 0.95, full_split_only: bool = True) -> None:
-        self.dataset = dataset
+        if rule not in RULES:
+            raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
+        self.dataset, self.rule = dataset, rule
+        #: the paper's numbers were measured under VLN-CE's sliding rule
+        self.paper_track = rule == RULES[0]
         self.full_split_only = bool(full_split_only)
         self.resamples, self.seed, self.level = int(resamples), int(seed), float(level)
         self.store = None
@@ -198,7 +207,7 @@ class Results:
             from leaderboard.store import ResultsStore
 
             self.store = ResultsStore(store_path)
-            self._runs = self.store.runs(dataset=dataset)
+            self._runs = self.store.runs(dataset=dataset, rule=rule)
         self._episodes: dict[int, pd.DataFrame] = {}
         self._latest: dict[tuple[str, str, str], int | None] = {}
 
@@ -219,7 +228,7 @@ class Results:
         if self.store is None:
             return None
         if not self.full_split_only:
-            return self.store.latest_run(agent, variant, self.dataset, split)
+            return self.store.latest_run(agent, variant, self.dataset, split, self.rule)
         df = self._runs
         df = df[(df["agent"] == agent) & (df["variant"] == variant) & (df["split"] == split)
                 & df["finished_at"].notna()]
@@ -479,7 +488,7 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             name = lambda a, v: AGENT_LABELS.get(a, a) if key in methods else v
             label = f"{name(a1, v1)} < {name(a2, v2)}"
             p1, p2 = _paper_sr(a1, v1), _paper_sr(a2, v2)
-            paper_cell = Cell(None if p1 is None or p2 is None else p2 - p1)
+            paper_cell = Cell(None if p1 is None or p2 is None or not results.paper_track else p2 - p1)
             r1 = results.latest(a1, _study_variant(v1, tf_only) if a1 == WSMGMAP else v1, split)
             r2 = results.latest(a2, _study_variant(v2, tf_only) if a2 == WSMGMAP else v2, split)
             if r1 is None or r2 is None:
@@ -606,6 +615,7 @@ TABLE_KEYS = ("table1", "test", "ablation_map", "ablation_aux", "ablation_featur
 @dataclass
 class Report:
     dataset: str
+    rule: str
     tables: list[Table]
     figures: dict[str, bytes]       # file name -> PNG
     ci: str
@@ -631,6 +641,9 @@ def build_tables(results: Results, *, data_dir: str | Path | None = None,
         _breakdown_table("houses", "Per-house results", b.houses, (), ("SR", "SPL", "NE"),
                          by_row=True),
     ]
+    if not results.paper_track:
+        for t in tables:
+            t.rows = [r for r in t.rows if not r.reference]
     if only is not None:
         unknown = sorted(set(only) - set(TABLE_KEYS))
         if unknown:
@@ -670,6 +683,12 @@ def _header(col: Column, *, arrows: tuple[str, str] = ("↓", "↑")) -> str:
     return f"{col.header} {arrows[0] if col.better == 'low' else arrows[1]}"
 
 
+def _track(report: Report) -> str:
+    """The track a report shows, named by its contact rule."""
+    return {"sliding": "sliding track (R2R-CE rule: a blocked FORWARD slides along the obstacle)",
+            "no_sliding": "no-sliding track (a blocked FORWARD stops at the obstacle)"}[report.rule]
+
+
 def _describe(report: Report) -> str:
     if report.ci == "none":
         return "no intervals"
@@ -682,11 +701,13 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
     def esc(s: str) -> str:
         return s.replace("|", "\\|")
 
-    out = [f"# Results: dataset {report.dataset}", "",
+    out = [f"# Results: dataset {report.dataset}, {_track(report)}", "",
            (f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
             f"{_describe(report)}. Bold: best of our rows (privileged oracle excluded). "
-            f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
-            f"(Matterport3D), for reference only."), ""]
+            + (f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
+               f"(Matterport3D), for reference only." if report.rule == RULES[0] else
+               f"The WS-MGMap paper's numbers were measured under the sliding rule and are shown "
+               f"in that track only.")), ""]
     for t in report.tables:
         out += [f"## {t.title}", ""]
         if t.note:
@@ -786,7 +807,7 @@ def render_latex_table(t: Table, ci: str) -> str:
 
 
 def render_latex(report: Report) -> str:
-    head = [f"% Results for dataset {tex_escape(report.dataset)}; {_describe(report)}.",
+    head = [f"% Results for dataset {tex_escape(report.dataset)}, {tex_escape(_track(report))}; {_describe(report)}.",
             "% Rows labelled 'paper:' are numbers reported in the WS-MGMap paper (reference).",
             "% Needs \\usepackage{booktabs,amssymb}.", ""]
     return "\n".join(head) + "\n\n".join(render_latex_table(t, report.ci)
@@ -797,13 +818,13 @@ def render_csv(report: Report) -> str:
     """Long format: one line per number, so scripts need no layout knowledge."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["table", "source", "row", "group", "metric", "value", "ci_lo", "ci_hi",
+    w.writerow(["table", "rule", "source", "row", "group", "metric", "value", "ci_lo", "ci_hi",
                 "run_id", "best"])
     for t in report.tables:
         for r in t.rows:
             label = " / ".join(x for x in r.labels if x)
             for cell, (g, col) in zip(r.cells, t.columns):
-                w.writerow([t.key, "paper" if r.reference else "ours", label, g, col.metric,
+                w.writerow([t.key, report.rule, "paper" if r.reference else "ours", label, g, col.metric,
                             _num(cell.value, 6), _num(cell.lo, 6), _num(cell.hi, 6),
                             "" if cell.run_id is None else cell.run_id, int(cell.bold)])
     return buf.getvalue()
@@ -813,12 +834,12 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
     """A static page; figures embedded as base64 unless ``figure_src`` gives relative paths."""
     e = html.escape
     out = ["<!DOCTYPE html>", "<html><head><meta charset=\"utf-8\">",
-           f"<title>Results: {e(report.dataset)}</title>",
+           f"<title>Results: {e(report.dataset)}, {e(_track(report))}</title>",
            ("<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
             "margin-bottom:1.5em}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
             "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
             ".ci{color:#888;font-size:80%}</style></head><body>"),
-           f"<h1>Results: dataset {e(report.dataset)}</h1>",
+           f"<h1>Results: dataset {e(report.dataset)}, {e(_track(report))}</h1>",
            (f"<p>Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
             f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
             f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>")]
@@ -873,7 +894,8 @@ def make_report(cfg: Any) -> Report:
     ci = str(cfg.ci)
     if ci not in ("pm", "interval", "none"):
         raise ValueError(f"ci must be pm, interval or none, got {ci!r}")
-    results = Results(cfg.results_store, str(cfg.dataset.name), resamples=int(cfg.bootstrap.resamples),
+    results = Results(cfg.results_store, str(cfg.dataset.name), rule=str(cfg.rule),
+                      resamples=int(cfg.bootstrap.resamples),
                       seed=int(cfg.bootstrap.seed), level=float(cfg.bootstrap.level),
                       full_split_only=bool(cfg.full_split_only))
     only = None if cfg.tables in (None, "all") else (
@@ -883,7 +905,7 @@ def make_report(cfg: Any) -> Report:
                                 splits=[str(s) for s in cfg.breakdown_splits],
                                 length_edges=[float(x) for x in cfg.length_bins],
                                 length_key=str(cfg.length_key), figures=want_figs, only=only)
-    return Report(str(cfg.dataset.name), tables, figs, ci, int(cfg.bootstrap.resamples),
+    return Report(str(cfg.dataset.name), str(cfg.rule), tables, figs, ci, int(cfg.bootstrap.resamples),
                   float(cfg.bootstrap.level))
 
 

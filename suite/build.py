@@ -32,6 +32,7 @@ log = logging.getLogger(__name__)
 SPLITS = ("train", "val_seen", "val_unseen", "test", "train_aug", "rxr_val_unseen")
 SPLIT_GROUP = {"train": "train", "val_seen": "train", "train_aug": "train", "val_unseen": "val_unseen",
                "rxr_val_unseen": "val_unseen", "test": "test"}
+EVAL_SPLITS = ("val_seen", "val_unseen", "test", "rxr_val_unseen")
 STYLE = {"train": "r2r", "val_seen": "r2r", "val_unseen": "r2r", "test": "r2r", "train_aug": "envdrop",
          "rxr_val_unseen": "rxr"}
 
@@ -44,11 +45,21 @@ def _hash(obj: Any) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()[:16]
 
 
+#: The contact rule the oracle's GT is simulated under: the default track's. A dataset is one
+#: dataset whichever rule a run then evaluates under, so the build ignores `env.allow_sliding`.
+#: Runs read only the GT locations (nDTW's reference); the GT actions replay exactly under this
+#: rule (tests/test_benchmark.py), not under the other, where the expert's grazes of door frames
+#: play out differently. An evaluation path is kept only if the expert solves it under both rules.
+GT_ALLOW_SLIDING = True
+
+
 def shard_config(cfg: DictConfig) -> dict[str, Any]:
     d = OmegaConf.to_container(cfg.dataset, resolve=True)
+    env = OmegaConf.to_container(cfg.env, resolve=True)
+    env["allow_sliding"] = GT_ALLOW_SLIDING
     # format: bump when shard contents change for the same settings (stale shards are rebuilt).
-    return {"format": 2, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
-            "env": OmegaConf.to_container(cfg.env, resolve=True), "robot": OmegaConf.to_container(cfg.robot, resolve=True)}
+    return {"format": 5, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
+            "env": env, "robot": OmegaConf.to_container(cfg.robot, resolve=True)}
 
 
 def simulate_gt(env, episode: Episode, max_steps: int) -> dict[str, Any]:
@@ -86,6 +97,7 @@ def build_shard(house: str, scenes_dir: str, split_counts: dict[str, int], instr
     graph = viewpoint_graph(ng, rng, spacing=graph_cfg["spacing"], max_edge=graph_cfg["max_edge"],
                             doorways=doors, detour=graph_cfg["detour"])
     env_cfg = OmegaConf.create(env_cfg_yaml)
+    other_cfg = OmegaConf.merge(env_cfg, {"allow_sliding": not env_cfg.allow_sliding})
     records: dict[str, list[dict[str, Any]]] = {}
     used: set[tuple[int, int]] = set()
     env = None
@@ -110,8 +122,11 @@ def build_shard(house: str, scenes_dir: str, split_counts: dict[str, int], instr
             ep = Episode("0", 0, house, ref[0], yaw, ref[-1], 3.0, float(geo), "", [], ref)
             if env is None:
                 env = VLNEnv([ep], Path(scenes_dir), env_cfg, render=False)
+                other = VLNEnv([ep], Path(scenes_dir), other_cfg, render=False)
             gt = simulate_gt(env, ep, int(env_cfg.max_steps))
-            if not gt["success"]:
+            # both tracks evaluate on the same episodes, so the expert must solve them under either rule
+            if not (gt["success"] and (split not in EVAL_SPLITS
+                                       or simulate_gt(other, ep, int(env_cfg.max_steps))["success"])):
                 log.warning("%s: expert failed on a %s path; resampling", house, split)
                 continue
             instrs = []
@@ -128,6 +143,7 @@ def build_shard(house: str, scenes_dir: str, split_counts: dict[str, int], instr
         records[split] = out_split
     if env is not None:
         env.close()
+        other.close()
     write_json_gz(Path(out), {"house": house, "graph": {"nodes": graph.nodes.round(4).tolist(),
                                                          "edges": [[a, b, round(w, 4)] for a, b, w in graph.edges]},
                               "splits": records})
@@ -151,7 +167,9 @@ def build(cfg: DictConfig, progress: bool = True) -> Path:
     chash = _hash(sc)
     from suite.env import env_config
 
-    env_cfg_yaml = OmegaConf.to_yaml(env_config(cfg))
+    env_cfg = env_config(cfg)
+    env_cfg.allow_sliding = GT_ALLOW_SLIDING
+    env_cfg_yaml = OmegaConf.to_yaml(env_cfg)
     jobs = []
     for group, house_seeds in groups.items():
         splits = [s for s in SPLITS if SPLIT_GROUP[s] == group]

@@ -7,11 +7,14 @@ setting means the same thing in every command.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Callable
 
 import hydra
 from omegaconf import OmegaConf
+
+from suite.rules import contact_rule
 
 # ${range:a,b} in configs: the integers a..b-1 (house seed lists of the paper-scale dataset).
 if not OmegaConf.has_resolver("range"):
@@ -38,6 +41,17 @@ def _variant_name(agent: Any, *, _root_: Any) -> str:
 
     return variant_name(dict(_root_.wsmgmap))
 
+
+def _rule_name(allow_sliding: Any) -> str:
+    """${rule_name:${env.allow_sliding}}: 'sliding' or 'no_sliding', the track a run is on
+    (a value that is not a boolean is named as it is; the run then refuses it in one line)."""
+    return contact_rule(allow_sliding) if isinstance(allow_sliding, bool) else str(allow_sliding)
+
+
+if not OmegaConf.has_resolver("rule_name"):
+    OmegaConf.register_new_resolver("rule_name", _rule_name)
+    # ${cpu_count:}: worker processes that use the whole machine
+    OmegaConf.register_new_resolver("cpu_count", lambda: max(1, len(os.sched_getaffinity(0))))
 
 if not OmegaConf.has_resolver("variant_tag"):
     OmegaConf.register_new_resolver("variant_tag", _variant_tag)

@@ -64,12 +64,13 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
     if not (d / "scene.xml").exists():
         raise MissingHouseError(f"house {scene_id!r} is missing: {d / 'scene.xml'} does not exist "
                                 f"(rebuild the dataset: python -m suite.build dataset=...)")
-    model = robot_lib.build_model(d / "scene.xml", cfg.robot)
+    sliding = bool(cfg.allow_sliding)
+    model = robot_lib.build_model(d / "scene.xml", cfg.robot, allow_sliding=sliding)
     # Physics.from_model is broken with mujoco 4 in dm_control 1.0.52; MJB bytes round-trip exactly.
     buf = np.empty(mujoco.mj_sizeModel(model), np.uint8)
     mujoco.mj_saveModel(model, None, buf)
     physics = dm_mujoco.Physics.from_byte_string(buf.tobytes())
-    bot = robot_lib.DiffDrive(physics.model.ptr, physics.data.ptr, cfg.robot)
+    bot = robot_lib.DiffDrive(physics.model.ptr, physics.data.ptr, cfg.robot, allow_sliding=sliding)
     renderer = None
     if render:
         renderer = FrameRenderer(physics.model.ptr, int(cfg.sensors.width), int(cfg.sensors.height))
@@ -93,6 +94,8 @@ class VLNTask(control.Task):
         self.episode: Episode | None = None
         self.steps = 0
         self.collisions = 0
+        self.slid_moves = 0         # FORWARDs that met an obstacle and slid along it (sliding rule)
+        self.blocked_moves = 0      # FORWARDs that met an obstacle and did not slide
         self.stopped = False
         self.failed: str | None = None
         self.trajectory: list[list[float]] = []
@@ -105,7 +108,7 @@ class VLNTask(control.Task):
         e = self.episode
         self.house.robot.reset(float(e.start_position[0]), float(e.start_position[1]), float(e.start_yaw))
         self._start = self.house.robot.pose()
-        self.steps = self.collisions = 0
+        self.steps = self.collisions = self.slid_moves = self.blocked_moves = 0
         self.stopped = False
         self.failed = None
         self.trajectory = [self._position()]
@@ -123,6 +126,9 @@ class VLNTask(control.Task):
         else:
             result = self.house.robot.step(a)
             self.collisions += int(result.collided)
+            if a == 1 and result.blocked:
+                self.slid_moves += int(result.slid)
+                self.blocked_moves += int(not result.slid)
             if result.failed:
                 self.failed = result.reason or "robot failure"
                 log.warning("episode %s: robot failed at step %d: %s", self.episode.episode_id, self.steps, self.failed)
@@ -260,6 +266,7 @@ class VLNEnv(dm_env.Environment):
             stopped=t.stopped, steps=t.steps, collisions=t.collisions,
             success_distance=float(self.cfg.success_distance))
         out = metrics.compute_all(rec)
+        out.update(slid_moves=float(t.slid_moves), blocked_moves=float(t.blocked_moves))
         out["failed"] = t.failed
         return out
 
@@ -288,6 +295,9 @@ def env_config(cfg: Any, seed: int | None = None) -> Any:
     from omegaconf import OmegaConf
 
     d = OmegaConf.to_container(cfg.env, resolve=True)
+    if not isinstance(d.get("allow_sliding"), bool):
+        raise ValueError(f"env.allow_sliding must be true (the R2R-CE sliding rule) or false (no sliding), "
+                         f"got {d.get('allow_sliding')!r}")
     d["robot"] = OmegaConf.to_container(cfg.robot, resolve=True)
     if seed is not None:
         d["seed"] = int(seed)

@@ -38,7 +38,7 @@ from suite.registry import Registry
 
 __all__ = [
     "EpisodeRecord", "MEASURES", "METRIC_NAMES", "SUCCESS_DISTANCE", "DEDUP_TOL",
-    "compute_all", "aggregate", "dtw", "dedup_consecutive",
+    "MOVE_COUNTS", "compute_all", "aggregate", "dtw", "dedup_consecutive",
 ]
 
 #: VLN-CE's success radius in metres.
@@ -253,6 +253,10 @@ def compute_all(rec: EpisodeRecord, names: Iterable[str] | None = None) -> dict[
 #: share of predicted waypoints in the path area); averaged over the episodes that have them.
 AGENT_DIAGNOSTICS = ("loc_iou", "waypoint_in_path")
 
+#: Per-episode counts of FORWARDs that met an obstacle: slid along it (the sliding rule) or
+#: stopped there. The simulator reports them; poses alone (a submission) cannot tell them.
+MOVE_COUNTS = ("slid_moves", "blocked_moves")
+
 
 def aggregate(per_episode: Sequence[dict]) -> dict:
     """Mean of every standard metric over episodes, plus ``num_episodes``.
@@ -275,7 +279,7 @@ def aggregate(per_episode: Sequence[dict]) -> dict:
                 raise ValueError(f"aggregate: episode {eid!r} has no metric {k!r}")
             vals.append(float(ep[k]))
         out[k] = float(np.mean(vals))
-    for k in AGENT_DIAGNOSTICS:  # reported by some agents, for the episodes where they apply
+    for k in MOVE_COUNTS + AGENT_DIAGNOSTICS:  # where the episodes report them
         vals = [float(ep[k]) for ep in per_episode if k in ep]
         if vals:
             out[k] = float(np.mean(vals))

@@ -11,6 +11,19 @@ ends once the profile is over and the base is within tolerance and nearly stoppe
 cap. A move whose reference runs away from the base (commanded vs. achieved motion) is "blocked":
 the wheels brake, the target is reset to the actual pose and the result says collided.
 
+Two contact rules (`allow_sliding`, the env's `env.allow_sliding`): without sliding (the
+physical rule) a blocked FORWARD ends where the obstacle stopped it. With sliding (VLN-CE's
+R2R-CE rule, habitat-sim's `allow_sliding`) a blocked FORWARD continues along the obstacle: the
+end position is the commanded displacement less its component into the obstacle, and the heading
+at the end is the heading at the start. The slide is a differential-drive manoeuvre hidden inside
+the one action (turn in place towards the slide's end, drive there, turn back), executed by the
+same controller through the same physics. A manoeuvre rather than a second, holonomic base
+mode: both tracks then run the same robot, the same wheels and the same contacts, and differ only
+in what one action does after a bump. The base is round, so turning in place next to the obstacle
+sweeps no new volume. The obstacle's direction is the contact normal the physics reported when the
+move was blocked (never the nav grid, which is more conservative than the collision geometry);
+the slide ends `slide.clearance_m` off the obstacle, so the end pose touches nothing.
+
 Failures (tipping, sinking, launching, deep penetration, NaN / bad accelerations) never raise:
 they are reported as StepResult.failed with a reason, and stay reported until reset().
 
@@ -33,6 +46,7 @@ ACTIONS = {0: "STOP", 1: "MOVE_FORWARD", 2: "TURN_LEFT", 3: "TURN_RIGHT"}
 ROBOT_XML = Path(__file__).resolve().parent / "assets" / "robot.xml"
 PREFIX = "robot/"
 _SUPPORT = ("wheel_left", "wheel_right", "caster_front", "caster_back")   # geoms meant to touch the floor
+_BUMPER = ("chassis", "mast")                                              # geoms that meet obstacles
 
 
 def default_config(overrides: list[str] | tuple[str, ...] = ()) -> Any:
@@ -49,7 +63,7 @@ def default_config(overrides: list[str] | tuple[str, ...] = ()) -> Any:
     return cfg
 
 
-def build_model(scene_xml: str | Path, cfg: Any) -> mujoco.MjModel:
+def build_model(scene_xml: str | Path, cfg: Any, *, allow_sliding: bool) -> mujoco.MjModel:
     """House scene + robot in one model (the camera is then 'robot/eye').
 
     The scene's spec is loaded and the robot's spec attached at the world origin with the prefix
@@ -60,6 +74,11 @@ def build_model(scene_xml: str | Path, cfg: Any) -> mujoco.MjModel:
     force limit (unlimited torque flips the base), the robot's contact stiffness, the camera's
     height and fovy. The collision radius in cfg is checked against the chassis so the navgrid's
     robot radius and the physical robot cannot silently disagree.
+
+    Under the sliding rule the chassis and mast are a frictionless bumper (condim 1, winning
+    over the house's condim 3 by priority, as the casters do): the rule moves the robot along
+    obstacles, and wall friction at the bumper's rim would otherwise yaw the base on every
+    glancing bump and hold it when it turns in place against a wall.
     """
     scene = mujoco.MjSpec.from_file(str(scene_xml))
     robot = mujoco.MjSpec.from_file(str(cfg.xml or ROBOT_XML))
@@ -72,6 +91,8 @@ def build_model(scene_xml: str | Path, cfg: Any) -> mujoco.MjModel:
     for g in robot.geoms:
         support = g.name in _SUPPORT
         g.solref = [float(v) for v in (ph.support_solref if support else ph.contact_solref)]
+        if allow_sliding and g.name in _BUMPER:
+            g.condim, g.priority, g.friction = 1, 1, [0.0, 0.0, 0.0]
     cam = robot.camera("eye")
     cam.pos = [cam.pos[0], cam.pos[1], float(cfg.camera_height) - float(cfg.floor_z)]
     cam.fovy = float(cfg.fovy)
@@ -99,12 +120,28 @@ class StepResult:
         a benchmark run survives a bad scene or bad settings).
     reason: human-readable cause of failure, e.g. "tipped: roll 31 deg", else None.
     physics_steps: mj_step calls spent on this action (the cost driver).
+    blocked: the commanded motion was stopped short by an obstacle.
+    slid: a blocked FORWARD continued along the obstacle (sliding rule only).
     """
 
     collided: bool
     failed: bool
     reason: str | None
     physics_steps: int
+    blocked: bool = False
+    slid: bool = False
+
+
+@dataclass
+class _Move:
+    """What one closed-loop motion did (see DiffDrive._move)."""
+    collided: bool
+    blocked: bool
+    done: bool
+    failure: str | None
+    steps: int
+    pen: float
+    met: tuple[float, float] = (0.0, 0.0)     # (x, y) where the motion ended or was blocked
 
 
 def _wrap(a: float) -> float:
@@ -145,8 +182,12 @@ class _Profile:
 class DiffDrive:
     """Closed-loop executor of VLN-CE's discrete actions on the robot in `model` / `data`."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: Any) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: Any, *, allow_sliding: bool) -> None:
         self.m, self.d, self.cfg = model, data, cfg
+        self.allow_sliding = bool(allow_sliding)
+        if self.allow_sliding != bool(model.geom_condim[model.geom(PREFIX + "chassis").id] == 1):
+            raise ValueError(f"DiffDrive(allow_sliding={allow_sliding}) needs a model built with "
+                             f"build_model(..., allow_sliding={allow_sliding})")
         self.body = model.body(PREFIX + "base").id
         jnt = model.body_jntadr[self.body]
         self.qadr = int(model.jnt_qposadr[jnt])
@@ -186,6 +227,7 @@ class DiffDrive:
         self.z_hi = self.floor_z + float(fl.rise_m)
         self.speed_lim = float(fl.speed)
         self.pen_fail = float(fl.penetration_m)
+        self.slide_min, self.clearance = float(cfg.slide.min_m), float(cfg.slide.clearance_m)
         self.sens_chassis = int(model.sensor_adr[model.sensor(PREFIX + "hit_chassis").id])
         self.sens_mast = int(model.sensor_adr[model.sensor(PREFIX + "hit_mast").id])
         self.target = (0.0, 0.0, 0.0)
@@ -290,19 +332,52 @@ class DiffDrive:
             return StepResult(False, True, self._failure, 0)
         if action == 0:                              # STOP: no motion, no physics
             return StepResult(False, False, None, 0)
-        m, d = self.m, self.d
         tx, ty, tyaw = self.target
         if action == 1:
-            D, lin = self.fwd, True
-            prof = _Profile(D, self.v_max, self.a_max)
-            sgn = 1.0
+            D, lin, sgn = self.fwd, True, 1.0
         else:
             D, lin = self.turn, False
-            prof = _Profile(D, self.w_max, self.al_max)
             sgn = 1.0 if action == 2 else -1.0
         c0, s0 = math.cos(tyaw), math.sin(tyaw)
         gx, gy = tx + (D * c0 if lin else 0.0), ty + (D * s0 if lin else 0.0)
         gyaw = _wrap(tyaw + (0.0 if lin else sgn * D))
+        normals: list[np.ndarray] | None = [] if (lin and self.allow_sliding) else None
+        mv = self._move(tx, ty, tyaw, lin, D, sgn, normals)
+        collided, blocked, done, pen, failure, steps = mv.collided, mv.blocked, mv.done, mv.pen, mv.failure, mv.steps
+        slid = turned_back = False
+        if failure is None and blocked and normals is not None and pen <= self.pen_fail:
+            slide, slid = self._slide((gx, gy), tyaw, normals, mv.met)
+            turned_back, failure, pen, steps = slide.done, slide.failure, max(pen, slide.pen), steps + slide.steps
+        self.max_penetration = pen
+        if failure is None and pen > self.pen_fail:
+            failure = f"stuck: penetration {pen * 100:.1f} cm"
+        if failure is not None:
+            self._failure = failure
+            return StepResult(collided or blocked, True, failure, steps, blocked, slid)
+        if turned_back:
+            # the sliding rule ends a blocked FORWARD at the heading it started with
+            x, y, _ = self.pose()
+            self.target = (x, y, tyaw)
+        elif blocked or (not done and collided):
+            # blocked, or pushed off course by the house until the step cap: a target the base
+            # did not reach would make the next action chase it, so restart from where it is
+            self.target = self.pose()
+        else:
+            self.target = (gx, gy, gyaw)
+        return StepResult(collided or blocked, False, None, steps, blocked, slid)
+
+    def _move(self, tx: float, ty: float, tyaw: float, lin: bool, D: float, sgn: float,
+              normals: list[np.ndarray] | None = None) -> _Move:
+        """Track a reference from pose (tx, ty, tyaw) over D (metres along the heading if `lin`,
+        else radians of turn with sign `sgn`) until done, blocked (then brake) or the step cap.
+
+        `normals`, when given (a FORWARD under the sliding rule), ends a straight move as blocked
+        as soon as the base presses into an obstacle, before contact friction can turn it, and
+        receives the obstacle normals read at that moment (braking may let the base spring off).
+        """
+        m, d = self.m, self.d
+        prof = _Profile(D, self.v_max, self.a_max) if lin else _Profile(D, self.w_max, self.al_max)
+        c0, s0 = math.cos(tyaw), math.sin(tyaw)
         half, r = 0.5 * self.track, self.wheel_r
         ctrl = d.ctrl
         aL, aR = self.act
@@ -341,6 +416,9 @@ class DiffDrive:
                 if sens[sc] > 0.0 or sens[sm] > 0.0:
                     collided = True
                     pen = max(pen, -min(sens[sc + 1], sens[sm + 1]))
+                    if normals is not None and self._pressing(math.cos(yaw), math.sin(yaw)):
+                        blocked = True      # sliding rule: the straight move ends at the obstacle
+                        break
             cy, sy = math.cos(yaw), math.sin(yaw)
             dx, dy = rx - x, ry - y
             ex = cy * dx + sy * dy
@@ -369,26 +447,93 @@ class DiffDrive:
             mujoco.mj_step(m, d, sub)
             steps += sub
             t += dtc
+        met = (float(qpos[qa]), float(qpos[qa + 1]))
         if failure is None:
             if blocked:
                 ctrl[aL] = ctrl[aR] = 0.0
-                mujoco.mj_step(m, d, self.brake_steps)
-                steps += self.brake_steps
+                if normals is None:
+                    mujoco.mj_step(m, d, self.brake_steps)
+                    steps += self.brake_steps
+                else:
+                    # the slide starts from rest: brake until the base has stopped (capped)
+                    normals.extend(self._obstacle_normals())
+                    for _ in range(0, self.max_steps, sub):
+                        vx, vy, wz = qvel[va], qvel[va + 1], qvel[va + 5]
+                        if vx * vx + vy * vy < v_tol2 and -w_tol < wz < w_tol:
+                            break
+                        mujoco.mj_step(m, d, sub)
+                        steps += sub
             hit, p = self._contacts()
             collided |= hit
             pen = max(pen, p)
             failure = self._check_failure()
-        self.max_penetration = pen
-        if failure is None and pen > self.pen_fail:
-            failure = f"stuck: penetration {pen * 100:.1f} cm"
         ctrl[aL] = ctrl[aR] = 0.0
-        if failure is not None:
-            self._failure = failure
-            return StepResult(collided or blocked, True, failure, steps)
-        if blocked or (not done and collided):
-            # blocked, or pushed off course by the house until the step cap: a target the base
-            # did not reach would make the next action chase it, so restart from where it is
-            self.target = self.pose()
-        else:
-            self.target = (gx, gy, gyaw)
-        return StepResult(collided or blocked, False, None, steps)
+        return _Move(collided, blocked, done, failure, steps, pen, met)
+
+    def _pressing(self, hx: float, hy: float) -> bool:
+        """Does driving along heading (hx, hy) push into an obstacle the robot touches?"""
+        return any(hx * nrm[0] + hy * nrm[1] < -0.05 for nrm in self._obstacle_normals())
+
+    def _obstacle_normals(self) -> list[np.ndarray]:
+        """Unit (x, y) normals, pointing from the obstacle to the robot, of the robot's contacts
+        with the house other than wheels / casters on the floor (near-vertical normals skipped)."""
+        d, n = self.d, self.d.ncon
+        out = []
+        for i in range(n):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self.is_robot[g1] == self.is_robot[g2]:
+                continue
+            rg = g1 if self.is_robot[g1] else g2
+            nrm = np.array(c.frame[:3], float) * (-1.0 if rg == g1 else 1.0)   # frame[0:3]: geom1 -> geom2
+            if self.is_support[rg] and abs(nrm[2]) > 0.9:
+                continue
+            h = math.hypot(nrm[0], nrm[1])
+            if h > 0.5:
+                out.append(nrm[:2] / h)
+        return out
+
+    def _slide(self, goal: tuple[float, float], heading: float, normals: list[np.ndarray],
+               met: tuple[float, float]) -> tuple[_Move, bool]:
+        """After a FORWARD met an obstacle at `met` (the sliding rule): continue along it towards
+        the slide's end and turn back to the FORWARD's `heading`. Returns the manoeuvre's move
+        (`done`: it ended at `heading`) and whether the robot slid (moved on from `met`).
+
+        The remaining displacement to the FORWARD's goal loses its components into the obstacle's
+        normals; whatever still points into one of them (a corner) or is shorter than
+        `slide.min_m` (head-on) leaves nothing to slide, nor does a block with no side contact
+        (e.g. the mast caught from above), and only the heading is restored. The
+        manoeuvre: turn in place to face the slide's end, drive there, turn back to `heading`.
+        """
+        x0, y0, _ = self.pose()
+        rem = np.array([goal[0] - x0, goal[1] - y0])
+        for nrm in normals:
+            into = float(rem @ nrm)
+            if into < 0.0:
+                rem = rem - into * nrm
+        room = (bool(normals) and all(float(rem @ nrm) >= -1e-3 for nrm in normals)
+                and float(math.hypot(rem[0], rem[1])) >= self.slide_min)
+        legs: tuple[str, ...] = ("back",)
+        if room:
+            away = np.sum(normals, axis=0)
+            away = away / max(float(math.hypot(away[0], away[1])), 1e-9)
+            end = np.array([x0, y0]) + rem + self.clearance * away
+            face = math.atan2(end[1] - y0, end[0] - x0)
+            legs = ("face", "drive", "back")
+        steps, pen, done = 0, 0.0, False
+        for leg in legs:
+            x, y, yaw = self.pose()
+            if leg == "drive":
+                mv = self._move(x, y, face, True, float(math.hypot(end[0] - x, end[1] - y)), 1.0, [])
+            else:
+                turn = _wrap((face if leg == "face" else heading) - yaw)
+                mv = self._move(x, y, yaw, False, abs(turn), 1.0 if turn >= 0.0 else -1.0)
+            steps, pen = steps + mv.steps, max(pen, mv.pen)
+            if mv.failure is not None:
+                return _Move(True, True, False, mv.failure, steps, pen), False
+            if leg != "drive" and not mv.done:
+                break                      # a turn that could not finish: stop where it is
+            done = leg == "back"
+        x, y, _ = self.pose()
+        slid = math.hypot(x - met[0], y - met[1]) >= self.slide_min
+        return _Move(True, True, done, None, steps, pen), slid

@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from scenes.fileio import atomic_write
 from suite.cli import hydra_main
+from suite.rules import contact_rule
 
 log = logging.getLogger(__name__)
 
@@ -206,8 +207,13 @@ def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash
     return {"agent": str(cfg.agent), "variant": str(cfg.variant),
             "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
             "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "split": str(cfg.split),
-            "seed": int(cfg.seed), "mode": str(cfg.mode),
+            "seed": int(cfg.seed), "mode": str(cfg.mode), "rule": run_rule(cfg),
             "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
+
+
+def run_rule(cfg: DictConfig) -> str:
+    """The contact rule a run evaluates under (env.allow_sliding), by the name results record."""
+    return contact_rule(bool(cfg.env.allow_sliding))
 
 
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
@@ -221,6 +227,12 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
                            f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
+    from suite.env import env_config
+
+    try:
+        env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
+    except ValueError as exc:
+        raise RunError(str(exc)) from None
     checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)
@@ -233,9 +245,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
                        f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
-    from suite.env import env_config
-
-    env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
     agent_args = agent_arguments(cfg)
     fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -259,7 +268,8 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     run_id = previous["run_id"] if previous is not None else None
     if run_id is None:
         run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
-                                 split=str(cfg.split), checkpoint_hash=checkpoint_hash, code_revision=_git_revision(),
+                                 split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
+                                 code_revision=_git_revision(),
                                  seed=int(cfg.seed), config=OmegaConf.to_container(cfg, resolve=True))
         run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint}, indent=1) + "\n")
     scenes_dir = root / "scenes"
@@ -338,9 +348,10 @@ def main(cfg: Any) -> None:
     if cfg.mode == "inference":
         print(f"{cfg.agent} on {cfg.dataset.name}/{cfg.split}: {m['num_episodes']} episodes -> {m['predictions']}")
         return
-    print(f"{cfg.agent} on {cfg.dataset.name}/{cfg.split} ({m['num_episodes']} episodes): "
+    print(f"{cfg.agent} on {cfg.dataset.name}/{cfg.split}, {run_rule(cfg)} rule ({m['num_episodes']} episodes): "
           + " ".join(f"{k} {m[k]:.3f}" for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW"))
-          + f" | steps {m['steps']:.1f} collisions {m['collisions']:.2f} -> {out_dir}")
+          + f" | steps {m['steps']:.1f} collisions {m['collisions']:.2f} slid {m.get('slid_moves', 0):.2f}"
+          f" blocked {m.get('blocked_moves', 0):.2f} -> {out_dir}")
 
 
 if __name__ == "__main__":

@@ -55,11 +55,15 @@ def test_test_split_hides_goals(tiny):
 
 
 def test_gt_actions_replay_to_gt_locations(tiny):
+    """The GT is simulated under the default (sliding) rule and replays under it. The expert
+    grazes door frames about once an episode, where the rules part ways, so under the
+    no-sliding rule its actions are not replayed: that track's expert is the closed-loop oracle
+    (test_oracle_and_random), and runs read only the GT locations (nDTW's reference)."""
     from suite.env import VLNEnv, env_config
     from suite.episodes import load, load_gt
 
     root = tiny / "datasets" / "r2r_tiny"
-    cfg = compose_config("build", ["dataset=r2r_tiny", f"data_dir={tiny}"])
+    cfg = compose_config("build", ["dataset=r2r_tiny", f"data_dir={tiny}", "env.allow_sliding=true"])
     worst = 0.0
     for split in ("train", "val_seen", "val_unseen", "rxr_val_unseen"):
         eps, _ = load(root / f"{split}.json.gz")
@@ -81,13 +85,18 @@ def test_oracle_and_random(tiny, tmp_path):
     from suite.run import evaluate
 
     for split in ("val_seen", "val_unseen"):
-        m = evaluate(_cfg(tiny, "agent=oracle", f"split={split}"), tmp_path / f"oracle_{split}")
-        assert m["SR"] >= 0.95 and m["SPL"] >= 0.85, m
-        assert m["nDTW"] >= 0.9
+        for rule in ("true", "false"):
+            m = evaluate(_cfg(tiny, "agent=oracle", f"split={split}", f"env.allow_sliding={rule}"),
+                         tmp_path / f"oracle_{split}_{rule}")
+            assert m["SR"] >= 0.95 and m["SPL"] >= 0.85, m
+            assert m["nDTW"] >= 0.9
+            if rule == "false":
+                assert m["slid_moves"] == 0.0
     m = evaluate(_cfg(tiny, "agent=random", "split=val_unseen"), tmp_path / "random")
     assert m["SR"] <= 0.05
     metrics = json.loads((tmp_path / "random" / "metrics.json").read_text())
-    assert set(metrics) >= {"TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps", "collisions", "num_episodes"}
+    assert set(metrics) >= {"TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps", "collisions", "slid_moves",
+                            "blocked_moves", "num_episodes"}
     for k in ("OS", "SR", "SPL", "nDTW", "SDTW"):
         assert 0.0 <= metrics[k] <= 1.0
     lines = (tmp_path / "random" / "episodes.jsonl").read_text().splitlines()
@@ -95,7 +104,8 @@ def test_oracle_and_random(tiny, tmp_path):
     assert {"episode_id", "SR", "trajectory"} <= set(row) and len(row["trajectory"]) == row["steps"] + 1
     from leaderboard.store import ResultsStore
     runs = ResultsStore(tiny / "results.sqlite").runs(agent="random")
-    assert len(runs) >= 1
+    assert len(runs) >= 1 and set(runs["rule"]) == {"sliding"}
+    assert set(ResultsStore(tiny / "results.sqlite").runs(agent="oracle")["rule"]) == {"sliding", "no_sliding"}
 
 
 def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
@@ -122,6 +132,8 @@ def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tin
     assert again["SR"] == first["SR"] and again["num_episodes"] == 2
     with pytest.raises(RunError, match=r"2 finished episodes of a different run \(agent: random -> handcrafted"):
         evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2"), out)
+    with pytest.raises(RunError, match=r"rule: sliding -> no_sliding"):
+        evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2", "env.allow_sliding=false"), out)
     fresh = evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2", "resume=false"), out)
     rows = [json.loads(l) for l in (out / "episodes.jsonl").read_text().splitlines()]
     assert fresh["num_episodes"] == len(rows) == 2

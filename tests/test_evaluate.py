@@ -88,7 +88,13 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     from leaderboard.store import ResultsStore
 
     store = ResultsStore(tiny_lb / "lb.sqlite")
-    assert store.latest_run("random", "default", DATASET, "test") == r["run_id"]
+    assert r["rule"] == "sliding"
+    assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
+    # the same file stated as produced under the no-sliding rule is a row of that track
+    r2 = ev.run(_cfg(tiny_lb, preds, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
+    assert r2["rule"] == "no_sliding" and r2["metrics"] == r["metrics"]
+    assert store.latest_run("random", "default", DATASET, "test", "no_sliding") == r2["run_id"]
+    assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
     gt = load_gt(tiny_lb / "datasets" / DATASET / "test_gt.json.gz")
     expert = {eid: [{"position": p, "heading": 0.0, "stop": False} for p in g["locations"]]
               for eid, g in gt.items()}
@@ -246,3 +252,5 @@ def test_missing_file_and_unknown_split(tiny_lb, tmp_path):
     f.write_text("{}")
     with pytest.raises(ev.DatasetError, match="unknown split 'val_unknown'"):
         ev.run(_cfg(tiny_lb, f, "split=val_unknown"))
+    with pytest.raises(ev.DatasetError, match="rule must be .* one of sliding, no_sliding; got 'slide'"):
+        ev.run(_cfg(tiny_lb, f, "rule=slide"))

@@ -45,8 +45,8 @@ def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
 
 def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
-             extra: dict | None = None) -> int:
-    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split,
+             extra: dict | None = None, rule: str = "sliding") -> int:
+    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
                           checkpoint_hash=None, code_revision=None, seed=seed,
                           config={"agent": agent, "episodes": episodes_limit})
     rows = _rows(agent, split, n, seed)
@@ -86,6 +86,27 @@ def _md_row(text: str, section: str, label: str) -> list[str]:
     raise AssertionError(f"no row {label!r} in section {section!r}")
 
 
+def test_each_contact_rule_is_its_own_track(store, tmp_path):
+    """A no-sliding run never shows in the sliding track's tables (nor the other way round),
+    and the paper's rows, measured under VLN-CE's sliding rule, only in the sliding track."""
+    cma = _add_run(store, "cma", "val_unseen", rule="no_sliding", seed=5)
+    sliding = tables.run(_cfg(store, tmp_path))
+    physical = tables.run(_cfg(store, tmp_path, "rule=no_sliding"))
+    assert "sliding track (R2R-CE rule" in sliding.splitlines()[0]
+    assert "no-sliding track" in physical.splitlines()[0]
+    assert _md_row(sliding, "Table 1", "CMA")[6:] == [""] * 5
+    eps = ResultsStore(store.path).episodes(cma)
+    assert _md_row(physical, "Table 1", "CMA")[9].strip("*").startswith(f"{100 * eps['SR'].mean():.1f}")
+    with pytest.raises(AssertionError, match="no row 'Random'"):      # random ran under sliding only
+        _md_row(physical, "Table 1", "Random")
+    assert "paper: WS-MGMap" in sliding and "paper:" not in physical
+    with pytest.raises(SystemExit, match="rule must be one of sliding, no_sliding"):
+        try:
+            tables.run(_cfg(store, tmp_path, "rule=slide"))
+        except ValueError as e:
+            raise SystemExit(str(e))
+
+
 def test_markdown_table1_ours_paper_missing_and_bold(store, tmp_path):
     text = tables.run(_cfg(store, tmp_path))
     hand = _md_row(text, "Table 1", "Hand-crafted")
@@ -97,7 +118,7 @@ def test_markdown_table1_ours_paper_missing_and_bold(store, tmp_path):
     # SR (column 4 of val-seen): hand-crafted beats random and is bold; the oracle (100) is
     # privileged and never bold
     eps = ResultsStore(store.path).episodes(store.latest_run("handcrafted", "default", DATASET,
-                                                             "val_seen"))
+                                                             "val_seen", "sliding"))
     sr = 100 * eps["SR"].mean()
     assert hand[4].startswith(f"**{sr:.1f}**")
     assert not rand[4].startswith("**") and not oracle[4].startswith("**")
@@ -132,10 +153,10 @@ def test_all_formats_render_and_are_reproducible(store, tmp_path):
     assert outs["html"].startswith("<!DOCTYPE html>")
     assert outs["html"].count("data:image/png;base64,") == 3
     csv_lines = outs["csv"].splitlines()
-    assert csv_lines[0] == "table,source,row,group,metric,value,ci_lo,ci_hi,run_id,best"
-    seq = [l for l in csv_lines if l.startswith("table1,ours,Seq2Seq,")]
+    assert csv_lines[0] == "table,rule,source,row,group,metric,value,ci_lo,ci_hi,run_id,best"
+    seq = [l for l in csv_lines if l.startswith("table1,sliding,ours,Seq2Seq,")]
     assert len(seq) == 10 and all(",,,,," in l for l in seq)  # empty value/ci/run_id
-    assert any(l.startswith("table1,paper,paper: WS-MGMap,Val-Unseen,SR,38.9") for l in csv_lines)
+    assert any(l.startswith("table1,sliding,paper,paper: WS-MGMap,Val-Unseen,SR,38.9") for l in csv_lines)
 
 
 def test_plots_written_and_byte_identical(store, tmp_path):
@@ -258,7 +279,7 @@ def test_teacher_forcing_only_study_rows(store, tmp_path):
 
 
 def _run_sr(store: ResultsStore, agent: str, variant: str, srs: list[float]) -> None:
-    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen",
+    run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
                           checkpoint_hash=None, code_revision=None, seed=0, config={"agent": agent})
     rows = _rows(agent, "val_unseen", len(srs), 0)
     for r, sr in zip(rows, srs):
@@ -340,7 +361,7 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
     r = subprocess.run(base + ["format=csv", "tables=table1"], check=False, capture_output=True, text=True,
                        cwd=cwd, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith("table,source,row,group,metric")
+    assert r.stdout.startswith("table,rule,source,row,group,metric")
     r = subprocess.run(base + ["format=docx"], check=False, capture_output=True, text=True, cwd=cwd,
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr

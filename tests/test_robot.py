@@ -47,9 +47,9 @@ def rcfg():
 @pytest.fixture()
 def sim(robot_houses, rcfg):
     scene = robot_houses[0]
-    model = build_model(scene / "scene.xml", rcfg)
+    model = build_model(scene / "scene.xml", rcfg, allow_sliding=False)
     data = mujoco.MjData(model)
-    return model, data, DiffDrive(model, data, rcfg), NavGrid.load(scene / "navgrid.npz")
+    return model, data, DiffDrive(model, data, rcfg, allow_sliding=False), NavGrid.load(scene / "navgrid.npz")
 
 
 def _free_pose(ng: NavGrid, seed: int = 0) -> tuple[float, float, float]:
@@ -151,9 +151,9 @@ def test_failure_detection_never_raises(robot_houses, tmp_path, monkeypatch):
     x, y, yaw = _free_pose(ng)
     # absurd wheel torque: the base flips over
     cfg = default_config(["physics.wheel_force=1e6", "physics.wheel_kv=1e5"])
-    model = build_model(scene / "scene.xml", cfg)
+    model = build_model(scene / "scene.xml", cfg, allow_sliding=False)
     data = mujoco.MjData(model)
-    robot = DiffDrive(model, data, cfg)
+    robot = DiffDrive(model, data, cfg, allow_sliding=False)
     robot.reset(x, y, yaw)
     results = [robot.step(1) for _ in range(3)]
     assert results[0].failed and results[0].reason.startswith(("tipped", "unstable", "launched"))
@@ -163,9 +163,9 @@ def test_failure_detection_never_raises(robot_houses, tmp_path, monkeypatch):
 
     # robot placed inside an obstacle at reset
     cfg = default_config()
-    model = build_model(scene / "scene.xml", cfg)
+    model = build_model(scene / "scene.xml", cfg, allow_sliding=False)
     data = mujoco.MjData(model)
-    robot = DiffDrive(model, data, cfg)
+    robot = DiffDrive(model, data, cfg, allow_sliding=False)
     occ = np.argwhere(ng.occupied & ng.floor)
     p = ng.cell_to_world(occ[len(occ) // 2][None])[0]
     robot.reset(float(p[0]), float(p[1]), 0.0)
@@ -187,9 +187,9 @@ def test_determinism(robot_houses, rcfg):
     seq = [1, 2, 1, 3, 3, 1, 0, 2, 1]
     runs = []
     for _ in range(2):
-        model = build_model(scene / "scene.xml", rcfg)
+        model = build_model(scene / "scene.xml", rcfg, allow_sliding=False)
         data = mujoco.MjData(model)
-        robot = DiffDrive(model, data, rcfg)
+        robot = DiffDrive(model, data, rcfg, allow_sliding=False)
         poses = []
         for _rep in range(2):                            # also: reset on the same data repeats exactly
             robot.reset(x, y, yaw)
@@ -210,4 +210,115 @@ def test_actions_and_errors(sim, robot_houses):
         robot.step(7)
     # the config's collision radius must match the robot's chassis
     with pytest.raises(ValueError, match="radius"):
-        build_model(robot_houses[0] / "scene.xml", default_config(["radius=0.2"]))
+        build_model(robot_houses[0] / "scene.xml", default_config(["radius=0.2"]), allow_sliding=False)
+
+
+# -- contact rules ---------------------------------------------------------------------------
+# tests/assets/walls.xml: a 4 x 4 m room whose inner wall faces lie at x, y = +-2.0 m.
+WALLS = ROOT / "tests" / "assets" / "walls.xml"
+
+
+def _walls(allow_sliding: bool):
+    cfg = default_config()
+    model = build_model(WALLS, cfg, allow_sliding=allow_sliding)
+    data = mujoco.MjData(model)
+    return model, data, DiffDrive(model, data, cfg, allow_sliding=allow_sliding)
+
+
+def _touches_house(model, data) -> bool:
+    """A robot geom in contact with anything but the floor."""
+    for i in range(data.ncon):
+        names = {model.geom(int(g)).name for g in data.contact[i].geom}
+        if any(n.startswith("robot/") for n in names) and not names & {"floor"} and not all(
+                n.startswith("robot/") for n in names):
+            return True
+    return False
+
+
+def _forward(robot, x, y, yaw_deg):
+    robot.reset(x, y, math.radians(yaw_deg))
+    p0 = robot.pose()
+    res = robot.step(1)
+    p1 = robot.pose()
+    dyaw = math.degrees((p1[2] - p0[2] + math.pi) % (2 * math.pi) - math.pi)
+    return res, p1[0] - p0[0], p1[1] - p0[1], dyaw
+
+
+@pytest.mark.parametrize("yaw_deg", [45.0, 135.0 - 180.0])
+def test_sliding_forward_at_45_degrees_moves_along_the_wall(yaw_deg):
+    model, data, robot = _walls(True)
+    res, dx, dy, dyaw = _forward(robot, 1.88, 0.0, yaw_deg)       # 2 cm off the east wall
+    assert res.collided and res.blocked and res.slid and not res.failed
+    assert abs(dy) == pytest.approx(0.25 * math.cos(math.radians(45)), abs=0.02)
+    assert math.copysign(1.0, dy) == math.copysign(1.0, yaw_deg)
+    assert 0.0 <= dx < 0.03                                       # up to the wall, not into it
+    assert abs(dyaw) < 0.5
+    assert not _touches_house(model, data)                        # the end pose is collision-free
+
+
+def test_without_sliding_the_same_forward_stops_at_the_wall():
+    _, _, robot = _walls(False)
+    res, dx, dy, _ = _forward(robot, 1.88, 0.0, 45.0)
+    assert res.collided and res.blocked and not res.slid
+    assert dy < 0.05
+
+
+@pytest.mark.parametrize("allow_sliding", [True, False])
+@pytest.mark.parametrize("start", [(1.88, 0.0, 0.0), (1.85, 1.85, 45.0)], ids=["head-on", "corner"])
+def test_head_on_and_into_a_corner_nothing_moves_sideways(allow_sliding, start):
+    _, _, robot = _walls(allow_sliding)
+    x, y, yaw_deg = start
+    res, dx, dy, dyaw = _forward(robot, x, y, yaw_deg)
+    assert res.collided and res.blocked and not res.slid
+    h = math.radians(yaw_deg)
+    sideways = -dx * math.sin(h) + dy * math.cos(h)
+    assert abs(sideways) < 0.005 and abs(dyaw) < 0.5
+
+
+def test_without_sliding_the_controller_is_unchanged():
+    """150 forward-heavy actions in the walls room reproduce, pose by pose, what the controller
+    did before the sliding rule existed (recorded then: tests/assets/no_sliding_trajectory.json)."""
+    import json
+
+    _, _, robot = _walls(False)
+    want = json.loads((ROOT / "tests" / "assets" / "no_sliding_trajectory.json").read_text())
+    robot.reset(0.3, -0.2, math.radians(30))
+    for action, x, y, yaw, collided, failed, steps in want:
+        res = robot.step(action)
+        got = robot.pose()
+        assert np.allclose(got, [float(x), float(y), float(yaw)], rtol=0, atol=1e-7)
+        assert (res.collided, res.failed, res.physics_steps) == (collided, failed, steps)
+
+
+def _walk(allow_sliding: bool, n: int = 160, seed: int = 3) -> tuple[float, float]:
+    """A walker that presses FORWARD, turning now and then: (metres per FORWARD, worst heading
+    change in a FORWARD, degrees)."""
+    _, _, robot = _walls(allow_sliding)
+    rng = np.random.default_rng(seed)
+    robot.reset(-0.5, -1.0, 0.3)
+    moved, worst, forwards = 0.0, 0.0, 0
+    for _ in range(n):
+        a = 1 if rng.random() < 0.85 else int(rng.choice([2, 3]))
+        x0, y0, h0 = robot.pose()
+        res = robot.step(a)
+        assert not res.failed
+        x1, y1, h1 = robot.pose()
+        if a == 1:
+            forwards += 1
+            moved += math.hypot(x1 - x0, y1 - y0)
+            worst = max(worst, abs(math.degrees((h1 - h0 + math.pi) % (2 * math.pi) - math.pi)))
+    return moved / forwards, worst
+
+
+def test_a_forward_pressing_walker_covers_more_ground_with_sliding():
+    slide, slide_turn = _walk(True)
+    stop, _ = _walk(False)
+    assert slide > 1.5 * stop, (slide, stop)
+    assert slide_turn < 0.5
+
+
+def test_a_model_built_for_one_rule_is_refused_by_the_other():
+    cfg = default_config()
+    model = build_model(WALLS, cfg, allow_sliding=False)
+    with pytest.raises(ValueError, match="allow_sliding"):
+        DiffDrive(model, mujoco.MjData(model), cfg, allow_sliding=True)

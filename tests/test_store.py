@@ -11,7 +11,7 @@ import pytest
 
 from leaderboard.store import SCHEMA_VERSION, ResultsStore
 
-RUN = dict(agent="random", variant="default", dataset="r2r_mj", split="val_unseen",
+RUN = dict(agent="random", variant="default", dataset="r2r_mj", split="val_unseen", rule="sliding",
            checkpoint_hash=None, code_revision="abc123", seed=0, config={"episodes": 3})
 
 
@@ -93,10 +93,10 @@ def test_filters_and_latest_run(tmp_path):
         store.runs(bogus=1)
 
     key = ("random", "default", "r2r_mj", "val_unseen")
-    assert store.latest_run(*key) == a2
-    assert store.latest_run(*key, finished_only=False) == a3
-    assert store.latest_run("cma", "default", "r2r_mj", "val_unseen") == b
-    assert store.latest_run("nobody", "default", "r2r_mj", "val_unseen") is None
+    assert store.latest_run(*key, "sliding") == a2
+    assert store.latest_run(*key, "sliding", finished_only=False) == a3
+    assert store.latest_run("cma", "default", "r2r_mj", "val_unseen", "sliding") == b
+    assert store.latest_run("nobody", "default", "r2r_mj", "val_unseen", "sliding") is None
 
 
 def test_unknown_run_and_bad_rows(tmp_path):
@@ -181,3 +181,34 @@ def test_concurrent_writers_lose_nothing(tmp_path, workers):
     assert len(runs) == workers and runs["finished_at"].notna().all()
     with sqlite3.connect(path) as conn:
         assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_a_version_1_store_is_migrated_and_its_runs_are_no_sliding(tmp_path):
+    """Stores written before the sliding rule existed hold physical-rule runs only."""
+    path = tmp_path / "old.sqlite"
+    with sqlite3.connect(path) as conn:
+        conn.executescript("""
+            CREATE TABLE schema_version (version INTEGER NOT NULL);
+            INSERT INTO schema_version VALUES (1);
+            CREATE TABLE runs (run_id INTEGER PRIMARY KEY AUTOINCREMENT, agent TEXT NOT NULL,
+                variant TEXT NOT NULL, dataset TEXT NOT NULL, split TEXT NOT NULL,
+                checkpoint_hash TEXT, code_revision TEXT, seed INTEGER NOT NULL, config TEXT NOT NULL,
+                started_at TEXT NOT NULL, finished_at TEXT, metrics TEXT);
+            CREATE INDEX runs_key ON runs (agent, variant, dataset, split);
+            CREATE TABLE episodes (run_id INTEGER NOT NULL REFERENCES runs (run_id) ON DELETE CASCADE,
+                episode_id TEXT NOT NULL, metrics TEXT NOT NULL, annotations TEXT,
+                PRIMARY KEY (run_id, episode_id));
+            INSERT INTO runs (agent, variant, dataset, split, seed, config, started_at, finished_at, metrics)
+                VALUES ('cma', 'default', 'r2r_mj', 'val_unseen', 0, '{}', '2026-01-01', '2026-01-01', '{"SR": 0.1}');
+        """)
+    store = ResultsStore(path)
+    old = store.runs()
+    assert list(old["rule"]) == ["no_sliding"]
+    assert store.latest_run("cma", "default", "r2r_mj", "val_unseen", "no_sliding") == int(old["run_id"][0])
+    assert store.latest_run("cma", "default", "r2r_mj", "val_unseen", "sliding") is None
+    with sqlite3.connect(path) as conn:
+        assert conn.execute("SELECT MAX(version) FROM schema_version").fetchone()[0] == SCHEMA_VERSION
+    new = store.start_run(**RUN)
+    assert store.runs(rule="sliding")["run_id"].tolist() == [new]
+    with pytest.raises(ValueError, match="rule must be one of sliding, no_sliding"):
+        store.start_run(**{**RUN, "rule": "slide"})

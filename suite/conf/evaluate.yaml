@@ -8,6 +8,8 @@ defaults:
 
 predictions: null       # the VLN-CE style JSON file to score
 split: test             # any split: test takes goals from test_gt.json.gz, others from the episode file
+rule: sliding           # the contact rule the predictions were produced under: sliding (R2R-CE, the
+                        # default track) | no_sliding; the scores are recorded under it
 episodes: null          # score only the first N episodes (as suite.run episodes=N)
 # limits on a submission (it is untrusted input)
 max_bytes: 50000000     # file size limit, checked before reading

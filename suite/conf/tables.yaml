@@ -1,10 +1,11 @@
-# python -m leaderboard.tables [format=md|latex|csv|html] [dataset=NAME] [out=PATH]
+# python -m leaderboard.tables [rule=sliding|no_sliding] [format=md|latex|csv|html] [dataset=NAME] [out=PATH]
 defaults:
   - dataset: r2r_mini
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
+rule: sliding           # the track: sliding (R2R-CE rule, default; the paper's rows) | no_sliding
 format: md              # md | latex | csv | html (html embeds the plots as base64 PNGs)
 out: null               # a file to write; null prints to stdout
 tables: all             # all, or one / a list of: table1 test ablation_map ablation_aux

@@ -1,17 +1,19 @@
-# The embedded default: about 10 houses, VLN-CE-like splits in small (cold build a few minutes).
+# The embedded default: 22 houses, VLN-CE-like splits in small (cold build a few minutes).
+# val_unseen and test hold 8 houses each (13 paths x 3 instructions = 312 episodes), so a
+# 5-point SR difference between two agents is resolvable with paired bootstrap intervals.
 name: r2r_mini
 seed: 0
 houses:            # house generator seeds per group of splits
   train: [100, 101, 102, 103, 104, 105]      # train, val_seen, train_aug
-  val_unseen: [200, 201]                     # val_unseen, rxr_val_unseen
-  test: [300, 301]
+  val_unseen: ${range:200,208}               # val_unseen, rxr_val_unseen
+  test: ${range:300,308}
 paths_per_house:
   train: 24
   val_seen: 4
   train_aug: 60
-  val_unseen: 12
+  val_unseen: 13
   rxr_val_unseen: 4
-  test: 12
+  test: 13
 instructions_per_path:
   train: 3
   val_seen: 3

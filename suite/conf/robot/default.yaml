@@ -47,6 +47,10 @@ blocked:                  # commanded vs. achieved motion
   lag_yaw_deg: 5.0
   brake_steps: 20         # physics steps with zero wheel speed after a blocked move
 
+slide:                    # env.allow_sliding=true (the R2R-CE rule): a blocked FORWARD continues along the obstacle
+  min_m: 0.01             # slides shorter than this are not made (head-on, corners)
+  clearance_m: 0.01       # the slide ends this far off the obstacle it met, so the end pose touches nothing
+
 failure:
   tilt_deg: 25.0          # roll/pitch beyond this -> tipped
   sink_m: 0.02            # base origin below floor_z - sink_m -> sank
