@@ -6,7 +6,8 @@ bottleneck into its state; VLN-CE agents read a 128-d depth embedding from a fro
 network. We cannot download ImageNet / DD-PPO weights, so both are trained from frames this
 suite renders (`python -m agents.pretrain encoder=unet|depth`) and then frozen for the agents.
 
-Widths are configurable because cost matters on CPU (FACTS.md "Cost notes"): the released U-Net
+Widths are configurable because cost matters on CPU (docs/design.md "Reference points", CPU
+cost: about 89 ms per 224x224 frame at full width, 36 ms at half width): the released U-Net
 is half width (base 32 -> 256x7x7 bottleneck, ~3.4 M parameters); ``width=64`` gives the
 reference ResNet18 widths (512x7x7). The last decoder layer is always 64 channels, since that
 is the layer WS-MGMap projects and its map code expects 64 channels.
@@ -21,6 +22,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from agents.checkpoint_io import read_checkpoint
 from scenes.categories import NUM_CLASSES
 
 __all__ = ["SemanticUNet", "DepthEncoder", "freeze", "build_encoder", "encoder_checkpoint",
@@ -234,7 +236,7 @@ def save_encoder(model: Encoder, path: str | Path, metrics: dict[str, Any] | Non
 
 def load_encoder(path: str | Path, device: str | torch.device = "cpu", frozen: bool = True) -> Encoder:
     """Model from a released checkpoint, weights back in fp32, frozen (eval, no grads) by default."""
-    ck = torch.load(path, map_location="cpu", weights_only=True)
+    ck = read_checkpoint(path)
     model = build_encoder(ck["config"])
     model.load_state_dict({k: (v.float() if v.is_floating_point() else v) for k, v in ck["state_dict"].items()})
     model.metrics = ck.get("metrics", {})  # type: ignore[attr-defined]

@@ -37,7 +37,9 @@ class Camera:
 
 @dataclass(frozen=True)
 class MapSpec:
-    """Map geometry; DESIGN.md fixes 0.12 m cells, 100 x 100 egocentric, 240 x 240 global."""
+    """Map geometry: 0.12 m cells, 100 x 100 egocentric, 240 x 240 global.
+
+    These are fixed numbers of the benchmark (docs/design.md "Fixed numbers")."""
 
     cell: float = 0.12
     ego: int = 100

@@ -20,9 +20,9 @@ collecting, the executed moves come from the privileged follower heading for the
 waypoint, as in the released code, and the chosen waypoint is the expert's with probability
 beta (DAgger), the network's otherwise.
 
-Design choice for CPU cost, documented in the README: the map is updated on decision steps
-(every 3 actions) and during the look-around every 3rd turn, not every frame; with 90 deg
-HFOV consecutive map frames still overlap. ``map_every: 1`` restores per-frame updates.
+Design choice for CPU cost, documented in docs/design.md "WS-MGMap": the map is updated on
+decision steps (every 3 actions) and during the look-around every 3rd turn, not every frame;
+with 90 deg HFOV consecutive map frames still overlap. ``map_every: 1`` restores per-frame updates.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents.checkpoint_io import read_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
@@ -202,8 +203,11 @@ class WSMGMapAgent(Agent):
             extra = "" if v == "default" else " " + " ".join(f"wsmgmap.{kv}" for kv in v.split(","))
             raise FileNotFoundError(f"agent 'wsmgmap' (variant {v}): no checkpoint at {path}. Train it with "
                                     f"`python -m suite.train agent=wsmgmap{extra}` (it is copied there when done)")
-        ck = torch.load(path, map_location="cpu", weights_only=True)
+        ck = read_checkpoint(path)
         cfg = ck["config"]
+        if "arch" not in cfg:
+            raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
+                             f"an encoder checkpoint?)")
         if cfg.get("arch") != "wsmgmap":
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         self.device = torch.device(device)

@@ -1,6 +1,6 @@
 """VLN-CE's Cross-Modal Attention (CMA) baseline, and LAW (the same network, path-aligned expert).
 
-Architecture (VLN-CE, FACTS.md "Reference model details"):
+Architecture (VLN-CE, docs/design.md "Reference points"):
   * instruction: 50-d learned embeddings -> bidirectional LSTM, 256 per token;
   * GRU1 (512) on [rgb 256 (pooled U-Net bottleneck), depth 128, previous action 32];
   * the GRU1 state attends over the tokens -> text vector;
@@ -14,9 +14,9 @@ Because the cell keys and values are linear, ``CellAttention`` never projects th
 query is mapped back to feature space (``q . W x = (W^T q) . x``; the key bias adds the same
 score to every cell and cancels in the softmax) and the value projection is applied once to the
 attention-weighted mean of the raw cells. The result is that of projecting every cell, at
-about 1.5x the CMA training throughput (``benchmarks/train_throughput.py``; figures in the
-README). The earlier network had a ReLU on the cell values, which VLN-CE has not, and could not
-take this shortcut.
+about 1.5x the CMA training throughput (``benchmarks/train_throughput.py``; figures in
+docs/results.md "Training throughput"). The earlier network had a ReLU on the cell values,
+which VLN-CE has not, and could not take this shortcut.
 GRU1's inputs do not depend on its own state, so training runs both GRUs over whole padded
 trajectories with no per-step Python loop; the agent runs the same modules with ``T = 1``.
 

@@ -1,6 +1,6 @@
 """VLN-CE's Seq2Seq baseline and the agent base class shared by the learned baselines.
 
-Architecture (VLN-CE, FACTS.md "Reference model details"): learned 50-d word embeddings
+Architecture (VLN-CE, docs/design.md "Reference points"): learned 50-d word embeddings
 (no GloVe download here) -> LSTM 128, final state; frozen depth encoder -> 128; frozen RGB
 encoder (the suite's semantic U-Net, pooled bottleneck) -> linear 256; a GRU 512 over
 [instruction, rgb, depth]; a 4-way categorical head and a progress monitor (linear + tanh).
@@ -11,12 +11,13 @@ same computation: ``forward`` takes time-major features ``(T, B, ...)`` and a re
 training calls it once on whole padded trajectories, the agent once per step with ``T = 1``.
 
 Previous-action tokens: 0 = start, ``a + 1`` = action ``a``, and ``BLOCKED`` for a FORWARD that
-the GPS says went nowhere (:func:`prev_token`). Our differential-drive robot does not slide along
-walls as VLN-CE's agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the
+the GPS says went nowhere (:func:`prev_token`). Under the no-sliding rule (the only rule when the
+released policies were trained) our differential-drive robot does not slide along walls as
+VLN-CE's agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the
 chassis, so the released policies keep pushing. With ``bump: true`` in the model config a policy
 reads the blocked token (CMA: one more embedding row; Seq2Seq, which has no previous-action
 input, one more GRU input); with ``bump: false`` (the default, VLN-CE's inputs) ``BLOCKED`` is
-never fed. Tried on CMA, it pushed less but navigated no better (README "Told of bumps").
+never fed. Tried on CMA, it pushed less but navigated no better (docs/results.md "Told of bumps").
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from agents.checkpoint_io import read_checkpoint
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 from suite.oracle import blocked_forward
@@ -149,8 +151,11 @@ class LearnedAgent(Agent):
                 f"agent {self.name!r}: no checkpoint at {path}. Train one with "
                 f"`python -m suite.train agent={self.name}` (then pass +agent_args.checkpoint=PATH "
                 f"or copy it to agents/checkpoints/{self.name}_r2r_mini.pt)")
-        ck = torch.load(path, map_location="cpu", weights_only=True)
+        ck = read_checkpoint(path)
         cfg = ck["config"]
+        if "arch" not in cfg:
+            raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
+                             f"an encoder checkpoint?)")
         if cfg.get("arch") != self.arch:
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy ({cfg.get('agent')!r}); "
                              f"agent {self.name!r} needs a {self.arch!r} one")

@@ -34,7 +34,7 @@ def _actions(n: int, seed: int) -> list[int]:
 def measure(dataset: str, split: str, steps: int, seed: int = 0) -> dict[str, float]:
     import mujoco
 
-    from suite.make import make
+    from suite import make
 
     env = make(dataset=dataset, split=split)
     eps = env.episodes

@@ -1,4 +1,4 @@
-"""`python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/val_unseen/cma,...]"`
+"""`python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/sliding/val_unseen/cma,...]"`
 
 Where evaluated agents get stuck. An episode's trajectory (``episodes.jsonl`` of a run folder)
 is split into *stationary runs*: consecutive steps during which the base stays within
@@ -13,7 +13,7 @@ ends on the house's nav grid:
   caught by it, with the obstacle below the camera's view.
 
 Printed per run: episodes that reached the step limit, episodes with a stuck run, stuck runs
-and their steps by class. The numbers in README "Training learned agents" come from here.
+and their steps by class. The numbers in docs/results.md "Where they get stuck" come from here.
 """
 
 from __future__ import annotations
@@ -87,7 +87,7 @@ def main() -> None:
         from scenes.navgrid import NavGrid
 
         if not cfg.runs:
-            raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/val_unseen/cma]"')
+            raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/sliding/val_unseen/cma]"')
         grids: dict[str, Any] = {}
         scenes = Path(cfg.data_dir) / "datasets" / str(cfg.dataset.name) / "scenes"
 

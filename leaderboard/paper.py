@@ -1,9 +1,11 @@
 """Numbers reported in the WS-MGMap paper (Chen et al., NeurIPS 2022), as reference rows.
 
-They come from ``papers/ws-mgmap-neurips2022.tex`` (Table 1 ``tab:result``, the leaderboard
-table ``tab:leaderboard``, the ablation tables ``tab:map_type``, ``tab:aux_task``,
-``tab:layer``, the appendix hallucination / DAgger / RxR tables) and from the text of
-section 4 (localisation IoU and waypoint-in-path rates, see FACTS.md). They were measured on
+They come from the paper's tables (Table 1 ``tab:result``, the leaderboard table
+``tab:leaderboard``, the ablation tables ``tab:map_type``, ``tab:aux_task``, ``tab:layer``,
+the appendix hallucination / DAgger / RxR tables) and from the text of section 4
+(localisation IoU 36.7 / 32.3 / 6.9% and waypoints in the path area 61.2 / 57.0 / 55.1% for the
+full model / without the fine-grained map / without the auxiliary task; docs/design.md
+"Reference points"). They were measured on
 Matterport3D under Habitat, not on our MuJoCo houses, so the tables print them only as
 separately labelled reference rows ("paper: ..."), never ranked against our runs.
 

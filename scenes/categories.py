@@ -30,7 +30,8 @@ CLASS_COLOURS: tuple[tuple[int, int, int], ...] = (
     (0, 0, 128), (255, 105, 180), (205, 92, 92), (64, 64, 64), (100, 149, 237), (189, 183, 107),
 )
 
-# Colour words in R2R frequency order (FACTS.md), with the linear-ish sRGB we paint them in.
+# Colour words in R2R frequency order (docs/design.md "Reference points"), with the linear-ish
+# sRGB we paint them in.
 COLOURS: dict[str, tuple[int, int, int]] = {
     "white": (236, 236, 232),
     "red": (178, 34, 34),

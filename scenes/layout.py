@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 PUBLIC = ("living room", "kitchen", "dining room")
-# (min, max) floor area in m^2 per room type (FACTS.md, trimmed so 12-room houses stay < 250 m^2).
+# (min, max) floor area in m^2 per room type (typical areas: docs/design.md "Reference points";
+# trimmed so 12-room houses stay < 250 m^2).
 AREAS = {
     "living room": (24.0, 36.0), "kitchen": (12.0, 20.0), "dining room": (11.0, 18.0),
     "bedroom": (12.0, 24.0), "bathroom": (5.0, 9.0), "hallway": (6.0, 12.0),

@@ -1,9 +1,9 @@
 """Furnishing rooms: recipes per room type, wall / corner / free placement, groups, attributes.
 
-Placement follows interior-design practice (FACTS.md): wall and corner objects first, 0.35 m
-clearance around free-standing ones, door zones kept clear, groups placed together (dining
-table with chairs, sofa facing a tv across a coffee table, bed between nightstands, desk and
-chair). After each room is furnished a coarse occupancy check makes sure every doorway of the
+Placement follows interior-design practice (docs/design.md "Reference points"): wall and
+corner objects first, 0.35 m clearance around free-standing ones, door zones kept clear, groups
+placed together (dining table with chairs, sofa facing a tv across a coffee table, bed between
+nightstands, desk and chair). After each room is furnished a coarse occupancy check makes sure every doorway of the
 room can still reach every other one; optional objects are dropped until it can.
 Same-category pairs that differ only by colour / material are placed on purpose: they are what
 makes an instruction need an attribute ("the red leather armchair", not "the armchair").

@@ -1,7 +1,7 @@
 """The agent interface and the agent registry.
 
 An agent is anything that, given the observation of the current step, returns one of the
-four discrete actions (DESIGN.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
+four discrete actions (docs/design.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
 2 TURN_LEFT (15 deg), 3 TURN_RIGHT (15 deg).
 
 Agents are found by name in :data:`AGENTS`:

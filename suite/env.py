@@ -28,7 +28,7 @@ from dm_env import specs
 from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer
 from suite import robot as robot_lib
-from suite.episodes import Episode
+from suite.episodes import MAX_TOKENS, Episode
 from suite.oracle import Oracle
 
 log = logging.getLogger(__name__)
@@ -159,7 +159,12 @@ class VLNTask(control.Task):
         return 0.0
 
     def get_termination(self, physics: dm_mujoco.Physics) -> float | None:
-        if self.stopped or self.failed or self.steps >= int(self.cfg.max_steps):
+        """Discount 0.0 when the episode ended for good (STOP or a robot failure), else None.
+
+        The step limit is not a termination: like dm_control's `control.Environment`, `VLNEnv`
+        ends the episode there as a truncation (discount 1.0), since the state is not terminal.
+        """
+        if self.stopped or self.failed:
             return 0.0
         return None
 
@@ -198,6 +203,11 @@ class VLNEnv(dm_env.Environment):
         return self._houses[scene_id]
 
     def reset(self, episode: Episode | None = None) -> dm_env.TimeStep:
+        """Start a fresh episode (FIRST time step): `episode`, or the next one of the split in order.
+
+        Always a new episode, also in the middle of one: counters, trajectory and robot state
+        restart from the episode's start.
+        """
         if episode is None:
             episode = self.episodes[self._next % len(self.episodes)]
             self._next += 1
@@ -215,16 +225,25 @@ class VLNEnv(dm_env.Environment):
         return self.task.get_observation(self.task.house.physics)
 
     def step(self, action: int) -> dm_env.TimeStep:
+        """One action. dm_env semantics: after a LAST step (or before any reset) this resets
+        instead and ignores `action`. The episode ends with a termination (discount 0.0) on STOP
+        or a robot failure, and with a truncation (discount 1.0) when `max_steps` actions ran out.
+        """
         if self._done:
             return self.reset()
         physics = self.task.house.physics
         self.task.before_step(action, physics)
         self.task.after_step(physics)
         obs = self._observe()
-        if self.task.get_termination(physics) is not None:
+        reward = float(self.task.get_reward(physics))
+        discount = self.task.get_termination(physics)
+        if discount is not None:
             self._done = True
-            return dm_env.termination(0.0, obs)
-        return dm_env.transition(0.0, obs)
+            return dm_env.TimeStep(dm_env.StepType.LAST, reward, float(discount), obs)
+        if self.task.steps >= int(self.cfg.max_steps):
+            self._done = True
+            return dm_env.truncation(reward, obs)
+        return dm_env.transition(reward, obs)
 
     @property
     def current_episode(self) -> EpisodeView:
@@ -272,13 +291,25 @@ class VLNEnv(dm_env.Environment):
 
     # -- specs ---------------------------------------------------------------------------------
     def observation_spec(self) -> OrderedDict:
+        """Specs of exactly the observations `reset`/`step` return (keys, shapes, dtypes, bounds).
+
+        rgb: uint8 (H, W, 3); depth: float32 (H, W, 1) metres clipped to [depth_min, depth_max],
+        or [0, 1] with depth_normalize; instruction: int32 (200,) token ids, 0 = padding; pose:
+        float32 (x, y, heading) in the start frame, heading wrapped to [-pi, pi]. With
+        `render=False` only pose and instruction are observed.
+        """
         s = self.cfg.sensors
         w, h = int(s.width), int(s.height)
+        d_lo, d_hi = (0.0, 1.0) if s.depth_normalize else (float(s.depth_min), float(s.depth_max))
+        pose = specs.BoundedArray((3,), np.float32, minimum=[-np.inf, -np.inf, -np.pi],
+                                  maximum=[np.inf, np.inf, np.pi], name="pose")
+        instruction = specs.BoundedArray((MAX_TOKENS,), np.int32, 0, np.iinfo(np.int32).max, "instruction")
+        if not self.render:
+            return OrderedDict(pose=pose, instruction=instruction)
         return OrderedDict(
-            rgb=specs.Array((h, w, 3), np.uint8, "rgb"),
-            depth=specs.BoundedArray((h, w, 1), np.float32, 0.0, 1.0 if s.depth_normalize else float(s.depth_max), "depth"),
-            instruction=specs.Array((200,), np.int32, "instruction"),
-            pose=specs.Array((3,), np.float32, "pose"))
+            rgb=specs.BoundedArray((h, w, 3), np.uint8, 0, 255, "rgb"),
+            depth=specs.BoundedArray((h, w, 1), np.float32, d_lo, d_hi, "depth"),
+            instruction=instruction, pose=pose)
 
     def action_spec(self) -> specs.DiscreteArray:
         return specs.DiscreteArray(num_values=len(robot_lib.ACTIONS), name="action")

@@ -3,7 +3,7 @@
 Each metric is a small function ``EpisodeRecord -> float`` registered by name in
 :data:`MEASURES`, so it can be tested on its own and so a user can add a measure without
 touching :func:`compute_all`. Definitions follow VLN-CE (Krantz et al. 2020) and
-DESIGN.md "Fixed numbers":
+docs/design.md "Fixed numbers" and "6. Metrics":
 
 - ``TL``   trajectory length: sum of Euclidean displacements between consecutive positions.
 - ``NE``   navigation error: geodesic distance from the final position to the goal.

@@ -216,11 +216,36 @@ def run_rule(cfg: DictConfig) -> str:
     return contact_rule(bool(cfg.env.allow_sliding))
 
 
+def _int_arg(cfg: DictConfig, key: str, minimum: int | None, accepted: str) -> None:
+    value = cfg.get(key)
+    if isinstance(value, bool) or not isinstance(value, int) or (minimum is not None and value < minimum):
+        raise RunError(f"{key}={value!r}: expected {accepted}")
+
+
+def check_arguments(cfg: DictConfig) -> None:
+    """Every command-line value of a run checked up front: one line naming the argument and what
+    it accepts, before anything is built or written (a negative episode count would otherwise
+    quietly evaluate all but a few episodes)."""
+    if cfg.get("episodes") is not None:
+        _int_arg(cfg, "episodes", 1, "a whole number of episodes >= 1, or null for the whole split")
+    _int_arg(cfg, "num_envs", 1, "a whole number of worker processes >= 1")
+    _int_arg(cfg, "seed", None, "an integer")
+    _int_arg(cfg, "ray_chunk", 1, "a whole number of episodes per Ray task >= 1")
+    for key in ("video", "resume"):
+        if not isinstance(cfg.get(key), bool):
+            raise RunError(f"{key}={cfg.get(key)!r}: expected true or false")
+    if str(cfg.mode) not in ("eval", "inference"):
+        raise RunError(f"mode={cfg.mode!r}: expected eval or inference")
+    if str(cfg.get("backend", "local")) not in ("local", "ray"):
+        raise RunError(f"backend={cfg.get('backend')!r}: expected local or ray")
+
+
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from leaderboard.store import ResultsStore
     from suite.agents import agent_names
     from suite.metrics import aggregate
 
+    check_arguments(cfg)
     names = agent_names()
     if cfg.agent not in names:
         if cfg.agent in PLANNED_AGENTS:
@@ -236,8 +261,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
     mode = str(cfg.mode)
-    if mode not in ("eval", "inference"):
-        raise RunError(f"mode must be 'eval' or 'inference', got {mode!r}")
     if mode == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
                        f"predictions with python -m leaderboard.evaluate")
@@ -289,8 +312,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
         k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
         backend = str(cfg.get("backend", "local"))
-        if backend not in ("local", "ray"):
-            raise RunError(f"backend must be 'local' or 'ray', got {backend!r}")
         if backend == "ray":
             from suite.distributed import run_on_ray
 

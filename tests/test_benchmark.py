@@ -171,7 +171,7 @@ def test_inference_mode_writes_predictions(tiny, tmp_path):
 def test_make_gives_a_dm_env_with_the_documented_observations(tiny):
     import dm_env
 
-    from suite.make import make
+    from suite import make
 
     env = make(dataset="r2r_tiny", split="val_seen", overrides=[f"data_dir={tiny}"])
     assert isinstance(env, dm_env.Environment)
@@ -192,7 +192,7 @@ def test_make_gives_a_dm_env_with_the_documented_observations(tiny):
 
 
 def test_gymnasium_adapter(tiny):
-    from suite.make import make_gym
+    from suite import make_gym
 
     env = make_gym(dataset="r2r_tiny", split="val_seen", overrides=[f"data_dir={tiny}"])
     obs, info = env.reset()

@@ -1,10 +1,13 @@
 """Command-line entry points behave as the README says."""
 
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import cv2
+import pytest
 
 
 def _run(*args, timeout=300):
@@ -36,3 +39,42 @@ def test_generate_cli(tmp_path, coacd_cache):
     assert "house seed=4" in r.stdout
     assert (tmp_path / "h" / "scene.xml").exists() and (tmp_path / "h" / "house.ply").exists()
     assert not (tmp_path / "h.partial").exists()
+
+
+@pytest.mark.parametrize("arg, named", [
+    ("episodes=-1", "episodes=-1: expected a whole number of episodes >= 1"),
+    ("episodes=0", "episodes=0: expected"),
+    ("episodes=abc", "episodes='abc': expected"),
+    ("num_envs=-3", "num_envs=-3: expected a whole number of worker processes >= 1"),
+    ("seed=abc", "seed='abc': expected an integer"),
+    ("ray_chunk=0", "ray_chunk=0: expected"),
+    ("video=maybe", "video='maybe': expected true or false"),
+    ("mode=train", "mode='train': expected eval or inference"),
+    ("backend=mpi", "backend='mpi': expected local or ray"),
+])
+def test_run_arguments_are_checked_before_anything_runs(arg, named):
+    from suite.cli import compose_config
+    from suite.run import RunError, check_arguments
+
+    with pytest.raises(RunError, match=re.escape(named)):
+        check_arguments(compose_config("run", ["agent=random", arg]))
+    check_arguments(compose_config("run", ["agent=random", "episodes=3", "num_envs=2", "seed=7"]))
+
+
+def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
+    from suite.agents import make_agent
+
+    bogus = tmp_path / "notes.pt"
+    bogus.write_text("not a checkpoint\n")
+    for agent in ("cma", "wsmgmap"):
+        with pytest.raises(ValueError, match=re.escape(f"{bogus}: not a checkpoint")):
+            make_agent(agent, checkpoint=str(bogus))
+    encoder = Path(__file__).resolve().parents[1] / "agents" / "checkpoints" / "depth_r2r_mini.pt"
+    with pytest.raises(ValueError, match="not an agent checkpoint"):
+        make_agent("cma", checkpoint=str(encoder))
+    r = _run("suite.run", "agent=cma", "split=val_seen", f"+agent_args.checkpoint={bogus}",
+             f"hydra.run.dir={tmp_path / 'run'}", f"data_dir={tmp_path / 'nodata'}")
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == (f"error: {bogus}: not a checkpoint (torch.load(weights_only=True) "
+                                                 f"cannot read it: UnpicklingError)")
+    assert not (tmp_path / "nodata").exists()        # nothing built or written

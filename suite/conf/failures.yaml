@@ -1,4 +1,4 @@
-# python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/val_unseen/cma]" [dataset=r2r_mini]
+# python -m leaderboard.failures "runs=[outputs/runs/r2r_mini/sliding/val_unseen/cma]" [dataset=r2r_mini]
 defaults:
   - dataset: r2r_mini      # whose nav grids classify where a stuck run ends
   - env: default           # its step limit

@@ -1,4 +1,4 @@
-# The task: VLN-CE parity (DESIGN.md "Fixed numbers").
+# The task: VLN-CE parity (docs/design.md "Fixed numbers").
 max_steps: 500
 success_distance: 3.0
 seed: 0

@@ -4,7 +4,8 @@
 # released checkpoints): CMA 42 min (collection 18.5 at ~36 env steps/s, training 23 at ~1,100
 # trajectory-steps/s), LAW 48 min. Seq2Seq copies CMA's teacher-forcing data (cache.tf_from)
 # and trains ~2.5x faster per step. Earlier timings, and two variants that did worse (a shorter
-# schedule; teacher forcing on the whole pool, tf.episodes: null): README "Training learned agents".
+# schedule; teacher forcing on the whole pool, tf.episodes: null): docs/results.md, "A retraining
+# on U-Net v2" and "More teacher-forcing data from the same houses".
 name: mini
 lr: 1.0e-3   # Adam; 4x VLN-CE's 2.5e-4: this schedule makes ~100x fewer updates
 tf:
