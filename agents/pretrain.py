@@ -34,7 +34,7 @@ from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, load_encoder, 
                              save_encoder)
 from agents.frames import concat_frames, houses_frames, split_frames
 from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
-from suite.cli import hydra_main
+from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 
 LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
 REPORT_CLASSES = ("structure", "free_space", "door", *LARGE_OBJECTS)
@@ -311,8 +311,20 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     return metrics
 
 
+#: What `python -m agents.pretrain` accepts, checked before any house is generated or frame rendered.
+PRETRAIN_ARGS = {
+    "seed": INTEGER, "threads": at_least(1), "device": one_of("auto", "cpu", "cuda"), "frame_size": at_least(16),
+    "max_train_houses": at_least(1, null="every train house"), "workers": at_least(1), "resume": BOOLEAN,
+    "stop_after_epochs": at_least(1, null="no limit"), "progress": BOOLEAN, "preview_rows": at_least(0),
+    "encoder.epochs": at_least(0), "encoder.batch_size": at_least(1), "encoder.lr": positive_number(),
+    "val_split": one_of("val_seen", "val_unseen", "test"),
+    "init": Rule("null or an existing encoder checkpoint", lambda v: v is None or Path(str(v)).is_file()),
+}
+
+
 @hydra_main("pretrain")
 def main(cfg: DictConfig) -> None:
+    check_args(cfg, PRETRAIN_ARGS)
     print(OmegaConf.to_yaml(cfg.encoder))
     m = pretrain(cfg)
     shown = {k: v for k, v in m.items() if k not in ("val_pixel_share",)}

@@ -80,12 +80,14 @@ def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, 
 
 
 def main() -> None:
-    from suite.cli import hydra_main
+    from suite.cli import at_least, check_args, hydra_main, positive_number
 
     @hydra_main("failures")
     def _main(cfg: Any) -> None:
         from scenes.navgrid import NavGrid
 
+        check_args(cfg, {"min_steps": at_least(1), "radius": positive_number(), "under_m": positive_number(),
+                         "max_steps": at_least(1)})
         if not cfg.runs:
             raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/sliding/val_unseen/cma]"')
         grids: dict[str, Any] = {}

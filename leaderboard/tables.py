@@ -933,10 +933,14 @@ def run(cfg: Any) -> str:
 
 
 def main() -> None:
-    from suite.cli import hydra_main
+    from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
 
     @hydra_main("tables")
     def _main(cfg: Any) -> None:
+        check_args(cfg, {"rule": one_of(*RULES), "format": one_of(*FORMATS), "ci": one_of("pm", "interval", "none"),
+                         "bootstrap.resamples": at_least(1), "bootstrap.seed": INTEGER,
+                         "bootstrap.level": Rule("a number in (0, 1)", lambda v: isinstance(v, float) and 0 < v < 1),
+                         "full_split_only": BOOLEAN})
         try:
             text = run(cfg)
         except (ValueError, KeyError, OSError) as e:

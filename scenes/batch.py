@@ -110,11 +110,15 @@ def build_many(seeds: list[int], out: Path, cfg: DictConfig, workers: int = 2, p
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from suite.cli import Rule, at_least, check_args, hydra_main
 
     @hydra_main("batch")
     def _main(cfg: Any) -> None:
-        seeds = parse_seeds(cfg.seeds)
+        check_args(cfg, {"workers": at_least(1), "out": Rule("an output folder", lambda v: bool(v))})
+        try:
+            seeds = parse_seeds(cfg.seeds)
+        except ValueError as e:
+            raise SystemExit(f"error: {e}") from None
         infos = build_many(seeds, Path(cfg.out), cfg, int(cfg.workers))
         area = [i["navigable_m2"] for i in infos]
         print(f"{len(infos)} houses in {cfg.out}: navigable {min(area):.0f}-{max(area):.0f} m2, "

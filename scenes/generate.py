@@ -192,10 +192,11 @@ def generate(seed: int, out: Path, cfg: Any) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from suite.cli import Rule, at_least, check_args, hydra_main
 
     @hydra_main("generate")
     def _main(cfg: Any) -> None:
+        check_args(cfg, {"seed": at_least(0), "out": Rule("an output folder", lambda v: bool(v))})
         info = generate(int(cfg.seed), Path(cfg.out), cfg)
         print(f"house seed={cfg.seed}: {info['objects']} objects, {info['rooms']} rooms, "
               f"{info['visual_geoms']} visual + {info['collision_geoms']} collision geoms, "

@@ -106,12 +106,13 @@ def preview(scene_dir: Path, out: Path | None = None, n_frames: int = 4, seed: i
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from suite.cli import INTEGER, at_least, check_args, existing_path, hydra_main
 
     @hydra_main("preview")
     def _main(cfg: Any) -> None:
         if not cfg.get("scene"):
             raise SystemExit("usage: python -m scenes.preview scene=DIR [out=DIR] [frames=N]")
+        check_args(cfg, {"scene": existing_path("house folder"), "frames": at_least(1), "seed": INTEGER})
         for p in preview(Path(cfg.scene), Path(cfg.out) if cfg.get("out") else None, int(cfg.frames), int(cfg.seed)):
             print(p)
 

@@ -239,10 +239,11 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from suite.cli import INTEGER, at_least, check_args, hydra_main
 
     @hydra_main("build")
     def _main(cfg: Any) -> None:
+        check_args(cfg, {"dataset.workers": at_least(1), "dataset.seed": INTEGER})
         root = build(cfg)
         meta = json.loads((root / "dataset.json").read_text())
         counts = {s: len(read_json_gz(root / f"{s}.json.gz")["episodes"]) for s in SPLITS}

@@ -8,6 +8,7 @@ setting means the same thing in every command.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -58,6 +59,62 @@ if not OmegaConf.has_resolver("variant_tag"):
     OmegaConf.register_new_resolver("variant_name", _variant_name)
 
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
+
+
+# -- command-line values -----------------------------------------------------------------------
+# Hydra parses `key=value` into YAML types without a schema, so `seed=abc` arrives as a string and
+# `episodes=-1` as a valid int. Each CLI states what its keys accept (a table of rules, checked
+# before anything runs); a bad value is one line naming the key and what it accepts.
+
+@dataclass(frozen=True)
+class Rule:
+    """What one command-line key accepts: a description for the message and a test."""
+    accepted: str
+    test: Callable[[Any], bool]
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+INTEGER = Rule("an integer", _is_int)
+BOOLEAN = Rule("true or false", lambda v: isinstance(v, bool))
+
+
+def at_least(n: int, *, null: str | None = None) -> Rule:
+    """A whole number >= n (or null, described by `null`, when given)."""
+    text = f"a whole number >= {n}" + (f", or null ({null})" if null else "")
+    return Rule(text, lambda v: (null is not None and v is None) or (_is_int(v) and v >= n))
+
+
+def positive_number(*, below: float | None = None) -> Rule:
+    """A number > 0 (and < `below`, when given)."""
+    text = "a number > 0" + (f" and < {below}" if below is not None else "")
+    return Rule(text, lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+                and (below is None or v < below))
+
+
+def one_of(*options: Any) -> Rule:
+    return Rule("one of " + ", ".join(str(o) for o in options), lambda v: v in options)
+
+
+def existing_path(what: str) -> Rule:
+    return Rule(f"an existing {what}", lambda v: v is not None and Path(str(v)).exists())
+
+
+class ArgumentError(SystemExit):
+    """A bad command-line value: one line, exit status 1, no traceback."""
+
+    def __init__(self, key: str, value: Any, accepted: str) -> None:
+        super().__init__(f"error: {key}={value!r}: expected {accepted}")
+
+
+def check_args(cfg: Any, rules: dict[str, Rule]) -> None:
+    """Check the keys (dotted paths) of a composed config against their rules, in order."""
+    for key, rule in rules.items():
+        value = OmegaConf.select(cfg, key)
+        if not rule.test(value):
+            raise ArgumentError(key, value, rule.accepted)
 
 
 def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:

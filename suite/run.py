@@ -27,7 +27,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from scenes.fileio import atomic_write
-from suite.cli import hydra_main
+from suite.cli import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
 from suite.rules import contact_rule
 
 log = logging.getLogger(__name__)
@@ -216,28 +216,13 @@ def run_rule(cfg: DictConfig) -> str:
     return contact_rule(bool(cfg.env.allow_sliding))
 
 
-def _int_arg(cfg: DictConfig, key: str, minimum: int | None, accepted: str) -> None:
-    value = cfg.get(key)
-    if isinstance(value, bool) or not isinstance(value, int) or (minimum is not None and value < minimum):
-        raise RunError(f"{key}={value!r}: expected {accepted}")
-
-
-def check_arguments(cfg: DictConfig) -> None:
-    """Every command-line value of a run checked up front: one line naming the argument and what
-    it accepts, before anything is built or written (a negative episode count would otherwise
-    quietly evaluate all but a few episodes)."""
-    if cfg.get("episodes") is not None:
-        _int_arg(cfg, "episodes", 1, "a whole number of episodes >= 1, or null for the whole split")
-    _int_arg(cfg, "num_envs", 1, "a whole number of worker processes >= 1")
-    _int_arg(cfg, "seed", None, "an integer")
-    _int_arg(cfg, "ray_chunk", 1, "a whole number of episodes per Ray task >= 1")
-    for key in ("video", "resume"):
-        if not isinstance(cfg.get(key), bool):
-            raise RunError(f"{key}={cfg.get(key)!r}: expected true or false")
-    if str(cfg.mode) not in ("eval", "inference"):
-        raise RunError(f"mode={cfg.mode!r}: expected eval or inference")
-    if str(cfg.get("backend", "local")) not in ("local", "ray"):
-        raise RunError(f"backend={cfg.get('backend')!r}: expected local or ray")
+#: What `python -m suite.run` accepts (checked before anything is built or written: a negative
+#: episode count would otherwise quietly evaluate all but a few episodes).
+RUN_ARGS = {
+    "episodes": at_least(1, null="the whole split"), "num_envs": at_least(1), "seed": INTEGER,
+    "ray_chunk": at_least(1), "video": BOOLEAN, "resume": BOOLEAN, "mode": one_of("eval", "inference"),
+    "backend": one_of("local", "ray"), "env.allow_sliding": BOOLEAN,
+}
 
 
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
@@ -245,7 +230,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from suite.agents import agent_names
     from suite.metrics import aggregate
 
-    check_arguments(cfg)
+    check_args(cfg, RUN_ARGS)
     names = agent_names()
     if cfg.agent not in names:
         if cfg.agent in PLANNED_AGENTS:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from suite.cli import hydra_main
+from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 
 
 def eval_overrides(cfg: Any) -> list[str]:
@@ -18,9 +18,25 @@ def eval_overrides(cfg: Any) -> list[str]:
     return [f"agent={cfg.agent}", "split=val_unseen", f"+agent_args.checkpoint={cfg.out}"]
 
 
+#: What `python -m suite.train` accepts, checked before anything is collected or written.
+TRAIN_ARGS = {
+    "seed": INTEGER, "threads": at_least(1), "device": one_of("cpu", "cuda", "auto"),
+    "env.allow_sliding": BOOLEAN, "schedule.tf.episodes": at_least(1, null="the whole pool"),
+    "schedule.tf.epochs": at_least(0), "schedule.dagger.iterations": at_least(0),
+    "schedule.dagger.episodes": at_least(1), "schedule.dagger.epochs": at_least(0),
+    "schedule.dagger.p": Rule("a number in (0, 1]", lambda v: isinstance(v, (int, float)) and 0 < v <= 1),
+    "schedule.collect_max_steps": at_least(1),
+    "optim.lr": positive_number(), "optim.batch_size": at_least(1),
+    "collect.backend": one_of("local", "ray"), "collect.workers": at_least(1),
+    "resume": BOOLEAN, "stop_after_epochs": at_least(1, null="no limit"), "progress": BOOLEAN,
+}
+
+
 @hydra_main("train")
 def main(cfg: Any) -> None:
     from agents.trainer import train
+
+    check_args(cfg, TRAIN_ARGS)
 
     m = train(cfg)
     if m.get("stopped"):

@@ -42,23 +42,24 @@ def test_generate_cli(tmp_path, coacd_cache):
 
 
 @pytest.mark.parametrize("arg, named", [
-    ("episodes=-1", "episodes=-1: expected a whole number of episodes >= 1"),
+    ("episodes=-1", "episodes=-1: expected a whole number >= 1, or null (the whole split)"),
     ("episodes=0", "episodes=0: expected"),
     ("episodes=abc", "episodes='abc': expected"),
-    ("num_envs=-3", "num_envs=-3: expected a whole number of worker processes >= 1"),
+    ("num_envs=-3", "num_envs=-3: expected a whole number >= 1"),
     ("seed=abc", "seed='abc': expected an integer"),
     ("ray_chunk=0", "ray_chunk=0: expected"),
     ("video=maybe", "video='maybe': expected true or false"),
-    ("mode=train", "mode='train': expected eval or inference"),
-    ("backend=mpi", "backend='mpi': expected local or ray"),
+    ("mode=train", "mode='train': expected one of eval, inference"),
+    ("backend=mpi", "backend='mpi': expected one of local, ray"),
+    ("env.allow_sliding=maybe", "env.allow_sliding='maybe': expected true or false"),
 ])
 def test_run_arguments_are_checked_before_anything_runs(arg, named):
-    from suite.cli import compose_config
-    from suite.run import RunError, check_arguments
+    from suite.cli import ArgumentError, check_args, compose_config
+    from suite.run import RUN_ARGS
 
-    with pytest.raises(RunError, match=re.escape(named)):
-        check_arguments(compose_config("run", ["agent=random", arg]))
-    check_arguments(compose_config("run", ["agent=random", "episodes=3", "num_envs=2", "seed=7"]))
+    with pytest.raises(ArgumentError, match=re.escape(named)):
+        check_args(compose_config("run", ["agent=random", arg]), RUN_ARGS)
+    check_args(compose_config("run", ["agent=random", "episodes=3", "num_envs=2", "seed=7"]), RUN_ARGS)
 
 
 def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
@@ -78,3 +79,22 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     assert r.stderr.strip().splitlines()[-1] == (f"error: {bogus}: not a checkpoint (torch.load(weights_only=True) "
                                                  f"cannot read it: UnpicklingError)")
     assert not (tmp_path / "nodata").exists()        # nothing built or written
+
+
+@pytest.mark.parametrize("module, args, line", [
+    ("suite.train", ["agent=cma", "schedule.tf.episodes=-5"],
+     "error: schedule.tf.episodes=-5: expected a whole number >= 1, or null (the whole pool)"),
+    ("suite.train", ["agent=cma", "seed=abc"], "error: seed='abc': expected an integer"),
+    ("agents.pretrain", ["encoder=unet", "encoder.epochs=-1"], "error: encoder.epochs=-1: expected a whole number >= 0"),
+    ("scenes.generate", ["seed=abc"], "error: seed='abc': expected a whole number >= 0"),
+    ("scenes.batch", ["seeds=a-b"], "error: seeds: cannot parse 'a-b'; expected e.g. '0-19' or '1,4,9'"),
+    ("suite.build", ["dataset.workers=0"], "error: dataset.workers=0: expected a whole number >= 1"),
+    ("leaderboard.tables", ["bootstrap.level=2"], "error: bootstrap.level=2: expected a number in (0, 1)"),
+])
+def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_path):
+    r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "MUJOCO_GL": "egl", "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    made = {p.name for p in tmp_path.iterdir()} - {"outputs"}          # Hydra's run folder, nothing else
+    assert not made and not list((tmp_path / "outputs").rglob("*.pt"))
