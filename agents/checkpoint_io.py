@@ -13,7 +13,7 @@ from typing import Any
 
 import torch
 
-__all__ = ["read_checkpoint"]
+__all__ = ["read_checkpoint", "checkpoint_unfit_for"]
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -31,3 +31,18 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path}: not a checkpoint of this project (expected a dict with 'state_dict' "
                          f"and 'config')")
     return ck
+
+
+def checkpoint_unfit_for(config: dict[str, Any], path: str | Path, dataset: str) -> str | None:
+    """Why a learned agent's checkpoint cannot run on `dataset`, or None.
+
+    Instruction token ids index each dataset's own sorted word list. A checkpoint that carries
+    its word list (``config.vocab``) re-tokenises the instruction text and reads any dataset; one
+    without it (written before checkpoints carried it) reads the episode's ids, which mean the
+    same words only on the dataset it was trained on.
+    """
+    trained_on = config.get("dataset")
+    if config.get("vocab") or trained_on in (None, dataset):
+        return None
+    return (f"{path} was trained on {trained_on} and carries no word list, so it reads {trained_on}'s "
+            f"instruction token ids; evaluate it on dataset={trained_on}, or retrain it for {dataset}")

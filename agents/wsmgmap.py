@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.checkpoint_io import read_checkpoint
+from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
@@ -228,6 +228,9 @@ class WSMGMapAgent(Agent):
 
     def weights(self) -> list[str]:
         return list(self._weights)
+
+    def unfit_for(self, dataset: str) -> str | None:
+        return checkpoint_unfit_for(self.config, self._weights[0], dataset)
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)

@@ -30,7 +30,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from agents.checkpoint_io import read_checkpoint
+from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 from suite.oracle import blocked_forward
@@ -175,6 +175,9 @@ class LearnedAgent(Agent):
 
     def weights(self) -> list[str]:
         return list(self._weights)
+
+    def unfit_for(self, dataset: str) -> str | None:
+        return checkpoint_unfit_for(self.config, self._weights[0], dataset)
 
     def reset(self, episode: EpisodeLike) -> None:
         super().reset(episode)

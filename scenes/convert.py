@@ -308,6 +308,11 @@ def _content_hash(path: Path) -> str:
     return h.hexdigest()[:16]
 
 
+#: Summary entries that describe one build (time spent, CoACD cache use), not the house:
+#: returned and printed, never written into scene.json.
+BUILD_STATS = ("coacd", "collision_s")
+
+
 def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[str, Any]:
     """Convert a mesh (+ annotation) into out/scene.xml and friends; returns a summary."""
     t0 = time.perf_counter()
@@ -391,7 +396,8 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
         "categories": list(CLASSES),
         "objects": {str(o.id): {"category": o.category, "name": o.name} for o in sorted(sm.objects.values(), key=lambda o: o.id)},
         "geoms": files["geom_objects"],
-        "summary": summary,
+        # what the house is, not how this build went: two builds of one house write the same file
+        "summary": {k: v for k, v in summary.items() if k not in BUILD_STATS},
     }
     if annotation and Path(annotation).resolve().parent != out.resolve():
         shutil.copyfile(annotation, out / Path(annotation).name)

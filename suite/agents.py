@@ -91,6 +91,14 @@ class Agent(abc.ABC):
         """
         return []
 
+    def unfit_for(self, dataset: str) -> str | None:
+        """Why this agent cannot be evaluated on `dataset` (one line), or None if it can.
+
+        The runner asks before any episode runs; a learned agent whose checkpoint reads one
+        dataset's instruction token ids, for example, must not silently read another's.
+        """
+        return None
+
 
 AGENTS: Registry[Callable[..., Agent]] = Registry("agent", entry_point_group="suite.agents")
 

@@ -13,10 +13,12 @@ directory (`hydra.run.dir=PATH` picks it). If the dataset is not built yet, it i
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import logging
 import multiprocessing
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -51,6 +53,23 @@ def _git_revision() -> str | None:
         return r.stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         return None
+
+
+#: The packages whose versions decide a run's numbers (simulation, rendering, geometry, learning).
+VERSIONED = ("mujoco", "dm-control", "numpy", "scipy", "torch", "coacd", "trimesh", "shapely", "scikit-fmm",
+             "opencv-python-headless", "hydra-core")
+
+
+def package_versions() -> dict[str, str | None]:
+    """Python's and the deciding packages' versions, recorded with every run: numbers that do not
+    come back on another machine are first compared by these (constraints.txt pins them)."""
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    return out
 
 
 def load_split(cfg: DictConfig):
@@ -182,9 +201,13 @@ def _check_agent(cfg: DictConfig) -> Any:
     from suite.agents import make_agent
 
     try:
-        return make_agent(str(cfg.agent), **agent_arguments(cfg))
+        agent = make_agent(str(cfg.agent), **agent_arguments(cfg))
     except (FileNotFoundError, ValueError, TypeError) as exc:
         raise RunError(str(exc)) from None
+    reason = agent.unfit_for(str(cfg.dataset.name))
+    if reason:
+        raise RunError(reason)
+    return agent
 
 
 def weights_hash(files: list[str]) -> str | None:
@@ -278,8 +301,10 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
                                  split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
                                  code_revision=_git_revision(),
-                                 seed=int(cfg.seed), config=OmegaConf.to_container(cfg, resolve=True))
-        run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint}, indent=1) + "\n")
+                                 seed=int(cfg.seed),
+                                 config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
+        run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": package_versions()},
+                                       indent=1) + "\n")
     scenes_dir = root / "scenes"
     video_dir = None
     if cfg.video:

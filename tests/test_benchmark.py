@@ -37,7 +37,7 @@ def test_two_builds_are_byte_identical(tiny, tmp_path):
     _, mismatch, errors = filecmp.cmpfiles(root_a, root_b, names + ["dataset.json"], shallow=False)
     assert not mismatch and not errors
     for house in (root_a / "scenes").glob("house_*[0-9]"):
-        for f in ("house.json", "scene.xml"):
+        for f in ("house.json", "scene.xml", "scene.json"):
             assert filecmp.cmp(house / f, root_b / "scenes" / house.name / f, shallow=False)
 
 
@@ -137,7 +137,9 @@ def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tin
     fresh = evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2", "resume=false"), out)
     rows = [json.loads(l) for l in (out / "episodes.jsonl").read_text().splitlines()]
     assert fresh["num_episodes"] == len(rows) == 2
-    assert json.loads((out / "run.json").read_text())["fingerprint"]["agent"] == "handcrafted"
+    record = json.loads((out / "run.json").read_text())
+    assert record["fingerprint"]["agent"] == "handcrafted" and record["fingerprint"]["rule"] == "sliding"
+    assert record["versions"]["mujoco"] and record["versions"]["python"]
     # a retrained checkpoint is a different run: its hash changes with the file contents
     w = tmp_path / "w.pt"
     w.write_bytes(b"one")

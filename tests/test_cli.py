@@ -98,3 +98,13 @@ def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_pat
     assert r.stderr.strip().splitlines()[-1] == line
     made = {p.name for p in tmp_path.iterdir()} - {"outputs"}          # Hydra's run folder, nothing else
     assert not made and not list((tmp_path / "outputs").rglob("*.pt"))
+
+
+def test_a_checkpoint_without_a_word_list_is_refused_on_another_dataset():
+    from suite.agents import make_agent
+
+    for name in ("cma", "wsmgmap"):
+        agent = make_agent(name)
+        assert agent.unfit_for("r2r_mini") is None
+        assert "trained on r2r_mini and carries no word list" in agent.unfit_for("r2r_small")
+    assert make_agent("random").unfit_for("r2r_small") is None
