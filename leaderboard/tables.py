@@ -241,6 +241,19 @@ class Results:
         df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
         return int(df["run_id"].iloc[0])
 
+    def versions(self) -> list[str]:
+        """The package versions recorded by the runs the tables show ('python 3.11.7, mujoco
+        4.1.0, ...'), one line per distinct set, most runs first; runs from before versions were
+        recorded are counted as such."""
+        used = {run for run in self._latest.values() if run is not None}
+        counts: dict[str, int] = {}
+        for run_id, config in zip(self._runs["run_id"], self._runs["config"]):
+            if int(run_id) in used:
+                v = config.get("versions") if isinstance(config, dict) else None
+                key = ", ".join(f"{k} {x}" for k, x in v.items()) if v else "not recorded (older runs)"
+                counts[key] = counts.get(key, 0) + 1
+        return [f"{k} ({n} run{'s' if n != 1 else ''})" for k, n in sorted(counts.items(), key=lambda kv: -kv[1])]
+
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:
             self._episodes[run_id] = self.store.episodes(run_id)
@@ -621,6 +634,7 @@ class Report:
     ci: str
     resamples: int
     level: float
+    versions: list[str] = field(default_factory=list)   # the package versions of the runs shown
 
 
 def build_tables(results: Results, *, data_dir: str | Path | None = None,
@@ -729,6 +743,8 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
     if report.figures:
         out += ["## Figures", ""] + [f"![{n}]({(figure_src or {}).get(n, n)})"
                                          for n in report.figures] + [""]
+    if report.versions:
+        out += ["Package versions of these runs: " + "; ".join(report.versions), ""]
     return "\n".join(out)
 
 
@@ -810,8 +826,9 @@ def render_latex(report: Report) -> str:
     head = [f"% Results for dataset {tex_escape(report.dataset)}, {tex_escape(_track(report))}; {_describe(report)}.",
             "% Rows labelled 'paper:' are numbers reported in the WS-MGMap paper (reference).",
             "% Needs \\usepackage{booktabs,amssymb}.", ""]
+    foot = [f"% Package versions of these runs: {v}" for v in report.versions]
     return "\n".join(head) + "\n\n".join(render_latex_table(t, report.ci)
-                                        for t in report.tables) + "\n"
+                                        for t in report.tables) + "\n" + "".join(f + "\n" for f in foot)
 
 
 def render_csv(report: Report) -> str:
@@ -873,6 +890,8 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
                 "data:image/png;base64," + base64.b64encode(png).decode("ascii")
             out.append(f"<figure><img alt=\"{e(name)}\" src=\"{e(src)}\">"
                        f"<figcaption>{e(name)}</figcaption></figure>")
+    if report.versions:
+        out.append("<p>Package versions of these runs: " + e("; ".join(report.versions)) + "</p>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"
 
@@ -906,7 +925,7 @@ def make_report(cfg: Any) -> Report:
                                 length_edges=[float(x) for x in cfg.length_bins],
                                 length_key=str(cfg.length_key), figures=want_figs, only=only)
     return Report(str(cfg.dataset.name), str(cfg.rule), tables, figs, ci, int(cfg.bootstrap.resamples),
-                  float(cfg.bootstrap.level))
+                  float(cfg.bootstrap.level), results.versions())
 
 
 def run(cfg: Any) -> str:

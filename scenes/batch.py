@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -18,6 +19,10 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
+
+from scenes.convert import BUILD_STATS
+
+log = logging.getLogger(__name__)
 
 
 def parse_seeds(spec: Any) -> list[int]:
@@ -70,8 +75,12 @@ def _build_one(seed: int, out: str, cfg_yaml: str, chash: str) -> dict[str, Any]
     info = generate(seed, d, cfg)
     info["seed"] = seed
     info["config_hash"] = chash
+    # how this build went (time, CoACD cache use) goes to the log; the file says what was built
+    log.info("house %d: generate %.1f s, convert %.1f s, CoACD %s", seed, info["timing"]["generate_s"],
+             info["timing"]["convert_s"], info.get("coacd"))
+    record = {k: v for k, v in info.items() if k not in ("timing", *BUILD_STATS)}
     tmp = d / "build.json.tmp"
-    tmp.write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")
+    tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
     tmp.replace(d / "build.json")
     return info
 

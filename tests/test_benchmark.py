@@ -36,9 +36,13 @@ def test_two_builds_are_byte_identical(tiny, tmp_path):
     assert len(names) == 12  # six splits + six GT files
     _, mismatch, errors = filecmp.cmpfiles(root_a, root_b, names + ["dataset.json"], shallow=False)
     assert not mismatch and not errors
+    # every file of every house (the second build hits the CoACD cache the first one filled:
+    # how a build went is logged, never written into the house)
     for house in (root_a / "scenes").glob("house_*[0-9]"):
-        for f in ("house.json", "scene.xml", "scene.json"):
-            assert filecmp.cmp(house / f, root_b / "scenes" / house.name / f, shallow=False)
+        files = [f for f in house.rglob("*") if f.is_file()]
+        assert len(files) > 10
+        for f in files:
+            assert filecmp.cmp(f, root_b / "scenes" / house.name / f.relative_to(house), shallow=False), f
 
 
 def test_test_split_hides_goals(tiny):

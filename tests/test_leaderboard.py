@@ -45,10 +45,10 @@ def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
 
 def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
-             extra: dict | None = None, rule: str = "sliding") -> int:
+             extra: dict | None = None, rule: str = "sliding", versions: dict | None = None) -> int:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
                           checkpoint_hash=None, code_revision=None, seed=seed,
-                          config={"agent": agent, "episodes": episodes_limit})
+                          config={"agent": agent, "episodes": episodes_limit, "versions": versions})
     rows = _rows(agent, split, n, seed)
     for r in rows:
         r.update(extra or {})
@@ -89,7 +89,7 @@ def _md_row(text: str, section: str, label: str) -> list[str]:
 def test_each_contact_rule_is_its_own_track(store, tmp_path):
     """A no-sliding run never shows in the sliding track's tables (nor the other way round),
     and the paper's rows, measured under VLN-CE's sliding rule, only in the sliding track."""
-    cma = _add_run(store, "cma", "val_unseen", rule="no_sliding", seed=5)
+    cma = _add_run(store, "cma", "val_unseen", rule="no_sliding", seed=5, versions={"python": "3.11.7", "mujoco": "4.1.0"})
     sliding = tables.run(_cfg(store, tmp_path))
     physical = tables.run(_cfg(store, tmp_path, "rule=no_sliding"))
     assert "sliding track (R2R-CE rule" in sliding.splitlines()[0]
@@ -100,6 +100,9 @@ def test_each_contact_rule_is_its_own_track(store, tmp_path):
     with pytest.raises(AssertionError, match="no row 'Random'"):      # random ran under sliding only
         _md_row(physical, "Table 1", "Random")
     assert "paper: WS-MGMap" in sliding and "paper:" not in physical
+    # the footer says which package versions produced the numbers shown
+    assert physical.rstrip().splitlines()[-1] == "Package versions of these runs: mujoco 4.1.0, python 3.11.7 (1 run)"
+    assert sliding.rstrip().splitlines()[-1] == "Package versions of these runs: not recorded (older runs) (6 runs)"
     with pytest.raises(SystemExit, match="rule must be one of sliding, no_sliding"):
         try:
             tables.run(_cfg(store, tmp_path, "rule=slide"))
@@ -365,7 +368,7 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
     r = subprocess.run(base + ["format=docx"], check=False, capture_output=True, text=True, cwd=cwd,
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert "unknown format 'docx'" in r.stderr.strip().splitlines()[-1]
+    assert r.stderr.strip().splitlines()[-1] == "error: format='docx': expected one of md, latex, csv, html"
 
 
 def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle(house):
