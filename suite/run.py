@@ -101,11 +101,13 @@ def load_split(cfg: DictConfig):
 
 
 def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
-            seed: int, mode: str, gt: dict, video_dir: str | None, queue) -> None:
+            seed: int, mode: str, gt: dict, video_dir: str | None, queue, parent: int) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         for row in run_episodes(episodes, Path(scenes_dir), OmegaConf.create(env_yaml), agent, agent_args, seed, mode,
                                 gt, Path(video_dir) if video_dir else None):
+            if os.getppid() != parent:
+                return      # the run was killed: nobody records this worker's episodes any more
             queue.put(("row", row))
     except Exception as e:  # reported by the parent as one line
         queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
@@ -338,7 +340,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
                                                        int(cfg.seed), mode,
                                                        {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
-                                                       str(video_dir) if video_dir else None, queue))
+                                                       str(video_dir) if video_dir else None, queue, os.getpid()))
                      for i, p in enumerate(parts)]
             for p in procs:
                 p.start()
