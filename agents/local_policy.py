@@ -18,10 +18,10 @@ import numpy as np
 import skfmm
 
 from agents.mapping import Camera
+from core.actions import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
 
 __all__ = ["Occupancy", "PointGoalController"]
 
-FORWARD, LEFT, RIGHT = 1, 2, 3
 
 
 class Occupancy:
@@ -103,8 +103,8 @@ class PointGoalController:
             heading = math.atan2(target[1] - xy[1], target[0] - xy[0])
         err = (heading - pose[2] + math.pi) % (2 * math.pi) - math.pi
         if abs(err) <= self.turn / 2 + 1e-6:
-            return FORWARD
-        return LEFT if err > 0 else RIGHT
+            return MOVE_FORWARD
+        return TURN_LEFT if err > 0 else TURN_RIGHT
 
     def _plan_heading(self, xy: np.ndarray, target: np.ndarray) -> float | None:
         occ, n, h = self.occ, self.occ.n, self.half

@@ -45,7 +45,8 @@ from omegaconf import DictConfig, OmegaConf
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from baselines.seq2seq import BLOCKED, prev_token
 from suite.oracle import BLOCKED_BELOW, blocked_forward
-from suite.rules import RULES, contact_rule
+from core.io import file_sha256
+from core.rules import RULES, contact_rule
 
 __all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
            "train", "Stage", "plan_stages"]
@@ -62,17 +63,6 @@ def _resolve(path: str | Path) -> Path:
     return p if p.is_absolute() or p.exists() else REPO_ROOT / p
 
 
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a file's bytes, 16 hex digits (enough to tell two releases apart)."""
-    import hashlib
-
-    h = hashlib.sha256()
-    with open(_resolve(path), "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
-
-
 def encoder_record(unet: str | Path, depth: str | Path) -> dict[str, Any]:
     """The ``encoders`` entry of a checkpoint config: paths plus the content hash of each file.
 
@@ -81,7 +71,7 @@ def encoder_record(unet: str | Path, depth: str | Path) -> dict[str, Any]:
     of silently acting on different features.
     """
     return {"unet": str(unet), "depth": str(depth),
-            "sha256": {"unet": file_sha256(unet), "depth": file_sha256(depth)}}
+            "sha256": {"unet": file_sha256(_resolve(unet)), "depth": file_sha256(_resolve(depth))}}
 
 
 def check_encoders(record: dict[str, Any], checkpoint: str | Path, unet: str | Path, depth: str | Path) -> None:
@@ -94,7 +84,7 @@ def check_encoders(record: dict[str, Any], checkpoint: str | Path, unet: str | P
         want = pinned.get(name)
         if want is None:
             continue
-        have = file_sha256(path)
+        have = file_sha256(_resolve(path))
         if have != want:
             raise ValueError(f"{checkpoint}: trained on the {name} encoder with sha256 {want} "
                              f"(config encoders.{name} = {record.get(name)}), but {_resolve(path)} has "
@@ -140,7 +130,7 @@ class FeatureExtractor:
 
 
 def build_policy(arch: str, model_cfg: dict[str, Any], dims: dict[str, int]) -> nn.Module:
-    """The network of ``arch`` ('seq2seq' | 'cma') from its model config (suite/conf/model/)."""
+    """The network of ``arch`` ('seq2seq' | 'cma') from its model config (core/conf/model/)."""
     if arch == "seq2seq":
         from baselines.seq2seq import Seq2SeqPolicy as cls
     elif arch == "cma":

@@ -40,15 +40,15 @@ from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
 from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 
-#: The full model; every ablation changes one of these (suite/conf/wsmgmap/default.yaml).
+#: The full model; every ablation changes one of these (core/conf/wsmgmap/default.yaml).
 DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
 _LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
 
@@ -189,6 +189,9 @@ class WSMGMapAgent(Agent):
     checkpoint trained with ``suite.train agent=wsmgmap wsmgmap.map=fine``.
     """
 
+    config_group = "wsmgmap"
+    variant_name = staticmethod(variant_name)
+
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  dataset: str = "r2r_mini", **options: Any) -> None:
         if threads:
@@ -259,14 +262,14 @@ class WSMGMapAgent(Agent):
         self.t += 1
         pose = np.asarray(obs["pose"], float)
         self.occ.update(obs["depth"][..., 0], pose)
-        if self._last is not None and self._last[1] == FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
+        if self._last is not None and self._last[1] == MOVE_FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
             self.occ.mark_bump(pose)
         look = int(ctl["lookaround"])
         if t < look:
             if t % int(ctl["map_every"]) == 0:
                 self.perception.observe_map(obs)
-            self._last = (pose, LEFT)
-            return LEFT
+            self._last = (pose, TURN_LEFT)
+            return TURN_LEFT
         k = t - look
         if k % int(ctl["map_every"]) == 0:
             self.perception.observe_map(obs)
@@ -278,7 +281,7 @@ class WSMGMapAgent(Agent):
             self.perception.observe_map(obs)
             if self._decide(obs) == STOP:
                 return STOP
-            a = self.local.act(pose, self.target) or FORWARD
+            a = self.local.act(pose, self.target) or MOVE_FORWARD
         self._last = (pose, a)
         return a
 
@@ -353,13 +356,13 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
         obs = ts.observation
         wpose = env.pose()
         pos = env.trajectory[-1]
-        if last_pos is not None and pos == last_pos and last_action == FORWARD:
+        if last_pos is not None and pos == last_pos and last_action == MOVE_FORWARD:
             orc.note_collision(wpose)
         orc.tick()
         if t < look:
             if t % map_every == 0:
                 perception.observe_map(obs)
-            a = LEFT
+            a = TURN_LEFT
         else:
             k = t - look
             if k % map_every == 0:

@@ -21,7 +21,7 @@ One decision step, for a batch of (time, episode) pairs:
 
 L = l_s + alpha l_o + beta l_p + gamma l_w (:func:`wsmgmap_loss`).
 
-Sizes are configuration (suite/conf/model/wsmgmap*.yaml): ``wsmgmap`` follows the released
+Sizes are configuration (core/conf/model/wsmgmap*.yaml): ``wsmgmap`` follows the released
 code (stem 8x8/2 -> 5x5/2 -> 3x3 to 256 channels), ``wsmgmap_mini`` is the CPU size used for
 the released mini checkpoint (a 1x1 channel reduction first, 64 channels).
 """

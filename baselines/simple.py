@@ -15,8 +15,8 @@ from typing import Sequence
 
 import numpy as np
 
-from suite.agents import (
-    ACTIONS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, Agent, EpisodeLike, register_agent)
+from core.actions import ACTIONS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
+from suite.agents import Agent, EpisodeLike, register_agent
 
 __all__ = ["RandomAgent", "HandcraftedAgent", "episode_rng"]
 

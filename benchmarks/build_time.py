@@ -24,7 +24,7 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp())
     os.environ["MUJOCO_VLN_CACHE"] = str(tmp / "cache")  # cold: an empty cache
     from scenes.generate import generate
-    from suite.cli import compose_config
+    from core.config import compose_config
 
     cfg = compose_config("generate")
     ok = True

@@ -22,7 +22,7 @@ def main(argv: list[str]) -> int:
     dirs = [Path(a) for a in argv]
     if not dirs:
         from scenes.generate import generate
-        from suite.cli import compose_config
+        from core.config import compose_config
 
         tmp = Path(tempfile.mkdtemp())
         generate(0, tmp / "house_0000", compose_config("generate"))

@@ -31,7 +31,7 @@ def render_fps(frames: int) -> tuple[float, str]:
     """RGB-D frames/s of the suite renderer in the first val_unseen house, and the GL renderer."""
     from scenes.navgrid import NavGrid
     from scenes.render import FrameRenderer, load_scene
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.run import load_split
 
     root, eps, _ = load_split(compose_config("run", ["split=val_unseen"]))

@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 
 def main() -> int:
     from suite.build import SPLITS, dataset_dir
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.env import VLNEnv, env_config
     from suite.episodes import load, load_gt
 

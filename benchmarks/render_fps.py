@@ -34,7 +34,7 @@ def main() -> int:
     scene = Path(args.scene) if args.scene else None
     if scene is None:
         from scenes.generate import generate
-        from suite.cli import compose_config
+        from core.config import compose_config
 
         scene = Path(tempfile.mkdtemp()) / "house_0000"
         generate(0, scene, compose_config("generate"))

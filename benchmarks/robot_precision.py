@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp = None
     if not scenes:
         from scenes.generate import generate
-        from suite.cli import compose_config
+        from core.config import compose_config
 
         tmp = tempfile.TemporaryDirectory(prefix="robot_precision_")
         gcfg = compose_config("generate", ["house.max_rooms=5"])

@@ -29,7 +29,7 @@ def main() -> None:
     ap.add_argument("--backends", default="local,ray")
     a = ap.parse_args()
 
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.run import evaluate
 
     rows, ref, base = [], None, None

@@ -52,7 +52,7 @@ def measure(agent: str, device: str, batches: int, size: str = "mini") -> tuple[
     from agents.trainer import build_policy, collate, loss_fn
     from agents.wsmgmap import collate as ws_collate
     from agents.wsmgmap_model import WSMGMapNet, wsmgmap_loss
-    from suite.cli import compose_config
+    from core.config import compose_config
 
     dev = torch.device(device)
     rng = np.random.default_rng(0)

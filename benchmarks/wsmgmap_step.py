@@ -40,7 +40,7 @@ def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkp
     torch.set_num_threads(threads)
     from agents.encoders import normalise_rgb
     from agents.wsmgmap import WSMGMapAgent
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.env import VLNEnv, env_config
     from suite.run import load_split
 

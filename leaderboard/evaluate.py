@@ -26,7 +26,6 @@ made from the trajectories of a ``suite.run`` evaluation scores exactly what it 
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -36,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from suite.rules import RULES
+from core.io import file_sha256
+from core.rules import RULES
 
 __all__ = [
     "DatasetError",
@@ -183,7 +183,7 @@ def load_targets(root: Path, split: str, episodes: int | None = None) -> list[Ta
 
 @dataclass(frozen=True)
 class Limits:
-    """Sanity limits on a submission (all configurable in suite/conf/evaluate.yaml)."""
+    """Sanity limits on a submission (all configurable in core/conf/evaluate.yaml)."""
 
     max_entries: int = 501          # max_steps + 1: the start pose and one per action
     bounds_margin: float = 1.0      # metres outside the nav-grid extent still accepted
@@ -396,7 +396,7 @@ def run(cfg: Any) -> dict:
     metrics, rows = score(data, root, str(cfg.split), limits=limits,
                           success_distance=float(cfg.env.success_distance),
                           episodes=None if cfg.episodes is None else int(cfg.episodes))
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = file_sha256(path, digits=None)
     result = {"predictions": str(path), "sha256": digest, "dataset": str(cfg.dataset.name),
               "split": str(cfg.split), "rule": str(cfg.rule), "metrics": metrics, "episodes": rows}
     if cfg.record:
@@ -409,7 +409,7 @@ def run(cfg: Any) -> dict:
 
 
 def main() -> None:
-    from suite.cli import hydra_main
+    from core.config import hydra_main
 
     @hydra_main("evaluate")
     def _main(cfg: Any) -> None:

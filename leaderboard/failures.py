@@ -80,7 +80,7 @@ def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, 
 
 
 def main() -> None:
-    from suite.cli import at_least, check_args, hydra_main, positive_number
+    from core.config import at_least, check_args, hydra_main, positive_number
 
     @hydra_main("failures")
     def _main(cfg: Any) -> None:

@@ -33,7 +33,7 @@ from typing import Any, Callable, TypeVar
 import numpy as np
 import pandas as pd
 
-from suite.rules import RULES
+from core.rules import RULES
 
 __all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION", "RULES"]
 

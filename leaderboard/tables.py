@@ -43,7 +43,7 @@ import pandas as pd
 from leaderboard import paper, plots
 from scenes.fileio import atomic_write
 from leaderboard.bootstrap import Interval, bootstrap_mean
-from suite.rules import RULES
+from core.rules import RULES
 
 __all__ = [
     "FORMATS",
@@ -952,7 +952,7 @@ def run(cfg: Any) -> str:
 
 
 def main() -> None:
-    from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
+    from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
 
     @hydra_main("tables")
     def _main(cfg: Any) -> None:

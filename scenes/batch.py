@@ -119,7 +119,7 @@ def build_many(seeds: list[int], out: Path, cfg: DictConfig, workers: int = 2, p
 
 
 if __name__ == "__main__":
-    from suite.cli import Rule, at_least, check_args, hydra_main
+    from core.config import Rule, at_least, check_args, hydra_main
 
     @hydra_main("batch")
     def _main(cfg: Any) -> None:

@@ -14,7 +14,6 @@ from the same collision parts and written beside the MJCF.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import shutil
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from core.io import file_sha256
 from scenes import convex, mjcf, navgrid
 from scenes.categories import CLASS_ID, CLASSES, class_id
 
@@ -300,14 +300,6 @@ def pieces_of(sm: SceneMesh, faces: np.ndarray) -> list[trimesh.Trimesh]:
     return out
 
 
-def _content_hash(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()[:16]
-
-
 #: Summary entries that describe one build (time spent, CoACD cache use), not the house:
 #: returned and printed, never written into scene.json.
 BUILD_STATS = ("coacd", "collision_s")
@@ -374,7 +366,7 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
     comp_areas = [ng.area(c) for c in range(1, int(ng.components.max()) + 1)]
     summary = {
         "source": str(mesh.name),
-        "source_sha256": _content_hash(mesh),
+        "source_sha256": file_sha256(mesh),
         "floor_z": round(floor_z, 4),
         "objects": len(sm.objects),
         "rooms": len(ann.get("rooms", [])) if ann else 0,
@@ -407,7 +399,7 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from core.config import hydra_main
 
     @hydra_main("convert")
     def _main(cfg: Any) -> None:

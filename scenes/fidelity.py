@@ -15,7 +15,7 @@ import pandas as pd
 
 from scenes import convex
 from scenes.convert import apply_annotation, detect_floor, load_mesh, pieces_of
-from suite.cli import compose_config
+from core.config import compose_config
 
 SHELL = ("floor", "ceiling")
 

@@ -192,7 +192,7 @@ def generate(seed: int, out: Path, cfg: Any) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    from suite.cli import Rule, at_least, check_args, hydra_main
+    from core.config import Rule, at_least, check_args, hydra_main
 
     @hydra_main("generate")
     def _main(cfg: Any) -> None:

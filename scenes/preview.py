@@ -106,7 +106,7 @@ def preview(scene_dir: Path, out: Path | None = None, n_frames: int = 4, seed: i
 
 
 if __name__ == "__main__":
-    from suite.cli import INTEGER, at_least, check_args, existing_path, hydra_main
+    from core.config import INTEGER, at_least, check_args, existing_path, hydra_main
 
     @hydra_main("preview")
     def _main(cfg: Any) -> None:

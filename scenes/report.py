@@ -89,7 +89,7 @@ def report(dirs: list[Path]) -> tuple[pd.DataFrame, dict[str, Any]]:
 
 
 if __name__ == "__main__":
-    from suite.cli import hydra_main
+    from core.config import hydra_main
 
     @hydra_main("report")
     def _main(cfg: Any) -> None:

@@ -26,7 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
     from agents.trainer import _episode_pool, _pick
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.env import env_config
     from suite.run import run_episodes
 

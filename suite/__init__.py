@@ -15,6 +15,7 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
 # The implementation lives in suite.factory, not in a submodule named `make`: importing a
 # submodule sets the package attribute of the same name, which would replace the function.
 from suite.factory import GYM_ID, make, make_gym, make_vec, register_gymnasium  # noqa: E402
+import suite.cli  # noqa: E402,F401 - registers the config resolvers that look agents up by name
 
 register_gymnasium()
 

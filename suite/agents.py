@@ -1,7 +1,7 @@
 """The agent interface and the agent registry.
 
 An agent is anything that, given the observation of the current step, returns one of the
-four discrete actions (docs/design.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
+four discrete actions of core.actions (docs/design.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
 2 TURN_LEFT (15 deg), 3 TURN_RIGHT (15 deg).
 
 Agents are found by name in :data:`AGENTS`:
@@ -28,15 +28,11 @@ import threading
 import warnings
 from typing import Any, Callable, ClassVar, Protocol, Sequence
 
-from suite.registry import Registry, UnknownName
+from core.registry import Registry, UnknownName
 
 __all__ = [
-    "STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT", "ACTIONS",
-    "Agent", "AGENTS", "register_agent", "make_agent", "agent_names", "EpisodeLike",
+    "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "EpisodeLike",
 ]
-
-STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
-ACTIONS: tuple[int, ...] = (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)
 
 #: Packages whose top-level modules may register built-in agents.
 BUILTIN_AGENT_PACKAGES: tuple[str, ...] = ("baselines", "agents")
@@ -69,6 +65,14 @@ class Agent(abc.ABC):
 
     #: True if one instance serves several environments through :meth:`act_batch`.
     batched: ClassVar[bool] = False
+    #: The config group holding this agent's ablation options (None: it has none); the
+    #: runner's results-store variant is then ``variant_name(options)`` (suite.cli).
+    config_group: ClassVar[str | None] = None
+
+    @staticmethod
+    def variant_name(options: dict[str, Any]) -> str:
+        """The name of the variant the options select; agents without options have one."""
+        return "default"
 
     def reset(self, episode: EpisodeLike) -> None:
         """Start a new episode. The default only remembers it; override to clear state."""
@@ -149,6 +153,12 @@ def agent_names() -> list[str]:
     """All available agent names (built-in and entry points)."""
     _load_builtin_agents()
     return AGENTS.names()
+
+
+def find_agent(name: str) -> Callable[..., Agent]:
+    """The class (or factory) registered as ``name``, built-in agents loaded first."""
+    _load_builtin_agents()
+    return AGENTS.get(name)
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:

@@ -239,7 +239,7 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
 
 
 if __name__ == "__main__":
-    from suite.cli import INTEGER, at_least, check_args, hydra_main
+    from core.config import INTEGER, at_least, check_args, hydra_main
 
     @hydra_main("build")
     def _main(cfg: Any) -> None:

@@ -25,6 +25,7 @@ from dm_control import mujoco as dm_mujoco
 from dm_control.rl import control
 from dm_env import specs
 
+from core.actions import ACTION_NAMES
 from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer
 from suite import robot as robot_lib
@@ -118,8 +119,8 @@ class VLNTask(control.Task):
 
     def before_step(self, action: Any, physics: dm_mujoco.Physics) -> None:
         a = int(np.asarray(action).reshape(()))
-        if a not in robot_lib.ACTIONS:
-            raise ValueError(f"action {a} is not one of {sorted(robot_lib.ACTIONS)} ({robot_lib.ACTIONS})")
+        if a not in ACTION_NAMES:
+            raise ValueError(f"action {a} is not one of {sorted(ACTION_NAMES)} ({ACTION_NAMES})")
         self.steps += 1
         if a == 0:
             self.stopped = True
@@ -169,7 +170,7 @@ class VLNTask(control.Task):
         return None
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.DiscreteArray:
-        return specs.DiscreteArray(num_values=len(robot_lib.ACTIONS), name="action")
+        return specs.DiscreteArray(num_values=len(ACTION_NAMES), name="action")
 
 
 class VLNEnv(dm_env.Environment):
@@ -312,7 +313,7 @@ class VLNEnv(dm_env.Environment):
             instruction=instruction, pose=pose)
 
     def action_spec(self) -> specs.DiscreteArray:
-        return specs.DiscreteArray(num_values=len(robot_lib.ACTIONS), name="action")
+        return specs.DiscreteArray(num_values=len(ACTION_NAMES), name="action")
 
     def close(self) -> None:
         for h in self._houses.values():

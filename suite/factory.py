@@ -27,7 +27,7 @@ def make(dataset: str = "r2r_mini", split: str = "val_seen", episodes: int | Non
     `render=False` skips the renderer: observations then hold only `pose` and `instruction`
     (and `observation_spec()` says so). `build=False` refuses to build a missing dataset.
     """
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.env import VLNEnv, env_config
     from suite.run import load_split
 

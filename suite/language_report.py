@@ -10,7 +10,7 @@ from typing import Any
 
 import pandas as pd
 
-from suite.cli import hydra_main
+from core.config import hydra_main
 
 
 @hydra_main("language_report")

@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from suite.registry import Registry
+from core.registry import Registry
 
 __all__ = [
     "EpisodeRecord", "MEASURES", "METRIC_NAMES", "SUCCESS_DISTANCE", "DEDUP_TOL",
@@ -241,7 +241,7 @@ def collisions(rec: EpisodeRecord) -> float:
 def compute_all(rec: EpisodeRecord, names: Iterable[str] | None = None) -> dict[str, float]:
     """Compute the named measures (default: :data:`METRIC_NAMES`) for one episode.
 
-    Unknown names raise :class:`suite.registry.UnknownName` listing the registered measures
+    Unknown names raise :class:`core.registry.UnknownName` listing the registered measures
     before anything is computed, so a typo never costs a geodesic query.
     """
     wanted = list(METRIC_NAMES if names is None else names)

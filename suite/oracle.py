@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 from scenes.navgrid import NavGrid
 
-STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 BLOCKED_BELOW = 0.05   # metres; a FORWARD is 0.25 m
 
 
@@ -25,7 +25,7 @@ def blocked_forward(action: int | None, moved: float) -> bool:
     """Whether a step was a FORWARD the controller aborted against an obstacle: it moved the
     base less than BLOCKED_BELOW. Pushing into a wall still creeps a few millimetres per step,
     so an exact same-position test misses almost every such step."""
-    return action == FORWARD and moved < BLOCKED_BELOW
+    return action == MOVE_FORWARD and moved < BLOCKED_BELOW
 
 
 def _wrap(a: float) -> float:
@@ -109,17 +109,17 @@ class Oracle:
         xy = np.array([x, y])
         target = np.asarray(target, float)[:2]
         if self.ng.geodesic_distance(xy, target) <= self.cfg.stop_distance:
-            return STOP if stop_at_target else FORWARD
+            return STOP if stop_at_target else MOVE_FORWARD
         heading = self._heading_to(xy, target)
         if heading is None:
             # Nothing reachable improves: done if close, else turn in place to find a way.
             if self.ng.geodesic_distance(xy, target) <= 1.0:
-                return STOP if stop_at_target else FORWARD
-            return LEFT
+                return STOP if stop_at_target else MOVE_FORWARD
+            return TURN_LEFT
         err = _wrap(heading - yaw)
         if abs(err) <= self.cfg.turn_rad / 2 + 1e-6:
-            return FORWARD
-        return LEFT if err > 0 else RIGHT
+            return MOVE_FORWARD
+        return TURN_LEFT if err > 0 else TURN_RIGHT
 
     def shortest_path_action(self, pose: tuple[float, float, float]) -> int:
         """Goal-directed expert (VLN-CE's ShortestPathFollower)."""

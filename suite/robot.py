@@ -27,7 +27,7 @@ the slide ends `slide.clearance_m` off the obstacle, so the end pose touches not
 Failures (tipping, sinking, launching, deep penetration, NaN / bad accelerations) never raise:
 they are reported as StepResult.failed with a reason, and stay reported until reset().
 
-All numbers (gains, tolerances, limits, timestep) come from suite/conf/robot/default.yaml.
+All numbers (gains, tolerances, limits, timestep) come from core/conf/robot/default.yaml.
 """
 
 from __future__ import annotations
@@ -40,9 +40,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-__all__ = ["ACTIONS", "ROBOT_XML", "PREFIX", "build_model", "default_config", "StepResult", "DiffDrive"]
+from core.actions import ACTION_NAMES
+from core.config import CONF_DIR
 
-ACTIONS = {0: "STOP", 1: "MOVE_FORWARD", 2: "TURN_LEFT", 3: "TURN_RIGHT"}
+__all__ = ["ROBOT_XML", "PREFIX", "build_model", "default_config", "StepResult", "DiffDrive"]
+
 ROBOT_XML = Path(__file__).resolve().parent / "assets" / "robot.xml"
 PREFIX = "robot/"
 _SUPPORT = ("wheel_left", "wheel_right", "caster_front", "caster_back")   # geoms meant to touch the floor
@@ -50,14 +52,14 @@ _BUMPER = ("chassis", "mast")                                              # geo
 
 
 def default_config(overrides: list[str] | tuple[str, ...] = ()) -> Any:
-    """suite/conf/robot/default.yaml as an OmegaConf object, with dotted `key=value` overrides.
+    """core/conf/robot/default.yaml as an OmegaConf object, with dotted `key=value` overrides.
 
     Loaded directly (not through Hydra) because the robot config is a group that other configs
     pull in; tests and benchmarks need it stand-alone.
     """
     from omegaconf import OmegaConf
 
-    cfg = OmegaConf.load(Path(__file__).resolve().parent / "conf" / "robot" / "default.yaml")
+    cfg = OmegaConf.load(Path(CONF_DIR) / "robot" / "default.yaml")
     if overrides:
         cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist(list(overrides)))
     return cfg
@@ -326,8 +328,8 @@ class DiffDrive:
 
     def step(self, action: int) -> StepResult:
         """Execute one discrete action through the physics; see the module docstring."""
-        if action not in ACTIONS:
-            raise ValueError(f"unknown action {action!r}; valid actions: {ACTIONS}")
+        if action not in ACTION_NAMES:
+            raise ValueError(f"unknown action {action!r}; valid actions: {ACTION_NAMES}")
         if self._failure is not None:
             return StepResult(False, True, self._failure, 0)
         if action == 0:                              # STOP: no motion, no physics

@@ -28,9 +28,10 @@ from typing import Any, Callable
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
+from core.io import files_sha256
+from core.rules import contact_rule
 from scenes.fileio import atomic_write
-from suite.cli import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
-from suite.rules import contact_rule
 
 log = logging.getLogger(__name__)
 
@@ -213,14 +214,7 @@ def _check_agent(cfg: DictConfig) -> Any:
 def weights_hash(files: list[str]) -> str | None:
     """SHA-256 (16 hex digits) over the contents of an agent's weight files, in order; None
     for agents without any."""
-    if not files:
-        return None
-    h = hashlib.sha256()
-    for f in files:
-        with open(f, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                h.update(block)
-    return h.hexdigest()[:16]
+    return files_sha256(files) if files else None
 
 
 def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash: str | None,

@@ -1,7 +1,7 @@
 """`python -m suite.train agent=seq2seq|cma|law|wsmgmap [schedule=...] [device=cpu|cuda]`
 
 Trains a learned baseline by imitation (teacher forcing, then DAgger) with the shared trainer
-in agents/trainer.py; config in suite/conf/train.yaml. Re-running the same command resumes an
+in agents/trainer.py; config in core/conf/train.yaml. Re-running the same command resumes an
 interrupted run from its run_dir (checkpoint, LMDB trajectory cache, state.json).
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
+from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 
 
 def eval_overrides(cfg: Any) -> list[str]:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from suite.cli import compose_config
+from core.config import compose_config
 
 
 @pytest.fixture(scope="session")
@@ -46,7 +46,7 @@ def house(houses20) -> Path:
 def tiny_dataset(tmp_path_factory, coacd_cache) -> Path:
     """The r2r_tiny dataset built once per session (3 houses); tests must not modify it."""
     from suite.build import build
-    from suite.cli import compose_config
+    from core.config import compose_config
 
     d = tmp_path_factory.mktemp("tiny_data")
     build(compose_config("build", ["dataset=r2r_tiny", f"data_dir={d}"]), progress=False)

@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 
 import suite.agents as agents_mod
-from suite.agents import (
-    AGENTS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, Agent, agent_names, make_agent,
-    register_agent)
-from suite.registry import UnknownName
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
+from core.registry import UnknownName
+from suite.agents import AGENTS, Agent, agent_names, make_agent, register_agent
 
 
 @dataclass

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suite.cli import compose_config
+from core.config import compose_config
 
 
 def _build(data_dir: Path):

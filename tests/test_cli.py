@@ -54,7 +54,7 @@ def test_generate_cli(tmp_path, coacd_cache):
     ("env.allow_sliding=maybe", "env.allow_sliding='maybe': expected true or false"),
 ])
 def test_run_arguments_are_checked_before_anything_runs(arg, named):
-    from suite.cli import ArgumentError, check_args, compose_config
+    from core.config import ArgumentError, check_args, compose_config
     from suite.run import RUN_ARGS
 
     with pytest.raises(ArgumentError, match=re.escape(named)):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from suite.cli import compose_config
+from core.config import compose_config
 
 ray = pytest.importorskip("ray")
 

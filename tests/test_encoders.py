@@ -19,7 +19,7 @@ import torch
 
 from agents.encoders import DepthEncoder, SemanticUNet, freeze, load_encoder, normalise_rgb
 from agents.frames import house_frames, render_house
-from suite.cli import compose_config
+from core.config import compose_config
 
 torch.set_num_threads(1)
 

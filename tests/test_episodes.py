@@ -110,7 +110,7 @@ def test_r2r_small_keeps_r2r_minis_unseen_task():
     dataset seed, graph settings and per-house counts) is r2r_mini's, so both datasets hold the
     same unseen episodes and results on them compare; its train houses stay clear of the
     encoder-only houses."""
-    from suite.cli import compose_config
+    from core.config import compose_config
 
     mini = compose_config("build", ["dataset=r2r_mini"]).dataset
     small = compose_config("build", ["dataset=r2r_small"]).dataset

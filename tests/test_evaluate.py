@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from leaderboard import evaluate as ev
-from suite.cli import compose_config
+from core.config import compose_config
 
 DATASET = "r2r_tiny"
 N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)

@@ -33,7 +33,7 @@ def _r2r_paths(nav: NavGrid, rng: np.random.Generator, n: int) -> list[np.ndarra
 @pytest.fixture(scope="session")
 def small_houses(tmp_path_factory) -> list[tuple[dict, list[np.ndarray]]]:
     from scenes.generate import generate
-    from suite.cli import compose_config
+    from core.config import compose_config
 
     cfg = compose_config("generate", ["house.max_rooms=6"])
     root = tmp_path_factory.mktemp("instr_houses")

@@ -14,7 +14,7 @@ import pytest
 from leaderboard import tables
 from leaderboard.bootstrap import bootstrap_mean
 from leaderboard.store import ResultsStore
-from suite.cli import compose_config
+from core.config import compose_config
 from suite.metrics import aggregate
 
 DATASET = "r2r_tiny"

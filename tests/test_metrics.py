@@ -10,7 +10,7 @@ import pytest
 
 from suite.metrics import (
     MEASURES, METRIC_NAMES, EpisodeRecord, aggregate, compute_all, dedup_consecutive, dtw)
-from suite.registry import UnknownName
+from core.registry import UnknownName
 
 
 def euclid(a, b) -> float:

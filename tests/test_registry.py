@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from suite.registry import EntryPointError, Registry, UnknownName
+from core.registry import EntryPointError, Registry, UnknownName
 
 
 def _three() -> Registry:

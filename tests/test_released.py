@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from suite.agents import ACTIONS, make_agent
+from core.actions import ACTIONS
+from suite.agents import make_agent
 
 CHECKPOINTS = Path(__file__).resolve().parents[1] / "agents" / "checkpoints"
 RELEASED_AGENTS = ("seq2seq", "cma", "law", "wsmgmap")
@@ -36,7 +37,8 @@ def test_checkpoint_is_small_and_self_describing(path):
 def test_released_agent_finds_the_released_encoders_it_was_trained_on(path):
     """An agent's encoders must be committed files, and the very bytes it was trained on where it
     pinned them (checkpoints from before pinning record paths only)."""
-    from agents.trainer import REPO_ROOT, file_sha256
+    from agents.trainer import REPO_ROOT
+    from core.io import file_sha256
 
     enc = torch.load(path, map_location="cpu", weights_only=True)["config"]["encoders"]
     for name in ("unet", "depth"):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from scenes.navgrid import NavGrid
-from suite.cli import compose_config
+from core.config import compose_config
 from suite.robot import ACTIONS, DiffDrive, build_model, default_config
 
 ROOT = Path(__file__).resolve().parents[1]

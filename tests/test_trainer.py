@@ -14,7 +14,7 @@ import pytest
 import torch
 import torch.nn as nn
 
-from suite.cli import compose_config
+from core.config import compose_config
 
 TINY_MODEL = ["model.seq2seq.embed_dim=8", "model.seq2seq.instr_hidden=16", "model.seq2seq.rgb_dim=16",
               "model.seq2seq.depth_dim=16", "model.seq2seq.hidden=32", "model.seq2seq.vocab_size=300",
@@ -230,12 +230,13 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
 def test_an_agent_refuses_an_encoder_file_other_than_the_one_it_was_trained_on(seq2seq_run, tmp_path):
     """Releasing a retrained U-Net under the old name must not silently feed old policies new features."""
     from agents.encoders import SemanticUNet, save_encoder
-    from agents.trainer import file_sha256
+    from agents.trainer import REPO_ROOT
+    from core.io import file_sha256
     from suite.agents import make_agent
 
     out = seq2seq_run[0].out
     pins = torch.load(out, weights_only=True)["config"]["encoders"]
-    assert pins["sha256"]["unet"] == file_sha256(pins["unet"])
+    assert pins["sha256"]["unet"] == file_sha256(REPO_ROOT / pins["unet"])
     unet, depth = Path(pins["unet"]), Path(pins["depth"])
     copy = tmp_path / "same_unet.pt"
     copy.write_bytes(unet.read_bytes())

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from suite.cli import compose_config
+from core.config import compose_config
 
 # A floor, a wall whose face is the plane x = 3.0 m, and a red patch on it (y 0.5..1.1 m).
 WALL_XML = """

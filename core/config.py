@@ -1,0 +1,107 @@
+"""One Hydra config root for every command-line entry point.
+
+Each CLI is `python -m PACKAGE.MODULE key=value ...`; its primary config lives in
+core/conf/NAME.yaml and pulls shared groups (house, convert, ...) from the same root, so a
+setting means the same thing in every command. The root sits in the bottom layer so that the
+scene builder's CLIs read it without importing the suite. Resolvers that need to know the
+agents (``variant_tag``, ``variant_name``) are registered by suite.cli.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import hydra
+from omegaconf import OmegaConf
+
+from core.rules import contact_rule
+
+# ${range:a,b} in configs: the integers a..b-1 (house seed lists of the paper-scale dataset).
+if not OmegaConf.has_resolver("range"):
+    OmegaConf.register_new_resolver("range", lambda a, b: list(range(int(a), int(b))))
+
+
+def _rule_name(allow_sliding: Any) -> str:
+    """${rule_name:${env.allow_sliding}}: 'sliding' or 'no_sliding', the track a run is on
+    (a value that is not a boolean is named as it is; the run then refuses it in one line)."""
+    return contact_rule(allow_sliding) if isinstance(allow_sliding, bool) else str(allow_sliding)
+
+
+if not OmegaConf.has_resolver("rule_name"):
+    OmegaConf.register_new_resolver("rule_name", _rule_name)
+    # ${cpu_count:}: worker processes that use the whole machine
+    OmegaConf.register_new_resolver("cpu_count", lambda: max(1, len(os.sched_getaffinity(0))))
+
+CONF_DIR = str(Path(__file__).resolve().parent / "conf")
+
+
+# -- command-line values -----------------------------------------------------------------------
+# Hydra parses `key=value` into YAML types without a schema, so `seed=abc` arrives as a string and
+# `episodes=-1` as a valid int. Each CLI states what its keys accept (a table of rules, checked
+# before anything runs); a bad value is one line naming the key and what it accepts.
+
+@dataclass(frozen=True)
+class Rule:
+    """What one command-line key accepts: a description for the message and a test."""
+    accepted: str
+    test: Callable[[Any], bool]
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+INTEGER = Rule("an integer", _is_int)
+BOOLEAN = Rule("true or false", lambda v: isinstance(v, bool))
+
+
+def at_least(n: int, *, null: str | None = None) -> Rule:
+    """A whole number >= n (or null, described by `null`, when given)."""
+    text = f"a whole number >= {n}" + (f", or null ({null})" if null else "")
+    return Rule(text, lambda v: (null is not None and v is None) or (_is_int(v) and v >= n))
+
+
+def positive_number(*, below: float | None = None) -> Rule:
+    """A number > 0 (and < `below`, when given)."""
+    text = "a number > 0" + (f" and < {below}" if below is not None else "")
+    return Rule(text, lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+                and (below is None or v < below))
+
+
+def one_of(*options: Any) -> Rule:
+    return Rule("one of " + ", ".join(str(o) for o in options), lambda v: v in options)
+
+
+def existing_path(what: str) -> Rule:
+    return Rule(f"an existing {what}", lambda v: v is not None and Path(str(v)).exists())
+
+
+class ArgumentError(SystemExit):
+    """A bad command-line value: one line, exit status 1, no traceback."""
+
+    def __init__(self, key: str, value: Any, accepted: str) -> None:
+        super().__init__(f"error: {key}={value!r}: expected {accepted}")
+
+
+def check_args(cfg: Any, rules: dict[str, Rule]) -> None:
+    """Check the keys (dotted paths) of a composed config against their rules, in order."""
+    for key, rule in rules.items():
+        value = OmegaConf.select(cfg, key)
+        if not rule.test(value):
+            raise ArgumentError(key, value, rule.accepted)
+
+
+def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
+    """`@hydra_main("generate")` wraps a function taking the composed config."""
+    return hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)
+
+
+def compose_config(config_name: str, overrides: list[str] | tuple[str, ...] = ()) -> Any:
+    """The same config a CLI would see, for library use and tests (no Hydra run directory)."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        return compose(config_name=config_name, overrides=list(overrides))
