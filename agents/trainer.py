@@ -1,12 +1,16 @@
-"""The shared imitation trainer of the learned agents (Seq2Seq, CMA, LAW): teacher forcing + DAgger.
+"""The shared imitation trainer of the learned agents: teacher forcing + DAgger.
 
+It names no architecture: the agent family's learner (:mod:`agents.learners`, found by the
+agent name) builds the network and says how to collect and score a trajectory; the baselines'
+is :class:`baselines.imitation.BaselineLearner`, WS-MGMap's :class:`agents.wsmgmap.WSMGMapLearner`.
 Read top to bottom (CleanRL style), :func:`train` does:
 
 1. **Stages.** Stage 0 is teacher forcing (the expert always acts); stages 1..N are DAgger
    iterations, where the executed action is the expert's with probability ``beta = p ** n``
    and the policy's argmax otherwise. The label is always the expert's action.
-2. **Collection** (:func:`collect_episode`): run an episode in :class:`suite.env.VLNEnv`;
-   at every step run the frozen encoders **once** (:class:`FeatureExtractor`) and store the
+2. **Collection** (the learner's ``collect``; baselines: :func:`baselines.imitation.collect_episode`):
+   run an episode in :class:`suite.env.VLNEnv`; at every step run the frozen encoders **once**
+   (:class:`agents.features.FeatureExtractor`) and store the
    per-step features (fp16), the expert action, the executed action, its source (expert or
    policy), the progress target and the instruction tokens as one LMDB record
    (:mod:`agents.cache`). Images are never stored.
@@ -33,261 +37,20 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import torch
 import torch.nn as nn
 import torch.distributed as dist
-import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
-from agents.encoders import load_encoder, normalise_depth, normalise_rgb
-from baselines.seq2seq import BLOCKED, prev_token
-from suite.oracle import BLOCKED_BELOW, blocked_forward
-from core.io import file_sha256
+from agents.learners import Learner, make_learner
 from core.rules import RULES, contact_rule
 
-__all__ = ["FeatureExtractor", "build_policy", "ARCH", "EXPERT", "collect_episode", "collate", "train_epoch",
-           "train", "Stage", "plan_stages"]
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
-
-#: Which network each agent trains, and which expert labels its data (LAW: path-aligned).
-ARCH = {"seq2seq": "seq2seq", "cma": "cma", "law": "cma"}
-EXPERT = {"seq2seq": "shortest_path", "cma": "shortest_path", "law": "path_aligned"}
-
-
-def _resolve(path: str | Path) -> Path:
-    p = Path(path)
-    return p if p.is_absolute() or p.exists() else REPO_ROOT / p
-
-
-def encoder_record(unet: str | Path, depth: str | Path) -> dict[str, Any]:
-    """The ``encoders`` entry of a checkpoint config: paths plus the content hash of each file.
-
-    A policy is only valid on the features it was trained on; the hash lets the agent refuse
-    an encoder file that was replaced (a retrained U-Net released under the same name) instead
-    of silently acting on different features.
-    """
-    return {"unet": str(unet), "depth": str(depth),
-            "sha256": {"unet": file_sha256(_resolve(unet)), "depth": file_sha256(_resolve(depth))}}
-
-
-def check_encoders(record: dict[str, Any], checkpoint: str | Path, unet: str | Path, depth: str | Path) -> None:
-    """Raise if ``unet`` / ``depth`` are not the files ``checkpoint`` was trained with.
-
-    Checkpoints written before the hashes were recorded carry none and are not checked.
-    """
-    pinned = record.get("sha256") or {}
-    for name, path in (("unet", unet), ("depth", depth)):
-        want = pinned.get(name)
-        if want is None:
-            continue
-        have = file_sha256(_resolve(path))
-        if have != want:
-            raise ValueError(f"{checkpoint}: trained on the {name} encoder with sha256 {want} "
-                             f"(config encoders.{name} = {record.get(name)}), but {_resolve(path)} has "
-                             f"sha256 {have}; pass the encoder it was trained with or retrain the agent")
-
-
-# -- features ------------------------------------------------------------------------------------
-
-class FeatureExtractor:
-    """Frozen-encoder features of one observation, in the exact form the cache stores (fp16).
-
-    The agent and the trainer call the same code, so a policy sees at evaluation exactly the
-    numbers it was trained on. Only the U-Net *encoder* runs (stem .. layer4): the decoder is
-    at full resolution and would cost more than the rest of the step while no learned baseline
-    reads it.
-    """
-
-    def __init__(self, unet: str | Path, depth: str | Path, rgb_map: bool, device: torch.device | str = "cpu") -> None:
-        self.device = torch.device(device)
-        # channels_last: ~30% faster convolutions on the CPU, the same fp16 features.
-        self.unet = load_encoder(_resolve(unet), self.device).to(memory_format=torch.channels_last)
-        self.depth = load_encoder(_resolve(depth), self.device).to(memory_format=torch.channels_last)
-        self.rgb_map = bool(rgb_map)
-        self.dims = {"rgb": 8 * self.unet.width, "rgb_map": 8 * self.unet.width,
-                     "depth": self.depth.out_dim, "depth_map": 4 * self.depth.width}
-
-    @torch.no_grad()
-    def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> dict[str, np.ndarray]:
-        """rgb (H, W, 3) uint8, depth (H, W, 1) metres -> rgb (C,), [rgb_map (C, 7, 7)], depth (C,), depth_map."""
-        u = self.unet
-        x = normalise_rgb(torch.from_numpy(np.ascontiguousarray(rgb))[None].to(self.device))
-        e4 = u.layer4(u.layer3(u.layer2(u.layer1(u.pool(u.stem(x))))))
-        d = self.depth(normalise_depth(torch.from_numpy(np.ascontiguousarray(depth[..., 0]))[None].to(self.device)))
-        out = {"rgb": e4.mean((2, 3))[0], "depth": d["vector"][0], "depth_map": d["spatial"][0]}
-        if self.rgb_map:
-            out["rgb_map"] = e4[0]
-        return {k: v.to(torch.float16).contiguous().cpu().numpy() for k, v in out.items()}
-
-    @staticmethod
-    def as_tensors(f: dict[str, np.ndarray], device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
-        """One step's features -> (T=1, B=1, ...) float tensors."""
-        return {k: torch.from_numpy(v).float()[None, None].to(device) for k, v in f.items()}
-
-
-def build_policy(arch: str, model_cfg: dict[str, Any], dims: dict[str, int]) -> nn.Module:
-    """The network of ``arch`` ('seq2seq' | 'cma') from its model config (core/conf/model/)."""
-    if arch == "seq2seq":
-        from baselines.seq2seq import Seq2SeqPolicy as cls
-    elif arch == "cma":
-        from baselines.cma import CMAPolicy as cls
-    else:
-        raise ValueError(f"unknown architecture {arch!r} (expected seq2seq or cma)")
-    kwargs = {k: v for k, v in dict(model_cfg).items() if k != "name"}
-    return cls(dims, **kwargs)
-
-
-# -- collection ----------------------------------------------------------------------------------
-
-class _PolicyStepper:
-    """The policy acting step by step during DAgger collection (same code path as the agent)."""
-
-    def __init__(self, policy: nn.Module, tokens: np.ndarray, device: torch.device) -> None:
-        self.policy, self.device = policy, device
-        with torch.no_grad():
-            self.instr = policy.encode_instruction(torch.as_tensor(tokens, dtype=torch.long)[None].to(device))
-        self.state = None
-
-    @torch.no_grad()
-    def __call__(self, feats: dict[str, np.ndarray], prev: int) -> int:
-        """One greedy action given this step's features and the previous-action token."""
-        t = FeatureExtractor.as_tensors(feats, self.device)
-        logits, _, self.state = self.policy(self.instr, t, torch.tensor([[prev]], device=self.device), self.state)
-        return int(logits[0, 0].argmax())
-
-
-def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert: str, beta: float,
-                    rng: np.random.Generator, policy: nn.Module | None, max_steps: int,
-                    device: torch.device) -> dict[str, np.ndarray]:
-    """One trajectory: per step features, expert label, executed action and its source.
-
-    beta = 1 is teacher forcing (the policy is not even run). Blocked FORWARDs
-    (:func:`suite.oracle.blocked_forward`, measured by the GPS) are reported to the oracle as
-    the oracle agent does, so the expert label after a bump turns away instead of repeating the
-    blocked move, and recorded as ``blocked`` for a bump policy.
-    """
-    ts = env.reset(episode)
-    oracle = env.oracle()
-    expert_fn: Callable = oracle.shortest_path_action if expert == "shortest_path" else oracle.path_aligned_action
-    stepper = _PolicyStepper(policy, np.asarray(episode.instruction_tokens), device) if beta < 1.0 else None
-    bump = bool(getattr(policy, "bump", False))
-    steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress", "blocked")}
-    feats: dict[str, list] = {}
-    last_action, last_xy = None, None
-    while True:
-        xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
-        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
-        blocked = moved is not None and blocked_forward(last_action, moved)
-        if blocked:
-            oracle.note_collision(env.pose())
-        oracle.tick()
-        pose = env.pose()
-        a_exp = int(expert_fn(pose))
-        steps["blocked"].append(int(blocked))   # recorded for every policy; a bump policy reads it
-        f = extractor(ts.observation["rgb"], ts.observation["depth"])
-        for k, v in f.items():
-            feats.setdefault(k, []).append(v)
-        prev = 0 if moved is None else prev_token(last_action, moved, bump)
-        a_pol = stepper(f, prev) if stepper is not None else -1
-        from_expert = stepper is None or bool(rng.random() < beta)
-        a = a_exp if from_expert else a_pol
-        steps["expert"].append(a_exp)
-        steps["executed"].append(a)
-        steps["source"].append(int(from_expert))
-        steps["policy"].append(a_pol)
-        steps["progress"].append(oracle.progress(np.asarray(pose[:2])))
-        ts = env.step(a)
-        last_action, last_xy = a, xy
-        if ts.last() or len(steps["expert"]) >= max_steps:
-            break
-    traj = {k: np.stack(v) for k, v in feats.items()}
-    traj.update({k: np.asarray(steps[k], np.int8) for k in ("expert", "executed", "source", "policy", "blocked")})
-    traj["progress"] = np.asarray(steps["progress"], np.float32)
-    traj["tokens"] = np.asarray(episode.instruction_tokens, np.int16)
-    return traj
-
+__all__ = ["train_epoch", "train", "Stage", "plan_stages", "release", "teacher_data", "reuse_teacher_data"]
 
 # -- training ------------------------------------------------------------------------------------
-
-def collate(trajs: list[dict[str, np.ndarray]], keys: list[str], device: torch.device, bump: bool = False
-            ) -> dict[str, torch.Tensor]:
-    """Pad trajectories to the longest (time-major (T, B, ...)); ``mask`` marks real steps.
-
-    prev_actions[t] = executed[t-1] + 1 (0 = start), i.e. what the policy saw when it acted;
-    with ``bump``, BLOCKED where the trajectory recorded the FORWARD at t-1 as blocked.
-    """
-    T, B = max(len(t["expert"]) for t in trajs), len(trajs)
-    out: dict[str, torch.Tensor] = {}
-    for k in keys:
-        shape = trajs[0][k].shape[1:]
-        buf = np.zeros((T, B, *shape), np.float32)
-        for b, t in enumerate(trajs):
-            buf[: len(t[k]), b] = t[k]
-        out[k] = torch.from_numpy(buf)
-    mask = np.zeros((T, B), bool)
-    expert = np.zeros((T, B), np.int64)
-    prev = np.zeros((T, B), np.int64)
-    progress = np.zeros((T, B), np.float32)
-    infl = np.zeros((T, B), bool)
-    for b, t in enumerate(trajs):
-        n = len(t["expert"])
-        mask[:n, b] = True
-        expert[:n, b] = t["expert"]
-        prev[1:n, b] = t["executed"][: n - 1].astype(np.int64) + 1
-        if bump:
-            if "blocked" not in t:
-                raise ValueError("a bump policy needs trajectories that record 'blocked'; this cache was "
-                                 "collected before it was recorded (collect again: a new run_dir)")
-            prev[:n, b][t["blocked"][:n].astype(bool)] = BLOCKED
-        progress[:n, b] = t["progress"]
-        e = t["expert"]
-        infl[:n, b] = np.concatenate([[True], e[1:] != e[:-1]])  # VLN-CE: first step counts as one
-    out.update(mask=torch.from_numpy(mask), expert=torch.from_numpy(expert), prev=torch.from_numpy(prev),
-               progress=torch.from_numpy(progress), inflection=torch.from_numpy(infl))
-    out["tokens"] = pad_tokens(trajs)
-    return {k: v.to(device) for k, v in out.items()}
-
-
-def pad_tokens(trajs: list[dict[str, np.ndarray]]) -> torch.Tensor:
-    """Instruction tokens of a batch, cut to its longest instruction: (B, L) int64."""
-    L = max(int((t["tokens"] != 0).sum()) for t in trajs)
-    tok = np.zeros((len(trajs), max(L, 1)), np.int64)
-    for b, t in enumerate(trajs):
-        tok[b] = t["tokens"][: tok.shape[1]]
-    return torch.from_numpy(tok)
-
-
-def loss_fn(policy: nn.Module, batch: dict[str, torch.Tensor], feat_keys: list[str], inflection_weight: float,
-            progress_weight: float, norm: dict[str, float] | None = None) -> tuple[torch.Tensor, dict[str, float]]:
-    """VLN-CE's imitation loss: inflection-weighted CE per trajectory, mean over the batch, + progress MSE.
-
-    ``norm`` (distributed training): the global batch's trajectory and step counts and the world
-    size. Each rank then divides its sums by the global counts and multiplies by the world size,
-    so DDP's gradient average equals the gradient of the one-process loss on the whole batch.
-    """
-    logits, progress, _ = policy(policy.encode_instruction(batch["tokens"]), {k: batch[k] for k in feat_keys},
-                                 batch["prev"])
-    T, B = batch["mask"].shape
-    ce = F.cross_entropy(logits.reshape(T * B, -1), batch["expert"].reshape(-1), reduction="none").view(T, B)
-    m = batch["mask"].float()
-    w = torch.where(batch["inflection"], torch.full_like(m, inflection_weight), torch.ones_like(m)) * m
-    per_traj = (ce * w).sum(0) / w.sum(0)
-    sq = (((progress - batch["progress"]) ** 2) * m).sum()
-    action_loss, progress_loss = per_traj.mean(), sq / m.sum()
-    if norm is None:
-        loss = action_loss + progress_weight * progress_loss
-    else:
-        world = float(norm["world"])
-        loss = (per_traj.sum() / norm["trajectories"] + progress_weight * sq / norm["steps"]) * world
-    acc = float(((logits.argmax(-1) == batch["expert"]).float() * m).sum() / m.sum())
-    return loss, {"loss": float(loss.detach()), "action_loss": float(action_loss.detach()),
-                  "progress_loss": float(progress_loss.detach()),
-                  "accuracy": acc, "steps": int(m.sum())}
-
 
 def _length(traj: dict[str, np.ndarray]) -> int:
     return len(traj["expert"]) if "expert" in traj else len(traj["progress"])
@@ -409,15 +172,9 @@ def _training_only_changes(old: dict[str, Any], new: dict[str, Any]) -> list[str
     return [f"{k}: {get(old, k)} -> {get(new, k)}" for k in TRAINING_ONLY if get(old, k) != get(new, k)]
 
 
-def _stage_overrides(cfg: DictConfig) -> dict[str, Any]:
-    if str(cfg.agent) != "wsmgmap":
-        return {}
-    return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
-
-
-def _episode_pool(cfg: DictConfig, splits: list[str]) -> tuple[list[Any], dict[str, dict], Path]:
+def episode_pool(cfg: DictConfig, splits: list[str]) -> tuple[list[Any], dict[str, dict], Path]:
     """Episodes (and GT) of the given splits: the pool teacher forcing and DAgger draw from."""
-    from suite.run import load_split
+    from suite.datasets import load_split
 
     pool, gts = [], {}
     for split in splits:
@@ -437,7 +194,7 @@ def dataset_vocab(root: Path, split: str) -> list[str]:
     return load(root / f"{split}.json.gz")[1].words
 
 
-def _pick(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
+def pick_episodes(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
     """A seeded subset of the pool, grouped by house so the env reloads as few houses as possible."""
     rng = np.random.default_rng([seed, 7919, stage])
     idx = rng.permutation(len(pool))
@@ -467,95 +224,9 @@ def release(policy: nn.Module, config: dict[str, Any], metrics: dict[str, Any], 
     return path
 
 
-class Learner:
-    """What the shared trainer needs from an agent family: the network (``policy``), the
-    checkpoint ``config``, how to ``collect`` one trajectory and the ``loss`` of a batch of
-    cached trajectories. Baselines use :class:`BaselineLearner`; WS-MGMap its own
-    (:class:`agents.wsmgmap.WSMGMapLearner`)."""
-
-    policy: nn.Module
-    config: dict[str, Any]
-    log_fields: list[str] = []
-
-    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
-                ) -> dict[str, np.ndarray]:
-        raise NotImplementedError
-
-    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
-             ) -> tuple[torch.Tensor, dict[str, float]]:
-        raise NotImplementedError
-
-    @staticmethod
-    def recorded(config: dict[str, Any]) -> dict[str, Any]:
-        """The parts of a checkpoint config that decide what a collected trajectory records
-        (expert, encoders, features); the rest of the config (network, loss) only trains on it."""
-        raise NotImplementedError
-
-    @staticmethod
-    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
-        """Keys of ``need`` (a run's :func:`teacher_data`) that data recorded as ``have`` does not meet."""
-        return [k for k in need if need[k] != have.get(k)]
-
-    @staticmethod
-    def unneeded(have: dict[str, Any], need: dict[str, Any]) -> tuple[str, ...]:
-        """Arrays that data recorded as ``have`` stores and a run needing ``need`` never reads
-        (dropped when it copies the data)."""
-        return ()
-
-
-class BaselineLearner(Learner):
-    """Seq2Seq / CMA / LAW: frozen-encoder features per step, action labels from an expert."""
-
-    log_fields = ["accuracy"]
-
-    def __init__(self, cfg: DictConfig, device: torch.device) -> None:
-        agent = str(cfg.agent)
-        self.arch = ARCH[agent]
-        self.expert = EXPERT[agent] if cfg.expert in (None, "auto") else str(cfg.expert)
-        model_cfg = OmegaConf.to_container(cfg.model[self.arch], resolve=True)
-        uses_map = self.arch == "cma"
-        self.extractor = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=uses_map, device=device)
-        self.feat_keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if uses_map else [])
-        self.device = device
-        self.ocfg = cfg.optim
-        torch.manual_seed(int(cfg.seed))
-        self.policy = build_policy(self.arch, model_cfg, self.extractor.dims).to(device)
-        self.config = {"agent": agent, "arch": self.arch, "expert": self.expert, "model": model_cfg,
-                       "dims": self.extractor.dims, "rgb_map": uses_map, "records_blocked": True,
-                       # the expert hears of a bump below this (checkpoints without it: exact-position rule)
-                       "blocked_below": BLOCKED_BELOW,
-                       "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
-
-    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
-                ) -> dict[str, np.ndarray]:
-        return collect_episode(env, episode, self.extractor, self.expert, beta, rng,
-                               self.policy if beta < 1 else None, max_steps, self.device)
-
-    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
-             ) -> tuple[torch.Tensor, dict[str, float]]:
-        batch = collate(trajs, self.feat_keys, self.device, bump=self.policy.bump)
-        return loss_fn(self.policy, batch, self.feat_keys, float(self.ocfg.inflection_weight),
-                       float(self.ocfg.progress_weight), norm)
-
-    @staticmethod
-    def recorded(config: dict[str, Any]) -> dict[str, Any]:
-        """Seq2Seq and CMA record the same teacher-forcing data but for CMA's spatial RGB
-        features, so a Seq2Seq run can copy a CMA run's (LAW's expert differs)."""
-        return {k: config.get(k) for k in ("expert", "rgb_map", "encoders", "dims", "records_blocked")}
-
-    @staticmethod
-    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
-        bad = [k for k in need if k != "rgb_map" and need[k] != have.get(k)]
-        return bad + (["rgb_map"] if need.get("rgb_map") and not have.get("rgb_map") else [])
-
-    @staticmethod
-    def unneeded(have: dict[str, Any], need: dict[str, Any]) -> tuple[str, ...]:
-        return ("rgb_map",) if have.get("rgb_map") and not need.get("rgb_map") else ()
-
-
 def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     """What decides a run's teacher-forcing trajectories: which episodes (dataset, seed, splits,
-    count, step cap; :func:`_pick` is seeded by these), the contact rule they were driven under
+    count, step cap; :func:`pick_episodes` is seeded by these), the contact rule they were driven under
     and what is recorded of them."""
     sched = config.get("schedule", {})
     tf = sched.get("tf", {})
@@ -594,18 +265,6 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
     return {**done[0], "copied_from": str(source)}
 
 
-def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
-    agent = str(cfg.agent)
-    if agent == "wsmgmap":
-        from agents.wsmgmap import WSMGMapLearner
-
-        torch.manual_seed(int(cfg.seed))
-        return WSMGMapLearner(cfg, device)
-    if agent not in ARCH:
-        raise SystemExit(f"error: agent must be one of {', '.join([*ARCH, 'wsmgmap'])}, not {agent!r}")
-    return BaselineLearner(cfg, device)
-
-
 def train(cfg: DictConfig) -> dict[str, Any]:
     """Run (or resume) the whole schedule; returns the final metrics."""
     from tqdm import tqdm
@@ -634,7 +293,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     learner = make_learner(cfg, device)
     policy = learner.policy
     optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
-    pool, gt, root = _episode_pool(cfg, list(sched.tf.splits))
+    pool, gt, root = episode_pool(cfg, list(sched.tf.splits))
     ck_config = {**learner.config, "dataset": str(cfg.dataset.name),
                  # the contact rule the policy was trained under (checkpoints without it: no_sliding)
                  "rule": contact_rule(bool(cfg.env.allow_sliding)),
@@ -711,7 +370,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         from torch.utils.tensorboard import SummaryWriter
         tb = SummaryWriter(str(run_dir / "tb"))
 
-    stages = plan_stages(sched, **_stage_overrides(cfg))
+    stages = plan_stages(sched, **learner.stage_options(cfg))
     env = None
     epochs_this_run = 0
     stop_after = None if cfg.stop_after_epochs is None else int(cfg.stop_after_epochs)
@@ -734,7 +393,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 if world > 1:
                     dist.barrier()
             if not state["collected"]:
-                episodes = _pick(pool, st["episodes"], seed, si)
+                episodes = pick_episodes(pool, st["episodes"], seed, si)
                 policy.eval()
                 t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
                 start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
@@ -753,7 +412,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                     return tqdm(it, total=n, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})",
                                 unit="ep", disable=not cfg.progress)
                 if str(cfg.collect.get("backend", "local")) == "ray":
-                    from suite.distributed import collect_on_ray
+                    from agents.collect_ray import collect_on_ray
 
                     weights = ({k: v.detach().cpu() for k, v in policy.state_dict().items()}
                                if st["beta"] < 1 else None)

@@ -38,7 +38,8 @@ from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
-from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
+from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
+from agents.learners import Learner, pad_tokens, register_learner
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from core.actions import MOVE_FORWARD, STOP, TURN_LEFT
 from suite.agents import Agent, EpisodeLike, register_agent
@@ -46,7 +47,6 @@ from suite.episodes import Vocab, instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
 
 #: The full model; every ablation changes one of these (core/conf/wsmgmap/default.yaml).
 DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
@@ -95,8 +95,8 @@ class Perception:
         if feature_layer not in FEATURE_LAYERS:
             raise ValueError(f"feature_layer must be one of {', '.join(FEATURE_LAYERS)}, not {feature_layer!r}")
         self.device = torch.device(device)
-        self.unet = load_encoder(_resolve(unet), self.device)
-        self.depth_enc = load_encoder(_resolve(depth), self.device)
+        self.unet = load_encoder(resolve_path(unet), self.device)
+        self.depth_enc = load_encoder(resolve_path(depth), self.device)
         self.layer = _LAYER_KEY[feature_layer]
         u = self.unet
         channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}
@@ -226,7 +226,7 @@ class WSMGMapAgent(Agent):
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
-        self._weights = [str(_resolve(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
+        self._weights = [str(resolve_path(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
         self._stepper: _Stepper | None = None
 
     def weights(self) -> list[str]:
@@ -437,9 +437,20 @@ def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str
     return {k: v.to(device) for k, v in out.items()}
 
 
+@register_learner("wsmgmap")
 class WSMGMapLearner(Learner):
     """Builds the network and perception from the train config and tells the shared trainer
     how to collect a trajectory and compute the loss (agents/trainer.py)."""
+
+    @classmethod
+    def from_config(cls, cfg: Any, device: torch.device) -> "WSMGMapLearner":
+        torch.manual_seed(int(cfg.seed))
+        return cls(cfg, device)
+
+    @staticmethod
+    def stage_options(cfg: Any) -> dict[str, Any]:
+        """WS-MGMap's DAgger base (0.5 in the paper) and its "without DAgger" ablation."""
+        return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
 
     def __init__(self, cfg: Any, device: torch.device) -> None:
         from omegaconf import OmegaConf
@@ -447,7 +458,7 @@ class WSMGMapLearner(Learner):
         w = OmegaConf.to_container(cfg.wsmgmap, resolve=True)
         self.options = {k: w[k] for k in DEFAULT_OPTIONS}
         self.control = dict(w["control"])
-        self.weights = dict(w["loss"])
+        self.loss_weights = dict(w["loss"])
         self.device = device
         model_cfg = OmegaConf.to_container(cfg.model.wsmgmap, resolve=True)
         model_cfg.pop("name", None)
@@ -462,7 +473,7 @@ class WSMGMapLearner(Learner):
         self.policy = WSMGMapNet(self.perception.dims, **model_cfg).to(device)
         self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
                        "model_options": self.options, "variant": variant_name(self.options),
-                       "dims": self.perception.dims, "control": self.control, "loss": self.weights,
+                       "dims": self.perception.dims, "control": self.control, "loss": self.loss_weights,
                        "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
         if record_all:
             self.config["record_all"] = True
@@ -482,8 +493,8 @@ class WSMGMapLearner(Learner):
 
         batch = collate(trajs, self.device, self.options["feature_layer"])
         instr = self.policy.encode_instruction(batch["tokens"])
-        return wsmgmap_loss(self.policy, instr, batch, self.weights, tau=float(self.weights.get("tau", 1.0)),
-                            hard_threshold=float(self.weights.get("hard_threshold", 1.0)))
+        return wsmgmap_loss(self.policy, instr, batch, self.loss_weights, tau=float(self.loss_weights.get("tau", 1.0)),
+                            hard_threshold=float(self.loss_weights.get("hard_threshold", 1.0)))
 
     @staticmethod
     def recorded(config: dict[str, Any]) -> dict[str, Any]:

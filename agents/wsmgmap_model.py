@@ -35,7 +35,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from baselines.seq2seq import InstructionEncoder
+from agents.instruction_encoder import InstructionEncoder
 from scenes.categories import NUM_CLASSES
 
 __all__ = ["WSMGMapNet", "soft_target", "hard_target", "kl_loss", "wsmgmap_loss", "MAP_KINDS", "AUX_KINDS",

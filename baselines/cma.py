@@ -33,10 +33,14 @@ from typing import ClassVar
 import torch
 import torch.nn as nn
 
-from baselines.seq2seq import NUM_ACTIONS, InstructionEncoder, LearnedAgent
+from agents.instruction_encoder import InstructionEncoder
+from agents.learners import register_learner
+from baselines.imitation import BaselineLearner
+from baselines.seq2seq import LearnedAgent
+from core.actions import NUM_ACTIONS
 from suite.agents import register_agent
 
-__all__ = ["CellAttention", "CMAPolicy", "CMAAgent", "LAWAgent"]
+__all__ = ["CellAttention", "CMAPolicy", "CMAAgent", "LAWAgent", "CMALearner", "LAWLearner"]
 
 
 def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
@@ -78,7 +82,7 @@ class CMAPolicy(nn.Module):
         t = self.instr.out_dim
         self.rgb_fc = nn.Sequential(nn.Linear(dims["rgb"], rgb_dim), nn.ReLU())
         self.depth_fc = nn.Sequential(nn.Linear(dims["depth"], depth_dim), nn.ReLU())
-        # 0 = start, a + 1 = action a, and BLOCKED (baselines.seq2seq.prev_token) when bump
+        # 0 = start, a + 1 = action a, and BLOCKED (baselines.imitation.prev_token) when bump
         self.prev_embed = nn.Embedding(NUM_ACTIONS + 1 + int(self.bump), prev_action_dim)
         self.gru1 = nn.GRU(rgb_dim + depth_dim + prev_action_dim, hidden)
         self.state_q = nn.Linear(hidden, attn_dim)
@@ -102,7 +106,7 @@ class CMAPolicy(nn.Module):
     def forward(self, instr: dict[str, torch.Tensor], feats: dict[str, torch.Tensor], prev_actions: torch.Tensor,
                 state: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """feats: rgb (T, B, C), depth (T, B, C), rgb_map (T, B, C, 7, 7), depth_map (T, B, C, 7, 7);
-        prev_actions (T, B): tokens of baselines.seq2seq.prev_token, 0 = start.
+        prev_actions (T, B): tokens of baselines.imitation.prev_token, 0 = start.
         Returns logits (T, B, 4), progress (T, B), state (2, B, H)."""
         T, B = feats["rgb"].shape[:2]
         if state is None:
@@ -129,6 +133,7 @@ class CMAAgent(LearnedAgent):
 
     name = "cma"
     arch = "cma"
+    policy_cls = CMAPolicy
 
 
 @register_agent("law")
@@ -137,3 +142,21 @@ class LAWAgent(LearnedAgent):
 
     name = "law"
     arch = "cma"
+    policy_cls = CMAPolicy
+
+
+@register_learner("cma")
+class CMALearner(BaselineLearner):
+    """CMA imitating the goal-directed shortest-path expert."""
+
+    arch = "cma"
+    policy_cls = CMAPolicy
+
+
+@register_learner("law")
+class LAWLearner(BaselineLearner):
+    """CMA imitating LAW's path-aligned expert."""
+
+    arch = "cma"
+    policy_cls = CMAPolicy
+    default_expert = "path_aligned"

@@ -23,66 +23,22 @@ never fed. Tried on CMA, it pushed less but navigated no better (docs/results.md
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import torch
 import torch.nn as nn
-import torch.nn.functional as F
 
 from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
+from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
+from agents.instruction_encoder import InstructionEncoder
+from agents.learners import register_learner
+from baselines.imitation import BLOCKED, BaselineLearner, build_policy, prev_token
+from core.actions import NUM_ACTIONS
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
-from suite.oracle import blocked_forward
 
-__all__ = ["InstructionEncoder", "Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "REPO_ROOT", "BLOCKED",
-           "prev_token"]
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
-NUM_ACTIONS = 4
-UNK = 1
-BLOCKED = NUM_ACTIONS + 1    # previous-action token of a FORWARD that did not move the robot
-
-
-def prev_token(action: int, moved: float, bump: bool) -> int:
-    """The previous-action token a policy sees after executing ``action``, which moved the
-    robot ``moved`` metres (from the GPS): ``action + 1``, or ``BLOCKED`` for a blocked FORWARD
-    (:func:`suite.oracle.blocked_forward`) when the policy reads it (``bump``)."""
-    if bump and blocked_forward(action, moved):
-        return BLOCKED
-    return int(action) + 1
-
-
-class InstructionEncoder(nn.Module):
-    """Word embeddings (index 0 is padding) -> (bi)LSTM over the non-padded tokens.
-
-    Returns per-token outputs (B, L, D), the padding mask (B, L) and the final state (B, D);
-    ids beyond the embedding table become UNK rather than an index error. (Which word an id
-    means is the agent's concern: it re-tokenises with the checkpoint's word list,
-    :func:`suite.episodes.instruction_tokens`.)
-    """
-
-    def __init__(self, vocab_size: int, embed_dim: int, hidden: int, bidirectional: bool) -> None:
-        super().__init__()
-        self.vocab_size = int(vocab_size)
-        self.embed = nn.Embedding(self.vocab_size, int(embed_dim), padding_idx=0)
-        self.lstm = nn.LSTM(int(embed_dim), int(hidden), batch_first=True, bidirectional=bidirectional)
-        self.out_dim = int(hidden) * (2 if bidirectional else 1)
-
-    def forward(self, tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        tokens = tokens.long()
-        tokens = torch.where(tokens >= self.vocab_size, torch.full_like(tokens, UNK), tokens)
-        mask = tokens != 0
-        lengths = mask.sum(1).clamp(min=1)
-        L = int(lengths.max())
-        tokens, mask = tokens[:, :L], mask[:, :L]
-        packed = nn.utils.rnn.pack_padded_sequence(self.embed(tokens), lengths.cpu(), batch_first=True,
-                                                   enforce_sorted=False)
-        out, (h, _) = self.lstm(packed)
-        out, _ = nn.utils.rnn.pad_packed_sequence(out, batch_first=True, total_length=L)
-        final = torch.cat([h[-2], h[-1]], -1) if self.lstm.bidirectional else h[-1]
-        return out, mask, final
-
+__all__ = ["Seq2SeqPolicy", "LearnedAgent", "Seq2SeqAgent", "Seq2SeqLearner"]
 
 class Seq2SeqPolicy(nn.Module):
     """Seq2Seq: GRU over [instruction final state, rgb, depth] -> action logits + progress."""
@@ -141,8 +97,6 @@ class LearnedAgent(Agent):
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  unet: str | None = None, depth: str | None = None) -> None:
-        from agents.trainer import FeatureExtractor, _resolve, build_policy, check_encoders
-
         if threads:
             torch.set_num_threads(int(threads))
         path = Path(checkpoint) if checkpoint else REPO_ROOT / "agents" / "checkpoints" / f"{self.name}_r2r_mini.pt"
@@ -165,13 +119,14 @@ class LearnedAgent(Agent):
         unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
         check_encoders(cfg["encoders"], path, unet, depth)
         self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
-        self._weights = [str(_resolve(f)) for f in (path, unet, depth)]
-        self.policy = build_policy(cfg["arch"], cfg["model"], cfg["dims"]).to(self.device)
+        self._weights = [str(resolve_path(f)) for f in (path, unet, depth)]
+        self.policy = build_policy(self.policy_cls, cfg["model"], cfg["dims"]).to(self.device)
         self.policy.load_state_dict(ck["state_dict"])
         self.policy.eval()
         self._instr: dict[str, torch.Tensor] | None = None
 
     arch: ClassVar[str] = ""
+    policy_cls: ClassVar[type[nn.Module]]
 
     def weights(self) -> list[str]:
         return list(self._weights)
@@ -210,3 +165,12 @@ class Seq2SeqAgent(LearnedAgent):
 
     name = "seq2seq"
     arch = "seq2seq"
+    policy_cls = Seq2SeqPolicy
+
+
+@register_learner("seq2seq")
+class Seq2SeqLearner(BaselineLearner):
+    """Seq2Seq imitating the goal-directed shortest-path expert."""
+
+    arch = "seq2seq"
+    policy_cls = Seq2SeqPolicy

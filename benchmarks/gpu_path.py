@@ -32,7 +32,7 @@ def render_fps(frames: int) -> tuple[float, str]:
     from scenes.navgrid import NavGrid
     from scenes.render import FrameRenderer, load_scene
     from core.config import compose_config
-    from suite.run import load_split
+    from suite.datasets import load_split
 
     root, eps, _ = load_split(compose_config("run", ["split=val_unseen"]))
     scene = root / "scenes" / eps[0].scene_id

@@ -49,7 +49,8 @@ def measure(agent: str, device: str, batches: int, size: str = "mini") -> tuple[
     """(trajectory-steps per second, ms per training step) for one agent on one device."""
     from omegaconf import OmegaConf
 
-    from agents.trainer import build_policy, collate, loss_fn
+    from agents.learners import LEARNERS, learner_names
+    from baselines.imitation import build_policy, collate, loss_fn
     from agents.wsmgmap import collate as ws_collate
     from agents.wsmgmap_model import WSMGMapNet, wsmgmap_loss
     from core.config import compose_config
@@ -69,10 +70,12 @@ def measure(agent: str, device: str, batches: int, size: str = "mini") -> tuple[
             b = ws_collate(trajs, dev)
             return wsmgmap_loss(net, net.encode_instruction(b["tokens"]), b, weights)
     else:
-        arch = "cma" if agent in ("cma", "law") else "seq2seq"
+        learner_names()  # registers the built-in learners
+        learner = LEARNERS.get(agent)
+        arch = learner.arch
         mc = OmegaConf.to_container(cfg.model[arch], resolve=True)
         dims = {"rgb": 256, "rgb_map": 256, "depth": 128, "depth_map": 64}
-        net = build_policy(arch, mc, dims).to(dev)
+        net = build_policy(learner.policy_cls, mc, dims).to(dev)
         keys = ["rgb", "depth", "depth_map"] + (["rgb_map"] if arch == "cma" else [])
         trajs = _baseline_trajs(5, 80, arch == "cma", rng)
 

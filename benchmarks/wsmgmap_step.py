@@ -42,7 +42,7 @@ def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkp
     from agents.wsmgmap import WSMGMapAgent
     from core.config import compose_config
     from suite.env import VLNEnv, env_config
-    from suite.run import load_split
+    from suite.datasets import load_split
 
     cfg = compose_config("run", ["split=val_unseen", f"env.max_steps={max_steps}"])
     root, eps, gt = load_split(cfg)

@@ -319,7 +319,7 @@ def house_bounds(navgrid: Any, margin: float, z_margin: float) -> tuple[np.ndarr
 def score_episode(positions: np.ndarray, stopped: bool, target: Target, geodesic: Callable,
                   success_distance: float) -> dict[str, float]:
     """Per-episode metrics exactly as suite.run computes them (collisions left out)."""
-    from suite import metrics
+    import suite.metrics as metrics
 
     rec = metrics.EpisodeRecord(
         trajectory=positions, reference_path=np.asarray(target.reference, float),

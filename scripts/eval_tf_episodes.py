@@ -25,16 +25,16 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
-    from agents.trainer import _episode_pool, _pick
+    from agents.trainer import episode_pool, pick_episodes
     from core.config import compose_config
     from suite.env import env_config
-    from suite.run import run_episodes
+    from suite.rollout import run_episodes
 
     pairs = [a.split("=", 1) for a in argv]
     own = {k: v for k, v in pairs if k in ("n", "checkpoint")}
     cfg = compose_config("train", [a for a, (k, _) in zip(argv, pairs) if k not in own])
-    pool, gt, root = _episode_pool(cfg, list(cfg.schedule.tf.splits))
-    taught = _pick(pool, cfg.schedule.tf.episodes, int(cfg.seed), 0)
+    pool, gt, root = episode_pool(cfg, list(cfg.schedule.tf.splits))
+    taught = pick_episodes(pool, cfg.schedule.tf.episodes, int(cfg.seed), 0)
     n = min(int(own.get("n", 24)), len(taught))
     pick = sorted(np.random.default_rng(1).choice(len(taught), n, replace=False))
     args = {"checkpoint": own["checkpoint"]} if "checkpoint" in own else {}

@@ -31,7 +31,7 @@ from typing import Any, Callable, ClassVar, Protocol, Sequence
 from core.registry import Registry, UnknownName
 
 __all__ = [
-    "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "EpisodeLike",
+    "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "load_builtin_agents", "EpisodeLike",
 ]
 
 #: Packages whose top-level modules may register built-in agents.
@@ -117,7 +117,7 @@ _builtin_loaded = False
 _builtin_failures: dict[str, str] = {}
 
 
-def _load_builtin_agents() -> None:
+def load_builtin_agents() -> None:
     """Import every top-level module of the built-in agent packages, once.
 
     A module that fails to import (say a learned baseline whose optional dependency is
@@ -151,13 +151,13 @@ def _load_builtin_agents() -> None:
 
 def agent_names() -> list[str]:
     """All available agent names (built-in and entry points)."""
-    _load_builtin_agents()
+    load_builtin_agents()
     return AGENTS.names()
 
 
 def find_agent(name: str) -> Callable[..., Agent]:
     """The class (or factory) registered as ``name``, built-in agents loaded first."""
-    _load_builtin_agents()
+    load_builtin_agents()
     return AGENTS.get(name)
 
 
@@ -167,7 +167,7 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     The registered object may be an :class:`Agent` subclass or any factory returning an
     object with ``reset`` and ``act``.
     """
-    _load_builtin_agents()
+    load_builtin_agents()
     try:
         factory = AGENTS.get(name)
     except UnknownName as exc:

@@ -28,7 +28,7 @@ from dm_env import specs
 from core.actions import ACTION_NAMES
 from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer
-from suite import robot as robot_lib
+import suite.robot as robot_lib
 from suite.episodes import MAX_TOKENS, Episode
 from suite.oracle import Oracle
 
@@ -269,7 +269,7 @@ class VLNEnv(dm_env.Environment):
 
     def episode_result(self) -> dict[str, Any]:
         """Metrics of the episode that just ended (needs the goal; the test split scores elsewhere)."""
-        from suite import metrics
+        import suite.metrics as metrics
 
         e, h, t = self.task.episode, self.task.house, self.task
         ng = h.navgrid

@@ -29,7 +29,7 @@ def make(dataset: str = "r2r_mini", split: str = "val_seen", episodes: int | Non
     """
     from core.config import compose_config
     from suite.env import VLNEnv, env_config
-    from suite.run import load_split
+    from suite.datasets import load_split
 
     if isinstance(overrides, str):  # a lone string would be split into characters by Hydra
         raise ValueError(f"overrides must be a list of 'key=value' strings, got the string {overrides!r}")

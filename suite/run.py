@@ -20,10 +20,9 @@ import multiprocessing
 import os
 import platform
 import subprocess
-import sys
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -32,19 +31,15 @@ from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_
 from core.io import files_sha256
 from core.rules import contact_rule
 from scenes.fileio import atomic_write
+from suite.datasets import load_split, split_by_house
+from suite.errors import RunError
+from suite.rollout import run_episodes
 
 log = logging.getLogger(__name__)
 
 
 # Agents of this project that are on the roadmap but not trained and registered yet.
 PLANNED_AGENTS: dict[str, str] = {}  # names announced before their agent lands -> when
-
-
-class RunError(SystemExit):
-    """A user-facing error: printed as one line, exit status 2."""
-
-    def __init__(self, msg: str) -> None:
-        super().__init__(f"error: {msg}")
 
 
 def _git_revision() -> str | None:
@@ -73,34 +68,6 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
-def load_split(cfg: DictConfig):
-    """Episodes of the requested split, building the dataset first if needed."""
-    from suite.build import SPLITS, build, dataset_dir
-    from suite.episodes import EpisodeFileError, load, load_gt
-
-    if cfg.split not in SPLITS:
-        raise RunError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
-    root = dataset_dir(cfg)
-    if not (root / "dataset.json").exists():
-        print(f"dataset {cfg.dataset.name!r} is not built yet: building it in {root} (once; later runs reuse it)",
-              file=sys.stderr)
-        build(cfg)
-    try:
-        episodes, _ = load(root / f"{cfg.split}.json.gz")
-    except EpisodeFileError as e:
-        raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
-    if cfg.episodes is not None:
-        episodes = episodes[: int(cfg.episodes)]
-    gt = {}
-    if episodes and episodes[0].goal is not None:
-        try:
-            gt = load_gt(root / f"{cfg.split}_gt.json.gz")
-        except EpisodeFileError as e:
-            raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
-    return root, episodes, {e.episode_id: {"locations": gt[e.episode_id]["locations"]} for e in episodes
-                            if e.episode_id in gt}
-
-
 def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
             seed: int, mode: str, gt: dict, video_dir: str | None, queue) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -111,65 +78,6 @@ def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str
     except Exception as e:  # reported by the parent as one line
         queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
     queue.put(("done", wid))
-
-
-def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
-                 seed: int, mode: str = "eval", gt: dict | None = None, video_dir: Path | None = None):
-    """Run episodes one by one; yields one result row per finished episode."""
-    from suite.agents import make_agent
-    from suite.env import VLNEnv
-
-    env = VLNEnv(episodes, scenes_dir, env_cfg, gt=gt)
-    agent = make_agent(agent_name, **agent_args)
-    if getattr(agent, "privileged", False):
-        agent.bind(env)
-    try:
-        for ep in episodes:
-            ts = env.reset(ep)
-            if hasattr(agent, "seed"):
-                agent.seed = seed
-            agent.reset(env.current_episode)
-            headings = [float(env.pose()[2])]
-            video = None
-            if video_dir is not None:
-                from suite.video import EpisodeVideo
-
-                h = env.task.house
-                video = EpisodeVideo(h.semantic, h.semantic_origin, 0.12, ep.reference_path)
-                video.add(ts.observation["rgb"], env.trajectory)
-            while not ts.last():
-                ts = env.step(agent.act(ts.observation))
-                headings.append(float(env.pose()[2]))
-                if video is not None:
-                    video.add(ts.observation["rgb"], env.trajectory)
-            if video is not None:
-                video.write(Path(video_dir) / f"{ep.episode_id}.mp4")
-            row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id}
-            if mode == "inference":
-                row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
-                                      for p, h in zip(env.trajectory, headings)]
-                row["predictions"][-1]["stop"] = bool(env.task.stopped)
-            else:
-                row.update(env.episode_result())
-                row["attribute_needed"] = ep.info.get("attribute_needed")
-                if hasattr(agent, "score_episode"):  # agent diagnostics scored after the episode (GT read now)
-                    row.update(agent.score_episode(env))
-            row["trajectory"] = env.trajectory
-            yield row
-    finally:
-        env.close()
-
-
-def _split_by_house(episodes: list, k: int, house: Callable[[Any], str] = lambda e: e.scene_id) -> list[list]:
-    """Give each worker whole houses, balancing episode counts (greedy, deterministic).
-    ``house`` names an item's house (items need not be episodes)."""
-    by_house: dict[str, list] = {}
-    for e in episodes:
-        by_house.setdefault(house(e), []).append(e)
-    buckets: list[list] = [[] for _ in range(k)]
-    for house in sorted(by_house, key=lambda h: (-len(by_house[h]), h)):
-        min(buckets, key=len).extend(by_house[house])
-    return [b for b in buckets if b]
 
 
 def _read_done(path: Path) -> dict[str, dict]:
@@ -328,7 +236,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         elif todo:
             ctx = multiprocessing.get_context("spawn")
             queue = ctx.Queue()
-            parts = _split_by_house(todo, k)
+            parts = split_by_house(todo, k)
             procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
                                                        int(cfg.seed), mode,
                                                        {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},

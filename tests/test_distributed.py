@@ -45,7 +45,8 @@ def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
 
     from suite.distributed import run_on_ray
     from suite.env import env_config
-    from suite.run import load_split, run_episodes
+    from suite.datasets import load_split
+    from suite.rollout import run_episodes
 
     cfg = _cfg(tiny_dataset, tmp_path, "agent=random")
     root, episodes, gt = load_split(cfg)
@@ -116,8 +117,9 @@ def test_a_resumed_ray_collection_starts_at_its_first_unfinished_episode(tiny_da
     from omegaconf import OmegaConf
 
     from agents.encoders import DepthEncoder, SemanticUNet, save_encoder
-    from agents.trainer import _episode_pool, make_learner
-    from suite.distributed import collect_on_ray
+    from agents.learners import make_learner
+    from agents.trainer import episode_pool
+    from agents.collect_ray import collect_on_ray
     from suite.env import VLNEnv, env_config
     from test_trainer import TINY_MODEL
 
@@ -127,7 +129,7 @@ def test_a_resumed_ray_collection_starts_at_its_first_unfinished_episode(tiny_da
     cfg = compose_config("train", ["agent=seq2seq", "dataset=r2r_tiny", f"data_dir={tiny_dataset}",
                                    f"encoders.unet={enc[0]}", f"encoders.depth={enc[1]}", f"run_dir={tmp_path}",
                                    "threads=1", *TINY_MODEL])
-    pool, gt, root = _episode_pool(cfg, ["train"])
+    pool, gt, root = episode_pool(cfg, ["train"])
     eps = pool[:3]
     got = list(collect_on_ray(OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, eps, None, 1.0, 0, 25,
                               workers=2, start=1))
@@ -145,7 +147,7 @@ def test_a_resumed_ray_collection_starts_at_its_first_unfinished_episode(tiny_da
 def test_house_parts_keep_whole_houses_balanced_and_in_index_order():
     from types import SimpleNamespace
 
-    from suite.distributed import house_parts
+    from agents.collect_ray import house_parts
 
     # Houses contiguous in index order, as the trainer's stages are; the biggest house comes last.
     sizes = {"house_a": 3, "house_b": 2, "house_c": 2, "house_d": 5}

@@ -37,7 +37,7 @@ def test_checkpoint_is_small_and_self_describing(path):
 def test_released_agent_finds_the_released_encoders_it_was_trained_on(path):
     """An agent's encoders must be committed files, and the very bytes it was trained on where it
     pinned them (checkpoints from before pinning record paths only)."""
-    from agents.trainer import REPO_ROOT
+    from agents.features import REPO_ROOT
     from core.io import file_sha256
 
     enc = torch.load(path, map_location="cpu", weights_only=True)["config"]["encoders"]

@@ -120,14 +120,16 @@ class _TurnLeft(nn.Module):
 
 
 def test_dagger_mixes_expert_and_policy_at_the_configured_rate(tiny_data, tiny_encoders, tmp_path):
-    from agents.trainer import FeatureExtractor, _episode_pool, collect_episode, plan_stages
+    from agents.features import FeatureExtractor
+    from agents.trainer import episode_pool, plan_stages
+    from baselines.imitation import collect_episode
     from suite.env import VLNEnv, env_config
 
     cfg = train_cfg(tiny_data, tiny_encoders, tmp_path, "schedule.dagger.p=0.5", "schedule.dagger.iterations=2")
     stages = plan_stages(cfg.schedule)
     assert [s["beta"] for s in stages if s["kind"] == "dagger"] == [0.5, 0.25]
     beta = stages[1]["beta"]
-    pool, gt, root = _episode_pool(cfg, ["train"])
+    pool, gt, root = episode_pool(cfg, ["train"])
     env = VLNEnv(pool, root / "scenes", env_config(cfg, 0), gt=gt)
     ex = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=False)
     src, executed, expert, policy = [], [], [], []
@@ -230,7 +232,7 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
 def test_an_agent_refuses_an_encoder_file_other_than_the_one_it_was_trained_on(seq2seq_run, tmp_path):
     """Releasing a retrained U-Net under the old name must not silently feed old policies new features."""
     from agents.encoders import SemanticUNet, save_encoder
-    from agents.trainer import REPO_ROOT
+    from agents.features import REPO_ROOT
     from core.io import file_sha256
     from suite.agents import make_agent
 
@@ -277,7 +279,7 @@ def test_resuming_a_run_saved_by_another_network_version_names_the_state_file(ti
 
 
 def test_prev_token_marks_a_forward_the_gps_says_went_nowhere():
-    from baselines.seq2seq import BLOCKED, prev_token
+    from baselines.imitation import BLOCKED, prev_token
 
     assert prev_token(1, 0.01, bump=True) == BLOCKED
     assert prev_token(1, 0.01, bump=False) == 2   # VLN-CE's inputs: no blocked token
@@ -310,12 +312,13 @@ class _ForwardRecorder(nn.Module):
 def test_a_bump_policy_is_trained_on_the_blocked_tokens_it_saw_while_acting(tiny_data, tiny_encoders, tmp_path):
     """DAgger collection feeds the acting policy BLOCKED after a FORWARD that did not move; the
     trajectory records it, and collate rebuilds exactly the tokens the policy saw."""
-    from agents.trainer import FeatureExtractor, _episode_pool, collate, collect_episode
-    from baselines.seq2seq import BLOCKED
+    from agents.features import FeatureExtractor
+    from agents.trainer import episode_pool
+    from baselines.imitation import BLOCKED, collate, collect_episode
     from suite.env import VLNEnv, env_config
 
     cfg = train_cfg(tiny_data, tiny_encoders, tmp_path)
-    pool, gt, root = _episode_pool(cfg, ["train"])
+    pool, gt, root = episode_pool(cfg, ["train"])
     env = VLNEnv(pool, root / "scenes", env_config(cfg, 0), gt=gt)
     ex = FeatureExtractor(cfg.encoders.unet, cfg.encoders.depth, rgb_map=False)
     trajs, seen = [], []
@@ -347,7 +350,7 @@ def test_a_bump_policy_is_trained_on_the_blocked_tokens_it_saw_while_acting(tiny
 
 def test_a_bump_agent_feeds_blocked_after_a_forward_that_did_not_move(seq2seq_run):
     """The agent reads the same GPS rule from its observations as the trainer does."""
-    from baselines.seq2seq import BLOCKED
+    from baselines.imitation import BLOCKED
     from suite.agents import make_agent
 
     agent = make_agent("seq2seq", checkpoint=str(seq2seq_run[0].out))
@@ -361,8 +364,9 @@ def test_a_bump_agent_feeds_blocked_after_a_forward_that_did_not_move(seq2seq_ru
 
 @pytest.mark.parametrize("arch", ["seq2seq", "cma"])
 def test_only_a_bump_policy_reads_the_blocked_token(arch):
-    from agents.trainer import build_policy
-    from baselines.seq2seq import BLOCKED
+    from baselines.cma import CMAPolicy
+    from baselines.imitation import BLOCKED, build_policy
+    from baselines.seq2seq import Seq2SeqPolicy
 
     torch.manual_seed(0)
     dims = {"rgb": 12, "rgb_map": 12, "depth": 10, "depth_map": 6}
@@ -372,7 +376,8 @@ def test_only_a_bump_policy_reads_the_blocked_token(arch):
     feats = {"rgb": torch.randn(1, 1, 12), "depth": torch.randn(1, 1, 10),
              "rgb_map": torch.randn(1, 1, 12, 7, 7), "depth_map": torch.randn(1, 1, 6, 7, 7)}
     for bump in (False, True):
-        p = build_policy(arch, {**sizes, "bump": bump}, dims).eval()
+        policy_cls = {"seq2seq": Seq2SeqPolicy, "cma": CMAPolicy}[arch]
+        p = build_policy(policy_cls, {**sizes, "bump": bump}, dims).eval()
         with torch.no_grad():
             instr = p.encode_instruction(torch.tensor([[5, 9, 3]]))
             fwd = p(instr, feats, torch.tensor([[2]]))[0]
@@ -391,12 +396,13 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
     """Episodes collected before the kill are not collected again, and the resumed run ends
     with the weights of an uninterrupted one."""
     import agents.trainer as trainer
+    import baselines.imitation as imitation
 
     common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=1",
               "schedule.dagger.episodes=2", "schedule.dagger.epochs=1", "schedule.dagger.p=0.5",
               "schedule.collect_max_steps=20"]
     full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
-    real, calls = trainer.collect_episode, []
+    real, calls = imitation.collect_episode, []
 
     def dies_after(n):
         def collect(*args, **kwargs):
@@ -406,7 +412,7 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
             return real(*args, **kwargs)
         return collect
 
-    monkeypatch.setattr(trainer, "collect_episode", dies_after(kill_at))
+    monkeypatch.setattr(imitation, "collect_episode", dies_after(kill_at))
     with pytest.raises(KeyboardInterrupt):
         trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
     assert (tmp_path / "cut" / "collect.json").exists()
@@ -427,7 +433,8 @@ def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_
     script picks exactly the taught episodes, and features, controller and policy agree."""
     import importlib.util
 
-    from agents.trainer import REPO_ROOT, train
+    from agents.features import REPO_ROOT
+    from agents.trainer import train
 
     over = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=200", "schedule.dagger.iterations=0",
             "schedule.collect_max_steps=200", "optim.lr=1e-2", "model.cma.hidden=64"]

@@ -1,0 +1,108 @@
+"""The learner interface and the learner registry the trainer finds agent families in.
+
+The trainer names no architecture: ``make_learner(cfg, device)`` looks the agent name up in
+:data:`LEARNERS` and calls the class's ``from_config``. Built-in learners register themselves
+with :func:`register_learner` in the modules of the ``baselines`` and ``agents`` packages
+(imported on first use, as the agent registry does); a third-party package adds one through
+the ``suite.learners`` entry-point group::
+
+    [project.entry-points."suite.learners"]
+    mylearner = "mypkg.learner:MyLearner"
+
+Unknown and duplicate names are errors that list the registered names.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+import torch
+import torch.nn as nn
+from omegaconf import DictConfig
+
+from core.registry import Registry, UnknownName
+from suite.agents import load_builtin_agents
+
+__all__ = ["Learner", "LEARNERS", "register_learner", "make_learner", "learner_names", "pad_tokens"]
+
+
+class Learner:
+    """What the shared trainer needs from an agent family: the network (``policy``), the
+    checkpoint ``config``, how to ``collect`` one trajectory and the ``loss`` of a batch of
+    cached trajectories. Baselines use :class:`baselines.imitation.BaselineLearner`; WS-MGMap its own
+    (:class:`agents.wsmgmap.WSMGMapLearner`). A learner is registered by agent name
+    (:func:`register_learner`) and built with :meth:`from_config`."""
+
+    policy: nn.Module
+    config: dict[str, Any]
+    log_fields: list[str] = []
+
+    @classmethod
+    def from_config(cls, cfg: DictConfig, device: torch.device) -> "Learner":
+        """The learner of a composed train config (core/conf/train.yaml)."""
+        return cls(cfg, device)
+
+    @staticmethod
+    def stage_options(cfg: DictConfig) -> dict[str, Any]:
+        """Keyword arguments of :func:`agents.trainer.plan_stages` this family's options set
+        (WS-MGMap: its DAgger base and the no-DAgger ablation); none by default."""
+        return {}
+
+    def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
+                ) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
+             ) -> tuple[torch.Tensor, dict[str, float]]:
+        raise NotImplementedError
+
+    @staticmethod
+    def recorded(config: dict[str, Any]) -> dict[str, Any]:
+        """The parts of a checkpoint config that decide what a collected trajectory records
+        (expert, encoders, features); the rest of the config (network, loss) only trains on it."""
+        raise NotImplementedError
+
+    @staticmethod
+    def missing(have: dict[str, Any], need: dict[str, Any]) -> list[str]:
+        """Keys of ``need`` (a run's :func:`teacher_data`) that data recorded as ``have`` does not meet."""
+        return [k for k in need if need[k] != have.get(k)]
+
+    @staticmethod
+    def unneeded(have: dict[str, Any], need: dict[str, Any]) -> tuple[str, ...]:
+        """Arrays that data recorded as ``have`` stores and a run needing ``need`` never reads
+        (dropped when it copies the data)."""
+        return ()
+
+
+LEARNERS: Registry[type[Learner]] = Registry("learner", entry_point_group="suite.learners")
+
+
+def register_learner(name: str) -> Callable[[Any], Any]:
+    """Class decorator: ``suite.train agent=name`` trains with this learner."""
+    return LEARNERS.register(name)
+
+
+def learner_names() -> list[str]:
+    """All learner names (built-in and entry points)."""
+    load_builtin_agents()
+    return LEARNERS.names()
+
+
+def make_learner(cfg: DictConfig, device: torch.device) -> Learner:
+    """The learner registered as ``cfg.agent``, built from the config."""
+    load_builtin_agents()
+    try:
+        cls = LEARNERS.get(str(cfg.agent))
+    except UnknownName as exc:
+        raise SystemExit(f"error: {exc}") from None
+    return cls.from_config(cfg, device)
+
+
+def pad_tokens(trajs: list[dict[str, np.ndarray]]) -> torch.Tensor:
+    """Instruction tokens of a batch, cut to its longest instruction: (B, L) int64."""
+    L = max(int((t["tokens"] != 0).sum()) for t in trajs)
+    tok = np.zeros((len(trajs), max(L, 1)), np.int64)
+    for b, t in enumerate(trajs):
+        tok[b] = t["tokens"][: tok.shape[1]]
+    return torch.from_numpy(tok)
