@@ -191,6 +191,18 @@ class WSMGMapAgent(Agent):
 
     config_group = "wsmgmap"
     variant_name = staticmethod(variant_name)
+    #: localisation IoU of the top 10% cells, share of predicted waypoints in the path area
+    diagnostics = ("loc_iou", "waypoint_in_path")
+
+    @classmethod
+    def config_arguments(cls, cfg: Any) -> dict[str, Any]:
+        """The ``wsmgmap.*`` options (variant, checkpoint lookup) and the dataset of a run."""
+        if cfg.get("wsmgmap") is None:
+            return {}
+        from omegaconf import OmegaConf
+
+        options = OmegaConf.to_container(cfg.wsmgmap, resolve=True)
+        return {**{k: options[k] for k in DEFAULT_OPTIONS}, "dataset": str(cfg.dataset.name)}
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  dataset: str = "r2r_mini", **options: Any) -> None:

@@ -357,7 +357,7 @@ def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
 def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
     from omegaconf import OmegaConf
 
-    from leaderboard.store import ResultsStore
+    from suite.store import ResultsStore
 
     store = ResultsStore(Path(cfg.results_store))
     config = OmegaConf.to_container(cfg, resolve=True)

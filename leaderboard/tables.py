@@ -204,7 +204,7 @@ class Results:
         self._runs = pd.DataFrame(columns=["run_id", "agent", "variant", "split", "config",
                                            "started_at", "finished_at"])
         if store_path is not None and Path(store_path).exists():
-            from leaderboard.store import ResultsStore
+            from suite.store import ResultsStore
 
             self.store = ResultsStore(store_path)
             self._runs = self.store.runs(dataset=dataset, rule=rule)

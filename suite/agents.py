@@ -7,7 +7,8 @@ four discrete actions of core.actions (docs/design.md "Fixed numbers"): 0 STOP, 
 Agents are found by name in :data:`AGENTS`:
 
 - in this repository with the :func:`register_agent` decorator in a module of the
-  ``baselines`` or ``agents`` package (those modules are imported by :func:`make_agent`
+  ``baselines`` or ``agents`` package, or the suite's own expert in ``suite.oracle`` (those
+  modules are imported by :func:`make_agent`
   on first use, so ``import suite.agents`` stays cheap and there is no import cycle:
   ``baselines.simple`` imports this module, never the other way round at import time);
 - from a third-party package, without editing this repository, through the
@@ -36,6 +37,8 @@ __all__ = [
 
 #: Packages whose top-level modules may register built-in agents.
 BUILTIN_AGENT_PACKAGES: tuple[str, ...] = ("baselines", "agents")
+#: The suite's own agent: the task's privileged expert (suite.oracle.OracleAgent).
+BUILTIN_AGENT_MODULES: tuple[str, ...] = ("suite.oracle",)
 
 
 class EpisodeLike(Protocol):
@@ -69,10 +72,20 @@ class Agent(abc.ABC):
     #: runner's results-store variant is then ``variant_name(options)`` (suite.cli).
     config_group: ClassVar[str | None] = None
 
+    #: Per-episode diagnostics ``score_episode(env)`` adds to a result row (if the agent has
+    #: one); the runner averages each over the episodes that report it.
+    diagnostics: ClassVar[tuple[str, ...]] = ()
+
     @staticmethod
     def variant_name(options: dict[str, Any]) -> str:
         """The name of the variant the options select; agents without options have one."""
         return "default"
+
+    @classmethod
+    def config_arguments(cls, cfg: Any) -> dict[str, Any]:
+        """Constructor arguments the agent takes from the run config besides ``agent_args``
+        (its ``config_group`` options, say); none by default."""
+        return {}
 
     def reset(self, episode: EpisodeLike) -> None:
         """Start a new episode. The default only remembers it; override to clear state."""
@@ -146,6 +159,8 @@ def load_builtin_agents() -> None:
                     importlib.import_module(mod_name)
                 except Exception as exc:  # noqa: BLE001 - reported below
                     _builtin_failures[mod_name] = f"{type(exc).__name__}: {exc}"
+        for mod_name in BUILTIN_AGENT_MODULES:
+            importlib.import_module(mod_name)  # the suite's own module: a failure is a bug, raised
         _builtin_loaded = True
 
 

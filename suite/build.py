@@ -64,7 +64,7 @@ def shard_config(cfg: DictConfig) -> dict[str, Any]:
 
 def simulate_gt(env, episode: Episode, max_steps: int) -> dict[str, Any]:
     """Run the shortest-path expert in the simulator; its actions replay to its locations."""
-    from baselines.oracle import OracleAgent
+    from suite.oracle import OracleAgent
 
     ts = env.reset(episode)
     agent = OracleAgent()

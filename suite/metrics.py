@@ -249,16 +249,12 @@ def compute_all(rec: EpisodeRecord, names: Iterable[str] | None = None) -> dict[
     return {n: float(fn(rec)) for n, fn in zip(wanted, fns)}
 
 
-#: Per-episode diagnostics an agent may add (WS-MGMap: localisation IoU of the top 10% cells,
-#: share of predicted waypoints in the path area); averaged over the episodes that have them.
-AGENT_DIAGNOSTICS = ("loc_iou", "waypoint_in_path")
-
 #: Per-episode counts of FORWARDs that met an obstacle: slid along it (the sliding rule) or
 #: stopped there. The simulator reports them; poses alone (a submission) cannot tell them.
 MOVE_COUNTS = ("slid_moves", "blocked_moves")
 
 
-def aggregate(per_episode: Sequence[dict]) -> dict:
+def aggregate(per_episode: Sequence[dict], diagnostics: Sequence[str] = ()) -> dict:
     """Mean of every standard metric over episodes, plus ``num_episodes``.
 
     OS, SR, SPL, nDTW and SDTW are fractions in [0, 1]. NE is a plain mean, so a single
@@ -266,6 +262,9 @@ def aggregate(per_episode: Sequence[dict]) -> dict:
     dropping the episode. Only metrics from :data:`METRIC_NAMES` present in the episodes are
     averaged; one present in some episodes but missing in others is an error naming the
     episode, because averaging over a different subset per metric would mislead.
+
+    ``diagnostics`` are the agent's own per-episode measures (:attr:`suite.agents.Agent.diagnostics`)
+    and, like the move counts, are averaged over the episodes that report them.
     """
     if len(per_episode) == 0:
         raise ValueError("aggregate: no episodes to aggregate")
@@ -279,7 +278,7 @@ def aggregate(per_episode: Sequence[dict]) -> dict:
                 raise ValueError(f"aggregate: episode {eid!r} has no metric {k!r}")
             vals.append(float(ep[k]))
         out[k] = float(np.mean(vals))
-    for k in MOVE_COUNTS + AGENT_DIAGNOSTICS:  # where the episodes report them
+    for k in (*MOVE_COUNTS, *diagnostics):  # where the episodes report them
         vals = [float(ep[k]) for ep in per_episode if k in ep]
         if vals:
             out[k] = float(np.mean(vals))

@@ -5,18 +5,21 @@ the house's top-down semantic map. It gives the goal-directed shortest-path acti
 reference-path-aligned action, the ground-truth waypoint (where the shortest path to the
 next sub-goal crosses a circle around the agent), progress, and egocentric ground-truth maps.
 Evaluation code hands agents observations only; the oracle object stays with the trainer.
+:class:`OracleAgent` (registered as ``oracle``) is the one agent that follows it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
 
 from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 from scenes.navgrid import NavGrid
+from suite.agents import Agent, register_agent
 
 BLOCKED_BELOW = 0.05   # metres; a FORWARD is 0.25 m
 
@@ -213,3 +216,39 @@ class Oracle:
             cv2.polylines(mask, [pts.reshape(-1, 1, 2)], False, 0, 1)
             self._path_dist = (cv2.distanceTransform(mask, cv2.DIST_L2, 5) * ng.resolution).astype(np.float32)
         return self._egocentric(self._path_dist, self.ng.origin, self.ng.resolution, pose, size, cell, 99.0)
+
+
+@register_agent("oracle")
+class OracleAgent(Agent):
+    """VLN-CE's shortest-path follower to the goal: the task's privileged expert as an agent.
+
+    It is the only built-in agent that reads privileged state, so it says so (``privileged``)
+    and the runner binds it to the environment's oracle explicitly; results of privileged
+    agents are upper bounds, not entries to compare against. The dataset build replays it to
+    make the GT (suite.build.simulate_gt).
+    """
+
+    privileged = True
+
+    def __init__(self) -> None:
+        self._env: Any = None
+
+    def bind(self, env: Any) -> None:
+        """Give the agent the environment whose oracle and pose it may read."""
+        self._env = env
+
+    def reset(self, episode: Any) -> None:
+        super().reset(episode)
+        self._last_pos = None
+
+    def act(self, observation: dict) -> int:
+        if self._env is None:
+            raise RuntimeError("the oracle agent is privileged: the runner must call bind(env) first")
+        oracle = self._env.oracle()
+        pos = self._env.trajectory[-1]
+        if self._last_pos is not None and pos == self._last_pos and self._last_action == 1:
+            oracle.note_collision(self._env.pose())
+        oracle.tick()
+        self._last_action = oracle.shortest_path_action(self._env.pose())
+        self._last_pos = pos
+        return self._last_action

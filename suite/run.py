@@ -31,6 +31,7 @@ from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_
 from core.io import files_sha256
 from core.rules import contact_rule
 from scenes.fileio import atomic_write
+from suite.agents import agent_names, find_agent, make_agent
 from suite.datasets import load_split, split_by_house
 from suite.errors import RunError
 from suite.rollout import run_episodes
@@ -93,22 +94,16 @@ def _read_done(path: Path) -> dict[str, dict]:
 
 
 def agent_arguments(cfg: DictConfig) -> dict[str, Any]:
-    """Constructor arguments of the agent: ``agent_args``, plus the ``wsmgmap.*`` options
-    (variant, checkpoint lookup) for WS-MGMap."""
+    """Constructor arguments of the agent: what it takes from the run config
+    (``Agent.config_arguments``: WS-MGMap's ``wsmgmap.*`` options), overridden by ``agent_args``."""
     args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
-    if str(cfg.agent) == "wsmgmap" and cfg.get("wsmgmap") is not None:
-        from agents.wsmgmap import DEFAULT_OPTIONS
-
-        opts = {k: OmegaConf.to_container(cfg.wsmgmap, resolve=True)[k] for k in DEFAULT_OPTIONS}
-        args = {**opts, "dataset": str(cfg.dataset.name), **args}
-    return args
+    from_config = getattr(find_agent(str(cfg.agent)), "config_arguments", None)
+    return {**from_config(cfg), **args} if from_config is not None else args
 
 
 def _check_agent(cfg: DictConfig) -> Any:
     """Build the agent once up front, so a missing checkpoint or a bad option is one clear line
     before any worker starts."""
-    from suite.agents import make_agent
-
     try:
         agent = make_agent(str(cfg.agent), **agent_arguments(cfg))
     except (FileNotFoundError, ValueError, TypeError) as exc:
@@ -151,9 +146,8 @@ RUN_ARGS = {
 
 
 def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
-    from leaderboard.store import ResultsStore
-    from suite.agents import agent_names
     from suite.metrics import aggregate
+    from suite.store import ResultsStore
 
     check_args(cfg, RUN_ARGS)
     names = agent_names()
@@ -265,7 +259,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         preds = {r["episode_id"]: r["predictions"] for r in ordered}
         (out_dir / "predictions.json").write_text(json.dumps(preds) + "\n")
         return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
-    metrics = aggregate(ordered)
+    metrics = aggregate(ordered, getattr(find_agent(str(cfg.agent)), "diagnostics", ()))
     atomic_write(out_dir / "metrics.json", json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     store.finish_run(run_id, metrics)
     metrics["_wall_s"] = wall

@@ -106,7 +106,7 @@ def test_oracle_and_random(tiny, tmp_path):
     lines = (tmp_path / "random" / "episodes.jsonl").read_text().splitlines()
     row = json.loads(lines[0])
     assert {"episode_id", "SR", "trajectory"} <= set(row) and len(row["trajectory"]) == row["steps"] + 1
-    from leaderboard.store import ResultsStore
+    from suite.store import ResultsStore
     runs = ResultsStore(tiny / "results.sqlite").runs(agent="random")
     assert len(runs) >= 1 and set(runs["rule"]) == {"sliding"}
     assert set(ResultsStore(tiny / "results.sqlite").runs(agent="oracle")["rule"]) == {"sliding", "no_sliding"}

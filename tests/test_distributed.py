@@ -26,7 +26,7 @@ def _rows(out: Path) -> dict:
 
 
 def test_ray_backend_gives_exactly_the_local_metrics_and_store_rows(tiny_dataset, tmp_path):
-    from leaderboard.store import ResultsStore
+    from suite.store import ResultsStore
     from suite.run import evaluate
 
     local = evaluate(_cfg(tiny_dataset, tmp_path, "num_envs=1"), tmp_path / "local")

@@ -85,7 +85,7 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
                     "record=true", "agent=random"))
     assert r["metrics"]["num_episodes"] == len(_preds(tiny_lb, "random_test"))
     assert json.loads((tmp_path / "scores.json").read_text())["metrics"] == r["metrics"]
-    from leaderboard.store import ResultsStore
+    from suite.store import ResultsStore
 
     store = ResultsStore(tiny_lb / "lb.sqlite")
     assert r["rule"] == "sliding"

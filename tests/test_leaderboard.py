@@ -13,7 +13,7 @@ import pytest
 
 from leaderboard import tables
 from leaderboard.bootstrap import bootstrap_mean
-from leaderboard.store import ResultsStore
+from suite.store import ResultsStore
 from core.config import compose_config
 from suite.metrics import aggregate
 

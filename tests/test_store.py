@@ -9,7 +9,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from leaderboard.store import SCHEMA_VERSION, ResultsStore
+from suite.store import SCHEMA_VERSION, ResultsStore
 
 RUN = dict(agent="random", variant="default", dataset="r2r_mj", split="val_unseen", rule="sliding",
            checkpoint_hash=None, code_revision="abc123", seed=0, config={"episodes": 3})
