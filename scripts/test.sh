@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
+# The layering contract in pyproject.toml ([tool.importlinter]): every import points down.
+lint-imports
 set +e
 python -m pytest -q "$@"
 rc=$?
