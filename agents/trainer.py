@@ -37,7 +37,7 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -265,18 +265,12 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
     return {**done[0], "copied_from": str(source)}
 
 
-def train(cfg: DictConfig) -> dict[str, Any]:
-    """Run (or resume) the whole schedule; returns the final metrics."""
-    from tqdm import tqdm
-
-    from agents.cache import TrajectoryCache
-    from suite.env import VLNEnv, env_config
-
-    torch.set_num_threads(int(cfg.threads))
+def _join_ranks(cfg: DictConfig) -> tuple[torch.device, int, int, bool]:
+    """The device and, under torchrun, the process group: (device, world size, rank, whether
+    this call created the group). Every rank trains on its slice of each global batch; rank 0
+    alone collects, writes the cache, the state, the logs and the checkpoints."""
     device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
                           else "cpu")
-    # torchrun: every rank trains on its slice of each global batch; rank 0 alone collects,
-    # writes the cache, the state, the logs and the checkpoints.
     world = int(os.environ.get("WORLD_SIZE", "1"))
     own_group = world > 1 and not dist.is_initialized()
     if own_group:
@@ -285,24 +279,27 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     if device.type == "cuda" and world > 1:
         device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", rank)))
         torch.cuda.set_device(device)
-    lead = rank == 0
-    seed = int(cfg.seed)
-    run_dir = Path(cfg.run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    sched, ocfg = cfg.schedule, cfg.optim
-    learner = make_learner(cfg, device)
-    policy = learner.policy
-    optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
-    pool, gt, root = episode_pool(cfg, list(sched.tf.splits))
-    ck_config = {**learner.config, "dataset": str(cfg.dataset.name),
-                 # the contact rule the policy was trained under (checkpoints without it: no_sliding)
-                 "rule": contact_rule(bool(cfg.env.allow_sliding)),
-                 "vocab": dataset_vocab(root, str(sched.tf.splits[0])),
-                 "schedule": OmegaConf.to_container(sched, resolve=True),
-                 "optim": OmegaConf.to_container(ocfg, resolve=True), "seed": seed}
+    return device, world, rank, own_group
 
-    # Resume: state.pt is the truth (model, optimizer, position); the cache is cut back to it.
-    state_path = run_dir / "state.pt"
+
+def checkpoint_config(cfg: DictConfig, learner: Learner, root: Path) -> dict[str, Any]:
+    """The ``config`` of the checkpoints a run releases: the learner's, plus what decides the
+    data (dataset, contact rule, word list, schedule, seed) and the optimiser."""
+    sched = cfg.schedule
+    return {**learner.config, "dataset": str(cfg.dataset.name),
+            # the contact rule the policy was trained under (checkpoints without it: no_sliding)
+            "rule": contact_rule(bool(cfg.env.allow_sliding)),
+            "vocab": dataset_vocab(root, str(sched.tf.splits[0])),
+            "schedule": OmegaConf.to_container(sched, resolve=True),
+            "optim": OmegaConf.to_container(cfg.optim, resolve=True), "seed": int(cfg.seed)}
+
+
+def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: dict[str, Any], learner: Learner,
+                   optim: torch.optim.Optimizer, device: torch.device) -> dict[str, Any]:
+    """The run's position (stage, epoch, cache count, history): a fresh one, or the saved one
+    with the model and optimizer restored from state.pt. A saved run of another configuration
+    (beyond TRAINING_ONLY settings) or another network is refused."""
+    policy, ocfg = learner.policy, cfg.optim
     state: dict[str, Any] = {"stage": 0, "collected": False, "epoch": 0, "cache_count": 0, "history": [],
                              "collect": [], "config": json.loads(json.dumps(ck_config))}
     if cfg.resume and state_path.exists():
@@ -332,6 +329,105 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 g["lr"] = float(ocfg.lr)
         print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
               f"{state['cache_count']} cached trajectories")
+    return state
+
+
+def _metrics(state: dict[str, Any], stages_done: int, stages: int, trajectories: int) -> dict[str, Any]:
+    """What :func:`train` returns and a released checkpoint records of the run so far."""
+    return {"history": state["history"], "collect": state["collect"],
+            "final_loss": state["history"][-1]["loss"] if state["history"] else None,
+            "stages_done": stages_done, "stages": stages, "trajectories": trajectories}
+
+
+def _log_epoch(log_path: Path | None, fields: list[str], row: dict[str, Any], tb: Any, m: dict[str, float], step: int,
+               log_fields: list[str]) -> None:
+    """One epoch's row in log.csv (``log_path`` None: not the lead rank) and TensorBoard."""
+    new = log_path is not None and not log_path.exists()
+    with open(log_path if log_path is not None else os.devnull, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow(row)
+    if tb is not None:
+        for k in ("loss", "action_loss", "progress_loss", *log_fields, "train_steps_per_s"):
+            if k in m:
+                tb.add_scalar(f"train/{k}", m[k], step)
+
+
+def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[str, Any], st: Stage, si: int,
+                   pool: list[Any], gt: dict[str, dict], root: Path, partial_path: Path,
+                   local_env: Callable[[], Any]) -> None:
+    """Collect stage ``si``'s trajectories into the cache (locally in ``local_env()`` or on Ray),
+    from where an interrupted collection stopped, and record the collection in ``state``."""
+    from tqdm import tqdm
+
+    seed, policy = int(cfg.seed), learner.policy
+    episodes = pick_episodes(pool, st["episodes"], seed, si)
+    policy.eval()
+    t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
+    start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
+    if start:
+        print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
+
+    def tally(traj: dict[str, np.ndarray]) -> None:
+        nonlocal n_steps, src, n_src
+        n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
+        src += int(traj["source"].sum())
+        n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
+
+    for i in range(int(state["cache_count"]), len(cache)):
+        tally(cache.get(i))
+
+    if str(cfg.collect.get("backend", "local")) == "ray":
+        from agents.collect_ray import collect_on_ray
+
+        weights = ({k: v.detach().cpu() for k, v in policy.state_dict().items()}
+                   if st["beta"] < 1 else None)
+        stream = (t for _, t in collect_on_ray(
+            OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, episodes, weights,
+            float(st["beta"]), si, int(cfg.collect.max_steps), int(cfg.collect.workers),
+            cfg.collect.get("ray_address"), start=start))
+    else:
+        env = local_env()
+        stream = (learner.collect(env, ep, float(st["beta"]), np.random.default_rng([seed, si, ei]),
+                                  int(cfg.collect.max_steps))
+                  for ei, ep in enumerate(episodes) if ei >= start)
+    desc = f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})"
+    for traj in tqdm(stream, total=len(episodes) - start, desc=desc, unit="ep", disable=not cfg.progress):
+        cache.append(traj)
+        _write_atomic(partial_path, json.dumps({"stage": si, "start": int(state["cache_count"]),
+                                                "done": len(cache) - int(state["cache_count"]),
+                                                "config": state["config"]}))
+        tally(traj)
+    wall = time.perf_counter() - t0
+    state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
+                             "expert_share": src / max(1, n_src), "wall_s": wall,
+                             "env_steps_per_s": n_steps / max(wall, 1e-9)})
+
+
+def train(cfg: DictConfig) -> dict[str, Any]:
+    """Run (or resume) the whole schedule; returns the final metrics."""
+    from tqdm import tqdm
+
+    from agents.cache import TrajectoryCache
+    from suite.env import VLNEnv, env_config
+
+    torch.set_num_threads(int(cfg.threads))
+    device, world, rank, own_group = _join_ranks(cfg)
+    lead = rank == 0
+    seed = int(cfg.seed)
+    run_dir = Path(cfg.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    sched, ocfg = cfg.schedule, cfg.optim
+    learner = make_learner(cfg, device)
+    policy = learner.policy
+    optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
+    pool, gt, root = episode_pool(cfg, list(sched.tf.splits))
+    ck_config = checkpoint_config(cfg, learner, root)
+
+    # Resume: state.pt is the truth (model, optimizer, position); the cache is cut back to it.
+    state_path = run_dir / "state.pt"
+    state = _resumed_state(cfg, run_dir, state_path, ck_config, learner, optim, device)
     cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))
     # A stage interrupted while collecting keeps the episodes it finished (collect.json, written
     # after each one): they do not depend on when the run stopped.
@@ -372,6 +468,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
 
     stages = plan_stages(sched, **learner.stage_options(cfg))
     env = None
+
+    def local_env() -> Any:
+        """The simulator of local collection, built on first use and closed at the end."""
+        nonlocal env
+        if env is None:
+            env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
+        return env
+
     epochs_this_run = 0
     stop_after = None if cfg.stop_after_epochs is None else int(cfg.stop_after_epochs)
     metrics: dict[str, Any] = {}
@@ -393,49 +497,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 if world > 1:
                     dist.barrier()
             if not state["collected"]:
-                episodes = pick_episodes(pool, st["episodes"], seed, si)
-                policy.eval()
-                t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
-                start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
-                if start:
-                    print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
-                def tally(traj: dict[str, np.ndarray]) -> None:
-                    nonlocal n_steps, src, n_src
-                    n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
-                    src += int(traj["source"].sum())
-                    n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
-
-                for i in range(int(state["cache_count"]), len(cache)):
-                    tally(cache.get(i))
-
-                def bar_wrap(it: Any, n: int, st: Stage = st) -> Any:
-                    return tqdm(it, total=n, desc=f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})",
-                                unit="ep", disable=not cfg.progress)
-                if str(cfg.collect.get("backend", "local")) == "ray":
-                    from agents.collect_ray import collect_on_ray
-
-                    weights = ({k: v.detach().cpu() for k, v in policy.state_dict().items()}
-                               if st["beta"] < 1 else None)
-                    stream = (t for _, t in collect_on_ray(
-                        OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, episodes, weights,
-                        float(st["beta"]), si, int(cfg.collect.max_steps), int(cfg.collect.workers),
-                        cfg.collect.get("ray_address"), start=start))
-                else:
-                    if env is None:
-                        env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
-                    stream = (learner.collect(env, ep, float(st["beta"]), np.random.default_rng([seed, si, ei]),
-                                              int(cfg.collect.max_steps))
-                              for ei, ep in enumerate(episodes) if ei >= start)
-                for traj in bar_wrap(stream, len(episodes) - start):
-                    cache.append(traj)
-                    _write_atomic(partial_path, json.dumps({"stage": si, "start": int(state["cache_count"]),
-                                                            "done": len(cache) - int(state["cache_count"]),
-                                                            "config": state["config"]}))
-                    tally(traj)
-                wall = time.perf_counter() - t0
-                state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
-                                         "expert_share": src / max(1, n_src), "wall_s": wall,
-                                         "env_steps_per_s": n_steps / max(wall, 1e-9)})
+                _collect_stage(cfg, learner, cache, state, st, si, pool, gt, root, partial_path, local_env)
                 state["collected"], state["epoch"] = True, 0
                 save_state()
                 partial_path.unlink(missing_ok=True)
@@ -458,24 +520,12 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 row = {"stage": si, "kind": st["kind"], "n": st["n"], "beta": st["beta"], "epoch": e + 1,
                        "trajectories": len(indices), **{k: m[k] for k in fields if k in m}}
                 state["history"].append(row)
-                new = not log_path.exists()
-                with open(log_path if lead else os.devnull, "a", newline="") as f:
-                    w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-                    if new:
-                        w.writeheader()
-                    w.writerow(row)
-                if tb is not None:
-                    step = len(state["history"])
-                    for k in ("loss", "action_loss", "progress_loss", *learner.log_fields, "train_steps_per_s"):
-                        if k in m:
-                            tb.add_scalar(f"train/{k}", m[k], step)
+                _log_epoch(log_path if lead else None, fields, row, tb, m, len(state["history"]), learner.log_fields)
                 state["epoch"] = e + 1
                 epochs_this_run += 1
                 save_state()
             # 3. Stage done: release a checkpoint, move on.
-            metrics = {"history": state["history"], "collect": state["collect"],
-                       "final_loss": state["history"][-1]["loss"] if state["history"] else None,
-                       "stages_done": si + 1, "stages": len(stages), "trajectories": len(cache)}
+            metrics = _metrics(state, si + 1, len(stages), len(cache))
             if lead:
                 release(policy, ck_config, metrics, Path(cfg.out))
             state.update(stage=si + 1, collected=False, epoch=0)
@@ -489,9 +539,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         if own_group:
             dist.destroy_process_group()
     if not metrics:  # everything was done already (a finished run re-invoked)
-        metrics = {"history": state["history"], "collect": state["collect"],
-                   "final_loss": state["history"][-1]["loss"] if state["history"] else None,
-                   "stages_done": len(stages), "stages": len(stages), "trajectories": state["cache_count"]}
+        metrics = _metrics(state, len(stages), len(stages), state["cache_count"])
         if lead and not Path(cfg.out).exists():
             release(policy, ck_config, metrics, Path(cfg.out))
     return {"stopped": False, **metrics}

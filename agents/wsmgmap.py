@@ -160,7 +160,7 @@ def _as_step(f: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.
             if v.dtype != np.uint8 else torch.from_numpy(v)[None, None].to(device) for k, v in f.items()}
 
 
-class _Stepper:
+class Stepper:
     """The network acting one decision at a time (recurrent state kept between decisions)."""
 
     def __init__(self, net: WSMGMapNet, tokens: np.ndarray, device: torch.device) -> None:
@@ -239,7 +239,7 @@ class WSMGMapAgent(Agent):
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
         self._weights = [str(resolve_path(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
-        self._stepper: _Stepper | None = None
+        self._stepper: Stepper | None = None
 
     def weights(self) -> list[str]:
         return list(self._weights)
@@ -252,7 +252,7 @@ class WSMGMapAgent(Agent):
         self.perception.reset()
         self.occ = Occupancy()
         self.local = PointGoalController(self.occ)
-        self._stepper = _Stepper(self.net, instruction_tokens(episode, self.vocab), self.device)
+        self._stepper = Stepper(self.net, instruction_tokens(episode, self.vocab), self.device)
         self.t = 0
         self.target: np.ndarray | None = None
         self._last: tuple[np.ndarray, int] | None = None
@@ -358,7 +358,7 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
     ts = env.reset(episode)
     orc = env.oracle()
     perception.reset()
-    stepper = _Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
+    stepper = Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
     rows: dict[str, list] = {}
     look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
     target_w: np.ndarray | None = None

@@ -43,7 +43,7 @@ from suite.agents import register_agent
 __all__ = ["CellAttention", "CMAPolicy", "CMAAgent", "LAWAgent", "CMALearner", "LAWLearner"]
 
 
-def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+def attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
     """q (..., d), k (..., N, d), v (..., N, c), mask (..., N) True = keep -> (..., c)."""
     scores = (k @ q.unsqueeze(-1)).squeeze(-1) / math.sqrt(q.shape[-1])
     if mask is not None:
@@ -55,7 +55,7 @@ class CellAttention(nn.Module):
     """A query attends over feature-map cells with linear keys ``W_k x + b_k`` and values ``W_v x + b_v``.
 
     ``forward(q (..., d), cells (..., C, N)) -> (..., out_dim)`` equals
-    ``_attend(q, key(x_i), value(x_i))`` over the cells ``x_i`` (tested), computed without
+    ``attend(q, key(x_i), value(x_i))`` over the cells ``x_i`` (tested), computed without
     projecting every cell.
     """
 
@@ -117,7 +117,7 @@ class CMAPolicy(nn.Module):
         # state -> tokens: (T, B, L, *) views of the per-episode token tensors
         keys = instr["keys"].unsqueeze(0).expand(T, -1, -1, -1)
         toks = instr["tokens"].unsqueeze(0).expand(T, -1, -1, -1)
-        text = _attend(self.state_q(h1), keys, toks, instr["mask"].unsqueeze(0).expand(T, -1, -1))
+        text = attend(self.state_q(h1), keys, toks, instr["mask"].unsqueeze(0).expand(T, -1, -1))
         # text -> visual cells: (T, B, C, 7, 7) -> (T, B, C, 49)
         q = self.text_q(text)
         rgb_att = self.rgb_att(q, feats["rgb_map"].flatten(3))

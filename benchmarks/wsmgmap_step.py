@@ -80,9 +80,9 @@ def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkp
         proj_ms = _ms(lambda: p.mapper.update(out[p.layer], depth, pose), 20)
         crop_ms = _ms(lambda: p.mapper.egocentric(pose), 20)
         feats = p.features(obs)
-        from agents.wsmgmap import _Stepper
+        from agents.wsmgmap import Stepper
 
-        st = _Stepper(agent.net, np.asarray([5, 6, 7, 8, 9]), agent.device)
+        st = Stepper(agent.net, np.asarray([5, 6, 7, 8, 9]), agent.device)
         net_ms = _ms(lambda: st(feats), 10)
     agent.occ.update(obs["depth"][..., 0], obs["pose"])
     occ_ms = _ms(lambda: agent.occ.update(obs["depth"][..., 0], obs["pose"]), 20)

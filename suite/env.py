@@ -45,8 +45,9 @@ class EpisodeView:
 
 
 @dataclass
-class House:
-    """Everything loaded once per house: physics with the robot, renderer, grids, maps."""
+class SimHouse:
+    """A house loaded into the simulator, once per house: physics with the robot, renderer, grids,
+    maps (scenes.house.House is the generated layout it was built from)."""
     scene_id: str
     physics: dm_mujoco.Physics
     robot: Any
@@ -60,7 +61,7 @@ class MissingHouseError(FileNotFoundError):
     pass
 
 
-def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -> House:
+def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -> SimHouse:
     d = Path(scenes_dir) / scene_id
     if not (d / "scene.xml").exists():
         raise MissingHouseError(f"house {scene_id!r} is missing: {d / 'scene.xml'} does not exist "
@@ -81,7 +82,7 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
     ng = NavGrid.load(d / "navgrid.npz")
     with np.load(d / "semantic.npz") as z:
         sem, origin = z["classes_012"], tuple(float(v) for v in z["origin_012"])
-    return House(scene_id, physics, bot, renderer, ng, sem, origin)
+    return SimHouse(scene_id, physics, bot, renderer, ng, sem, origin)
 
 
 class VLNTask(control.Task):
@@ -91,7 +92,7 @@ class VLNTask(control.Task):
         # The task owns its random state (dm_control convention).
         self.random = random if isinstance(random, np.random.RandomState) else np.random.RandomState(random)
         self.cfg = cfg
-        self.house: House | None = None
+        self.house: SimHouse | None = None
         self.episode: Episode | None = None
         self.steps = 0
         self.collisions = 0
@@ -102,7 +103,7 @@ class VLNTask(control.Task):
         self.trajectory: list[list[float]] = []
         self._start = (0.0, 0.0, 0.0)
 
-    def set_episode(self, house: House, episode: Episode) -> None:
+    def set_episode(self, house: SimHouse, episode: Episode) -> None:
         self.house, self.episode = house, episode
 
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
@@ -186,13 +187,13 @@ class VLNEnv(dm_env.Environment):
         self.cfg = cfg
         self.render = render
         self.task = VLNTask(cfg, random=int(cfg.get("seed", 0)))
-        self._houses: dict[str, House] = {}
+        self._houses: dict[str, SimHouse] = {}
         self._next = 0
         self._done = True
         self._oracle: Oracle | None = None
 
     # -- episode control ---------------------------------------------------------------------
-    def house(self, scene_id: str) -> House:
+    def house(self, scene_id: str) -> SimHouse:
         if scene_id not in self._houses:
             # Keep a bounded number of houses in memory; episodes are grouped by house anyway.
             if len(self._houses) >= int(self.cfg.get("max_cached_houses", 2)):

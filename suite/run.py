@@ -22,7 +22,7 @@ import platform
 import subprocess
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -37,10 +37,6 @@ from suite.errors import RunError
 from suite.rollout import run_episodes
 
 log = logging.getLogger(__name__)
-
-
-# Agents of this project that are on the roadmap but not trained and registered yet.
-PLANNED_AGENTS: dict[str, str] = {}  # names announced before their agent lands -> when
 
 
 def _git_revision() -> str | None:
@@ -145,16 +141,13 @@ RUN_ARGS = {
 }
 
 
-def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
-    from suite.metrics import aggregate
-    from suite.store import ResultsStore
-
+def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
+    """Everything a run can refuse before it writes anything: the arguments, the agent (built
+    once), the environment config, the split and its houses. Returns (env yaml, checkpoint
+    hash, dataset root, episodes, GT)."""
     check_args(cfg, RUN_ARGS)
     names = agent_names()
     if cfg.agent not in names:
-        if cfg.agent in PLANNED_AGENTS:
-            raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
-                           f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
     from suite.env import env_config
 
@@ -164,17 +157,19 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         raise RunError(str(exc)) from None
     checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
-    mode = str(cfg.mode)
-    if mode == "eval" and episodes and episodes[0].goal is None:
+    if str(cfg.mode) == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
                        f"predictions with python -m leaderboard.evaluate")
     missing = sorted({e.scene_id for e in episodes if not (root / "scenes" / e.scene_id / "scene.xml").exists()})
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
                        f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
-    agent_args = agent_arguments(cfg)
-    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    return env_yaml, checkpoint_hash, root, episodes, gt
+
+
+def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any]) -> tuple[dict[str, dict], dict | None]:
+    """The finished episodes of the run folder and its run.json, if they belong to this run
+    (same fingerprint); a different run is refused, or discarded with resume=false."""
     rows_path = out_dir / "episodes.jsonl"
     run_file = out_dir / "run.json"
     done = _read_done(rows_path)
@@ -190,18 +185,86 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         rows_path.unlink()
     if rows_path.exists():  # drop a line cut by an interruption before appending
         atomic_write(rows_path, "".join(json.dumps(r) + "\n" for r in done.values()))
+    return done, previous
+
+
+def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None, fingerprint: dict[str, Any],
+               checkpoint_hash: str | None) -> int:
+    """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
+    if previous is not None and previous["run_id"] is not None:
+        return previous["run_id"]
+    run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
+                             split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
+                             code_revision=_git_revision(),
+                             seed=int(cfg.seed),
+                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
+    (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
+                                                  "versions": package_versions()}, indent=1) + "\n")
+    return run_id
+
+
+def _run_worker_pool(todo: list, k: int, scenes_dir: Path, env_yaml: str, agent: str, agent_args: dict, seed: int,
+                     mode: str, gt: dict, video_dir: Path | None, record: Callable[[dict], None]) -> list[str]:
+    """The local backend: ``k`` spawned worker processes, whole houses each; returns their errors."""
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    parts = split_by_house(todo, k)
+    procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, agent, agent_args, seed, mode,
+                                               {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
+                                               str(video_dir) if video_dir else None, queue))
+             for i, p in enumerate(parts)]
+    for p in procs:
+        p.start()
+    running, errors = len(procs), []
+    while running:
+        kind, payload = queue.get()
+        if kind == "row":
+            record(payload)
+        elif kind == "error":
+            errors.append(payload)
+        else:
+            running -= 1
+    for p in procs:
+        p.join()
+    return errors
+
+
+def _run_todo(cfg: DictConfig, todo: list, scenes_dir: Path, env_yaml: str, agent_args: dict, gt: dict,
+              video_dir: Path | None, record: Callable[[dict], None], rows_path: Path) -> None:
+    """Run the unfinished episodes on the chosen backend: Ray, this process, or worker processes."""
+    agent, seed, mode = str(cfg.agent), int(cfg.seed), str(cfg.mode)
+    k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
+    if str(cfg.get("backend", "local")) == "ray":
+        from suite.distributed import run_on_ray
+
+        run_on_ray(todo, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir,
+                   workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
+    elif k == 1 and todo:
+        for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), agent, agent_args, seed, mode, gt,
+                                video_dir):
+            record(row)
+    elif todo:
+        errors = _run_worker_pool(todo, k, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir, record)
+        if errors:
+            raise RunError("; ".join(errors) + f" (finished episodes are kept in {rows_path}; re-run to resume)")
+
+
+def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    """Run (or resume) the evaluation of ``cfg.agent`` on ``cfg.split`` into ``out_dir``; returns
+    the metrics (eval) or where the predictions are (inference)."""
+    from suite.metrics import aggregate
+    from suite.store import ResultsStore
+
+    env_yaml, checkpoint_hash, root, episodes, gt = _check_run(cfg)
+    mode = str(cfg.mode)
+    agent_args = agent_arguments(cfg)
+    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows_path = out_dir / "episodes.jsonl"
+    done, previous = _resumable_rows(cfg, out_dir, fingerprint)
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
-    run_id = previous["run_id"] if previous is not None else None
-    if run_id is None:
-        run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
-                                 split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
-                                 code_revision=_git_revision(),
-                                 seed=int(cfg.seed),
-                                 config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
-        run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": package_versions()},
-                                       indent=1) + "\n")
-    scenes_dir = root / "scenes"
+    run_id = _store_run(cfg, store, out_dir, previous, fingerprint, checkpoint_hash)
     video_dir = None
     if cfg.video:
         video_dir = out_dir / "videos"
@@ -216,41 +279,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                 store.add_episodes(run_id, [{k: v for k, v in row.items() if k != "trajectory"}])
             bar.update()
 
-        k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
-        backend = str(cfg.get("backend", "local"))
-        if backend == "ray":
-            from suite.distributed import run_on_ray
-
-            run_on_ray(todo, scenes_dir, env_yaml, str(cfg.agent), agent_args, int(cfg.seed), mode, gt, video_dir,
-                       workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
-        elif k == 1 and todo:
-            for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
-                                    int(cfg.seed), mode, gt, video_dir):
-                record(row)
-        elif todo:
-            ctx = multiprocessing.get_context("spawn")
-            queue = ctx.Queue()
-            parts = split_by_house(todo, k)
-            procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
-                                                       int(cfg.seed), mode,
-                                                       {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
-                                                       str(video_dir) if video_dir else None, queue))
-                     for i, p in enumerate(parts)]
-            for p in procs:
-                p.start()
-            running, errors = len(procs), []
-            while running:
-                kind, payload = queue.get()
-                if kind == "row":
-                    record(payload)
-                elif kind == "error":
-                    errors.append(payload)
-                else:
-                    running -= 1
-            for p in procs:
-                p.join()
-            if errors:
-                raise RunError("; ".join(errors) + f" (finished episodes are kept in {rows_path}; re-run to resume)")
+        _run_todo(cfg, todo, root / "scenes", env_yaml, agent_args, gt, video_dir, record, rows_path)
     bar.close()
     wall = time.perf_counter() - t0
     rows = _read_done(rows_path)

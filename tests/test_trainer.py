@@ -196,7 +196,7 @@ def test_cma_sequence_forward_equals_step_by_step():
 
 def test_cell_attention_equals_attending_over_projected_cells():
     """CellAttention's shortcut is exactly VLN-CE's attention over linearly projected cells."""
-    from baselines.cma import CellAttention, _attend
+    from baselines.cma import CellAttention, attend
 
     torch.manual_seed(0)
     att = CellAttention(in_dim=12, query_dim=8, out_dim=6)
@@ -204,7 +204,7 @@ def test_cell_attention_equals_attending_over_projected_cells():
         att.key.bias.normal_()  # a non-zero key bias must cancel in the softmax
         q, cells = torch.randn(3, 2, 8), torch.randn(3, 2, 12, 49)
         x = cells.transpose(-1, -2)  # (..., 49, 12): one row per cell
-        expected = _attend(q, att.key(x), att.value(x))
+        expected = attend(q, att.key(x), att.value(x))
         assert torch.allclose(att(q, cells), expected, atol=1e-5)
 
 
@@ -417,7 +417,7 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
         trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
     assert (tmp_path / "cut" / "collect.json").exists()
     before = list(calls)
-    monkeypatch.setattr(trainer, "collect_episode", dies_after(10 ** 6))
+    monkeypatch.setattr(imitation, "collect_episode", dies_after(10 ** 6))
     resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
     assert len(calls) - len(before) == 4 - kill_at      # nothing collected twice
     assert not (tmp_path / "cut" / "collect.json").exists()
