@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 from scenes.navgrid import build_navgrid
-from suite.oracle import FORWARD, LEFT, RIGHT, STOP, Oracle
+from suite.oracle import Oracle
 
 
 @pytest.fixture(scope="module")
@@ -41,9 +42,9 @@ def test_distance_to_path_map_is_zero_on_the_path(room):
 
 def test_actions_turn_towards_the_goal_and_stop_there(room):
     o = Oracle(room, np.array([9.0, 3.0]), np.array([[1.0, 3.0], [9.0, 3.0]]))
-    assert o.shortest_path_action((5.0, 3.0, 0.0)) == FORWARD
-    assert o.shortest_path_action((5.0, 3.0, math.pi / 2)) == RIGHT
-    assert o.shortest_path_action((5.0, 3.0, -math.pi / 2)) == LEFT
+    assert o.shortest_path_action((5.0, 3.0, 0.0)) == MOVE_FORWARD
+    assert o.shortest_path_action((5.0, 3.0, math.pi / 2)) == TURN_RIGHT
+    assert o.shortest_path_action((5.0, 3.0, -math.pi / 2)) == TURN_LEFT
     assert o.shortest_path_action((8.9, 3.0, 0.0)) == STOP
     assert o.progress(np.array([5.0, 3.0])) == pytest.approx(0.5, abs=0.02)
 
@@ -53,8 +54,8 @@ def test_law_action_follows_the_reference_not_the_goal(room):
     ref = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 1.0]])
     o = Oracle(room, ref[-1], ref)
     pose = (3.0, 1.0, 0.0)
-    assert o.shortest_path_action(pose) == FORWARD
-    assert o.path_aligned_action(pose) == LEFT
+    assert o.shortest_path_action(pose) == MOVE_FORWARD
+    assert o.path_aligned_action(pose) == TURN_LEFT
 
 
 def test_waypoint_lies_on_the_circle_towards_the_subgoal(room):

@@ -12,7 +12,8 @@ import pytest
 
 from scenes.navgrid import NavGrid
 from core.config import compose_config
-from suite.robot import ACTIONS, DiffDrive, build_model, default_config
+from core.actions import ACTION_NAMES
+from suite.robot import DiffDrive, build_model, default_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -201,7 +202,7 @@ def test_determinism(robot_houses, rcfg):
 
 def test_actions_and_errors(sim, robot_houses):
     model, data, robot, ng = sim
-    assert ACTIONS == {0: "STOP", 1: "MOVE_FORWARD", 2: "TURN_LEFT", 3: "TURN_RIGHT"}
+    assert ACTION_NAMES == {0: "STOP", 1: "MOVE_FORWARD", 2: "TURN_LEFT", 3: "TURN_RIGHT"}
     robot.reset(*_free_pose(ng))
     p0 = robot.pose()
     res = robot.step(0)
