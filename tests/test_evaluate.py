@@ -240,7 +240,7 @@ def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
     good = tiny_lb / "runs" / "random_test" / "predictions.json"
     r = _cli(tiny_lb, good, f"episodes={N}")
     assert r.returncode == 0, r.stderr
-    assert f"r2r_tiny/test ({N} episodes)" in r.stdout and " SR 0.000" in r.stdout
+    assert f"r2r_tiny/test, sliding rule ({N} episodes)" in r.stdout and " SR 0.000" in r.stdout
 
 
 def test_missing_file_and_unknown_split(tiny_lb, tmp_path):
