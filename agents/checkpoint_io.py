@@ -13,7 +13,7 @@ from typing import Any
 
 import torch
 
-__all__ = ["read_checkpoint", "checkpoint_unfit_for"]
+__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for"]
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -30,6 +30,17 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     if not isinstance(ck, dict) or "state_dict" not in ck or not isinstance(ck.get("config"), dict):
         raise ValueError(f"{path}: not a checkpoint of this project (expected a dict with 'state_dict' "
                          f"and 'config')")
+    return ck
+
+
+def read_agent_checkpoint(path: str | Path) -> dict[str, Any]:
+    """A learned agent's checkpoint (one whose config names its policy architecture, ``arch``);
+    ValueError for anything else, an encoder checkpoint included. Each agent then checks that
+    the architecture is its own."""
+    ck = read_checkpoint(path)
+    if "arch" not in ck["config"]:
+        raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
+                         f"an encoder checkpoint?)")
     return ck
 
 

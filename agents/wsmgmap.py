@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
+from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
@@ -218,11 +218,8 @@ class WSMGMapAgent(Agent):
             extra = "" if v == "default" else " " + " ".join(f"wsmgmap.{kv}" for kv in v.split(","))
             raise FileNotFoundError(f"agent 'wsmgmap' (variant {v}): no checkpoint at {path}. Train it with "
                                     f"`python -m suite.train agent=wsmgmap{extra}` (it is copied there when done)")
-        ck = read_checkpoint(path)
+        ck = read_agent_checkpoint(path)
         cfg = ck["config"]
-        if "arch" not in cfg:
-            raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
-                             f"an encoder checkpoint?)")
         if cfg.get("arch") != "wsmgmap":
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         self.device = torch.device(device)

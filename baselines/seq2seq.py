@@ -29,7 +29,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
+from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
 from agents.instruction_encoder import InstructionEncoder
 from agents.learners import register_learner
@@ -105,11 +105,8 @@ class LearnedAgent(Agent):
                 f"agent {self.name!r}: no checkpoint at {path}. Train one with "
                 f"`python -m suite.train agent={self.name}` (then pass +agent_args.checkpoint=PATH "
                 f"or copy it to agents/checkpoints/{self.name}_r2r_mini.pt)")
-        ck = read_checkpoint(path)
+        ck = read_agent_checkpoint(path)
         cfg = ck["config"]
-        if "arch" not in cfg:
-            raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
-                             f"an encoder checkpoint?)")
         if cfg.get("arch") != self.arch:
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy ({cfg.get('agent')!r}); "
                              f"agent {self.name!r} needs a {self.arch!r} one")
