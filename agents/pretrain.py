@@ -33,8 +33,8 @@ from omegaconf import DictConfig, OmegaConf
 from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, load_encoder, normalise_depth, normalise_rgb,
                              save_encoder)
 from agents.frames import concat_frames, houses_frames, split_frames
-from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
+from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
 
 LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
 REPORT_CLASSES = ("structure", "free_space", "door", *LARGE_OBJECTS)

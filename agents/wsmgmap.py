@@ -36,10 +36,10 @@ import torch
 
 from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
-from agents.local_policy import Occupancy, PointGoalController
-from agents.mapping import FeatureMapper, MapSpec
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
 from agents.learners import Learner, pad_tokens, register_learner
+from agents.local_policy import Occupancy, PointGoalController
+from agents.mapping import FeatureMapper, MapSpec
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from core.actions import MOVE_FORWARD, STOP, TURN_LEFT
 from suite.agents import Agent, EpisodeLike, register_agent

@@ -40,10 +40,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from leaderboard import paper, plots
-from scenes.fileio import atomic_write
-from leaderboard.bootstrap import Interval, bootstrap_mean
 from core.rules import RULES
+from leaderboard import paper, plots
+from leaderboard.bootstrap import Interval, bootstrap_mean
+from scenes.fileio import atomic_write
 
 __all__ = [
     "FORMATS",

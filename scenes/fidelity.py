@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from core.config import compose_config
 from scenes import convex
 from scenes.convert import apply_annotation, detect_floor, load_mesh, pieces_of
-from core.config import compose_config
 
 SHELL = ("floor", "ceiling")
 

@@ -13,8 +13,8 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from suite.agents import find_agent
 from core.registry import UnknownName
+from suite.agents import find_agent
 
 __all__ = ["variant_of"]
 

@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from scenes.batch import build_many, config_hash, house_dir, is_done, parse_seeds
 from core.config import compose_config
+from scenes.batch import build_many, config_hash, house_dir, is_done, parse_seeds
 
 
 def test_parse_seeds():

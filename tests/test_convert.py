@@ -12,10 +12,10 @@ import shapely
 import trimesh
 from shapely.geometry import box as sbox
 
+from core.config import compose_config
 from scenes import convex
 from scenes.convert import ConversionError, convert, load_mesh, pieces_of
 from scenes.navgrid import NavGrid, build_navgrid
-from core.config import compose_config
 
 ROOM = (5.0, 4.0)
 TABLE = (3.5, 2.5)       # centre

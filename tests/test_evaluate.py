@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from leaderboard import evaluate as ev
 from core.config import compose_config
+from leaderboard import evaluate as ev
 
 DATASET = "r2r_tiny"
 N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)

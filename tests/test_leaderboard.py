@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from core.config import compose_config
 from leaderboard import tables
 from leaderboard.bootstrap import bootstrap_mean
-from suite.store import ResultsStore
-from core.config import compose_config
 from suite.metrics import aggregate
+from suite.store import ResultsStore
 
 DATASET = "r2r_tiny"
 

@@ -10,9 +10,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from scenes.navgrid import NavGrid
-from core.config import compose_config
 from core.actions import ACTION_NAMES
+from core.config import compose_config
+from scenes.navgrid import NavGrid
 from suite.robot import DiffDrive, build_model, default_config
 
 ROOT = Path(__file__).resolve().parents[1]
