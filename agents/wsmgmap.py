@@ -34,21 +34,21 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.checkpoint_io import checkpoint_unfit_for, read_checkpoint
+from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
+from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
+from agents.learners import Learner, pad_tokens, register_learner
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
-from agents.trainer import Learner, _resolve, check_encoders, encoder_record, pad_tokens
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 
-#: The full model; every ablation changes one of these (suite/conf/wsmgmap/default.yaml).
+#: The full model; every ablation changes one of these (core/conf/wsmgmap/default.yaml).
 DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
 _LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
 
@@ -95,8 +95,8 @@ class Perception:
         if feature_layer not in FEATURE_LAYERS:
             raise ValueError(f"feature_layer must be one of {', '.join(FEATURE_LAYERS)}, not {feature_layer!r}")
         self.device = torch.device(device)
-        self.unet = load_encoder(_resolve(unet), self.device)
-        self.depth_enc = load_encoder(_resolve(depth), self.device)
+        self.unet = load_encoder(resolve_path(unet), self.device)
+        self.depth_enc = load_encoder(resolve_path(depth), self.device)
         self.layer = _LAYER_KEY[feature_layer]
         u = self.unet
         channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}
@@ -160,7 +160,7 @@ def _as_step(f: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.
             if v.dtype != np.uint8 else torch.from_numpy(v)[None, None].to(device) for k, v in f.items()}
 
 
-class _Stepper:
+class Stepper:
     """The network acting one decision at a time (recurrent state kept between decisions)."""
 
     def __init__(self, net: WSMGMapNet, tokens: np.ndarray, device: torch.device) -> None:
@@ -189,6 +189,21 @@ class WSMGMapAgent(Agent):
     checkpoint trained with ``suite.train agent=wsmgmap wsmgmap.map=fine``.
     """
 
+    config_group = "wsmgmap"
+    variant_name = staticmethod(variant_name)
+    #: localisation IoU of the top 10% cells, share of predicted waypoints in the path area
+    diagnostics = ("loc_iou", "waypoint_in_path")
+
+    @classmethod
+    def config_arguments(cls, cfg: Any) -> dict[str, Any]:
+        """The ``wsmgmap.*`` options (variant, checkpoint lookup) and the dataset of a run."""
+        if cfg.get("wsmgmap") is None:
+            return {}
+        from omegaconf import OmegaConf
+
+        options = OmegaConf.to_container(cfg.wsmgmap, resolve=True)
+        return {**{k: options[k] for k in DEFAULT_OPTIONS}, "dataset": str(cfg.dataset.name)}
+
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  dataset: str = "r2r_mini", **options: Any) -> None:
         if threads:
@@ -203,11 +218,8 @@ class WSMGMapAgent(Agent):
             extra = "" if v == "default" else " " + " ".join(f"wsmgmap.{kv}" for kv in v.split(","))
             raise FileNotFoundError(f"agent 'wsmgmap' (variant {v}): no checkpoint at {path}. Train it with "
                                     f"`python -m suite.train agent=wsmgmap{extra}` (it is copied there when done)")
-        ck = read_checkpoint(path)
+        ck = read_agent_checkpoint(path)
         cfg = ck["config"]
-        if "arch" not in cfg:
-            raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
-                             f"an encoder checkpoint?)")
         if cfg.get("arch") != "wsmgmap":
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         self.device = torch.device(device)
@@ -223,8 +235,8 @@ class WSMGMapAgent(Agent):
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
                                      stride=int(ctl.get("pixel_stride", 1)), device=self.device)
         self.variant = variant_name(cfg["model_options"])
-        self._weights = [str(_resolve(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
-        self._stepper: _Stepper | None = None
+        self._weights = [str(resolve_path(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
+        self._stepper: Stepper | None = None
 
     def weights(self) -> list[str]:
         return list(self._weights)
@@ -237,7 +249,7 @@ class WSMGMapAgent(Agent):
         self.perception.reset()
         self.occ = Occupancy()
         self.local = PointGoalController(self.occ)
-        self._stepper = _Stepper(self.net, instruction_tokens(episode, self.vocab), self.device)
+        self._stepper = Stepper(self.net, instruction_tokens(episode, self.vocab), self.device)
         self.t = 0
         self.target: np.ndarray | None = None
         self._last: tuple[np.ndarray, int] | None = None
@@ -259,14 +271,14 @@ class WSMGMapAgent(Agent):
         self.t += 1
         pose = np.asarray(obs["pose"], float)
         self.occ.update(obs["depth"][..., 0], pose)
-        if self._last is not None and self._last[1] == FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
+        if self._last is not None and self._last[1] == MOVE_FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
             self.occ.mark_bump(pose)
         look = int(ctl["lookaround"])
         if t < look:
             if t % int(ctl["map_every"]) == 0:
                 self.perception.observe_map(obs)
-            self._last = (pose, LEFT)
-            return LEFT
+            self._last = (pose, TURN_LEFT)
+            return TURN_LEFT
         k = t - look
         if k % int(ctl["map_every"]) == 0:
             self.perception.observe_map(obs)
@@ -278,7 +290,7 @@ class WSMGMapAgent(Agent):
             self.perception.observe_map(obs)
             if self._decide(obs) == STOP:
                 return STOP
-            a = self.local.act(pose, self.target) or FORWARD
+            a = self.local.act(pose, self.target) or MOVE_FORWARD
         self._last = (pose, a)
         return a
 
@@ -343,7 +355,7 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
     ts = env.reset(episode)
     orc = env.oracle()
     perception.reset()
-    stepper = _Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
+    stepper = Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
     rows: dict[str, list] = {}
     look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
     target_w: np.ndarray | None = None
@@ -353,13 +365,13 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
         obs = ts.observation
         wpose = env.pose()
         pos = env.trajectory[-1]
-        if last_pos is not None and pos == last_pos and last_action == FORWARD:
+        if last_pos is not None and pos == last_pos and last_action == MOVE_FORWARD:
             orc.note_collision(wpose)
         orc.tick()
         if t < look:
             if t % map_every == 0:
                 perception.observe_map(obs)
-            a = LEFT
+            a = TURN_LEFT
         else:
             k = t - look
             if k % map_every == 0:
@@ -434,9 +446,20 @@ def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str
     return {k: v.to(device) for k, v in out.items()}
 
 
+@register_learner("wsmgmap")
 class WSMGMapLearner(Learner):
     """Builds the network and perception from the train config and tells the shared trainer
     how to collect a trajectory and compute the loss (agents/trainer.py)."""
+
+    @classmethod
+    def from_config(cls, cfg: Any, device: torch.device) -> "WSMGMapLearner":
+        torch.manual_seed(int(cfg.seed))
+        return cls(cfg, device)
+
+    @staticmethod
+    def stage_options(cfg: Any) -> dict[str, Any]:
+        """WS-MGMap's DAgger base (0.5 in the paper) and its "without DAgger" ablation."""
+        return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
 
     def __init__(self, cfg: Any, device: torch.device) -> None:
         from omegaconf import OmegaConf
@@ -444,7 +467,7 @@ class WSMGMapLearner(Learner):
         w = OmegaConf.to_container(cfg.wsmgmap, resolve=True)
         self.options = {k: w[k] for k in DEFAULT_OPTIONS}
         self.control = dict(w["control"])
-        self.weights = dict(w["loss"])
+        self.loss_weights = dict(w["loss"])
         self.device = device
         model_cfg = OmegaConf.to_container(cfg.model.wsmgmap, resolve=True)
         model_cfg.pop("name", None)
@@ -459,7 +482,7 @@ class WSMGMapLearner(Learner):
         self.policy = WSMGMapNet(self.perception.dims, **model_cfg).to(device)
         self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
                        "model_options": self.options, "variant": variant_name(self.options),
-                       "dims": self.perception.dims, "control": self.control, "loss": self.weights,
+                       "dims": self.perception.dims, "control": self.control, "loss": self.loss_weights,
                        "encoders": encoder_record(cfg.encoders.unet, cfg.encoders.depth)}
         if record_all:
             self.config["record_all"] = True
@@ -479,8 +502,8 @@ class WSMGMapLearner(Learner):
 
         batch = collate(trajs, self.device, self.options["feature_layer"])
         instr = self.policy.encode_instruction(batch["tokens"])
-        return wsmgmap_loss(self.policy, instr, batch, self.weights, tau=float(self.weights.get("tau", 1.0)),
-                            hard_threshold=float(self.weights.get("hard_threshold", 1.0)))
+        return wsmgmap_loss(self.policy, instr, batch, self.loss_weights, tau=float(self.loss_weights.get("tau", 1.0)),
+                            hard_threshold=float(self.loss_weights.get("hard_threshold", 1.0)))
 
     @staticmethod
     def recorded(config: dict[str, Any]) -> dict[str, Any]:

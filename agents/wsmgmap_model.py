@@ -21,7 +21,7 @@ One decision step, for a batch of (time, episode) pairs:
 
 L = l_s + alpha l_o + beta l_p + gamma l_w (:func:`wsmgmap_loss`).
 
-Sizes are configuration (suite/conf/model/wsmgmap*.yaml): ``wsmgmap`` follows the released
+Sizes are configuration (core/conf/model/wsmgmap*.yaml): ``wsmgmap`` follows the released
 code (stem 8x8/2 -> 5x5/2 -> 3x3 to 256 channels), ``wsmgmap_mini`` is the CPU size used for
 the released mini checkpoint (a 1x1 channel reduction first, 64 channels).
 """
@@ -35,7 +35,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from baselines.seq2seq import InstructionEncoder
+from agents.instruction_encoder import InstructionEncoder
 from scenes.categories import NUM_CLASSES
 
 __all__ = ["WSMGMapNet", "soft_target", "hard_target", "kl_loss", "wsmgmap_loss", "MAP_KINDS", "AUX_KINDS",

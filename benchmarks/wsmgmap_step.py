@@ -40,9 +40,9 @@ def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkp
     torch.set_num_threads(threads)
     from agents.encoders import normalise_rgb
     from agents.wsmgmap import WSMGMapAgent
-    from suite.cli import compose_config
+    from core.config import compose_config
     from suite.env import VLNEnv, env_config
-    from suite.run import load_split
+    from suite.datasets import load_split
 
     cfg = compose_config("run", ["split=val_unseen", f"env.max_steps={max_steps}"])
     root, eps, gt = load_split(cfg)
@@ -80,9 +80,9 @@ def measure(device: str = "cpu", episodes: int = 4, max_steps: int = 150, checkp
         proj_ms = _ms(lambda: p.mapper.update(out[p.layer], depth, pose), 20)
         crop_ms = _ms(lambda: p.mapper.egocentric(pose), 20)
         feats = p.features(obs)
-        from agents.wsmgmap import _Stepper
+        from agents.wsmgmap import Stepper
 
-        st = _Stepper(agent.net, np.asarray([5, 6, 7, 8, 9]), agent.device)
+        st = Stepper(agent.net, np.asarray([5, 6, 7, 8, 9]), agent.device)
         net_ms = _ms(lambda: st(feats), 10)
     agent.occ.update(obs["depth"][..., 0], obs["pose"])
     occ_ms = _ms(lambda: agent.occ.update(obs["depth"][..., 0], obs["pose"]), 20)

@@ -40,10 +40,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from core.rules import RULES
 from leaderboard import paper, plots
-from scenes.fileio import atomic_write
 from leaderboard.bootstrap import Interval, bootstrap_mean
-from suite.rules import RULES
+from scenes.fileio import atomic_write
 
 __all__ = [
     "FORMATS",
@@ -204,7 +204,7 @@ class Results:
         self._runs = pd.DataFrame(columns=["run_id", "agent", "variant", "split", "config",
                                            "started_at", "finished_at"])
         if store_path is not None and Path(store_path).exists():
-            from leaderboard.store import ResultsStore
+            from suite.store import ResultsStore
 
             self.store = ResultsStore(store_path)
             self._runs = self.store.runs(dataset=dataset, rule=rule)
@@ -952,7 +952,7 @@ def run(cfg: Any) -> str:
 
 
 def main() -> None:
-    from suite.cli import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
+    from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
 
     @hydra_main("tables")
     def _main(cfg: Any) -> None:

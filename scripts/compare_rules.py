@@ -23,7 +23,7 @@ import numpy as np
 from leaderboard.bootstrap import bootstrap_mean
 from leaderboard.failures import stuck_runs, summarise
 from scenes.navgrid import NavGrid
-from suite.rules import RULES
+from core.rules import RULES
 
 MAX_STEPS = 500
 

@@ -1,13 +1,14 @@
 """The agent interface and the agent registry.
 
 An agent is anything that, given the observation of the current step, returns one of the
-four discrete actions (docs/design.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
+four discrete actions of core.actions (docs/design.md "Fixed numbers"): 0 STOP, 1 MOVE_FORWARD (0.25 m),
 2 TURN_LEFT (15 deg), 3 TURN_RIGHT (15 deg).
 
 Agents are found by name in :data:`AGENTS`:
 
 - in this repository with the :func:`register_agent` decorator in a module of the
-  ``baselines`` or ``agents`` package (those modules are imported by :func:`make_agent`
+  ``baselines`` or ``agents`` package, or the suite's own expert in ``suite.oracle`` (those
+  modules are imported by :func:`make_agent`
   on first use, so ``import suite.agents`` stays cheap and there is no import cycle:
   ``baselines.simple`` imports this module, never the other way round at import time);
 - from a third-party package, without editing this repository, through the
@@ -28,18 +29,16 @@ import threading
 import warnings
 from typing import Any, Callable, ClassVar, Protocol, Sequence
 
-from suite.registry import Registry, UnknownName
+from core.registry import Registry, UnknownName
 
 __all__ = [
-    "STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT", "ACTIONS",
-    "Agent", "AGENTS", "register_agent", "make_agent", "agent_names", "EpisodeLike",
+    "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "load_builtin_agents", "EpisodeLike",
 ]
-
-STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
-ACTIONS: tuple[int, ...] = (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)
 
 #: Packages whose top-level modules may register built-in agents.
 BUILTIN_AGENT_PACKAGES: tuple[str, ...] = ("baselines", "agents")
+#: The suite's own agent: the task's privileged expert (suite.oracle.OracleAgent).
+BUILTIN_AGENT_MODULES: tuple[str, ...] = ("suite.oracle",)
 
 
 class EpisodeLike(Protocol):
@@ -69,6 +68,24 @@ class Agent(abc.ABC):
 
     #: True if one instance serves several environments through :meth:`act_batch`.
     batched: ClassVar[bool] = False
+    #: The config group holding this agent's ablation options (None: it has none); the
+    #: runner's results-store variant is then ``variant_name(options)`` (suite.cli).
+    config_group: ClassVar[str | None] = None
+
+    #: Per-episode diagnostics ``score_episode(env)`` adds to a result row (if the agent has
+    #: one); the runner averages each over the episodes that report it.
+    diagnostics: ClassVar[tuple[str, ...]] = ()
+
+    @staticmethod
+    def variant_name(options: dict[str, Any]) -> str:
+        """The name of the variant the options select; agents without options have one."""
+        return "default"
+
+    @classmethod
+    def config_arguments(cls, cfg: Any) -> dict[str, Any]:
+        """Constructor arguments the agent takes from the run config besides ``agent_args``
+        (its ``config_group`` options, say); none by default."""
+        return {}
 
     def reset(self, episode: EpisodeLike) -> None:
         """Start a new episode. The default only remembers it; override to clear state."""
@@ -113,7 +130,7 @@ _builtin_loaded = False
 _builtin_failures: dict[str, str] = {}
 
 
-def _load_builtin_agents() -> None:
+def load_builtin_agents() -> None:
     """Import every top-level module of the built-in agent packages, once.
 
     A module that fails to import (say a learned baseline whose optional dependency is
@@ -142,13 +159,21 @@ def _load_builtin_agents() -> None:
                     importlib.import_module(mod_name)
                 except Exception as exc:  # noqa: BLE001 - reported below
                     _builtin_failures[mod_name] = f"{type(exc).__name__}: {exc}"
+        for mod_name in BUILTIN_AGENT_MODULES:
+            importlib.import_module(mod_name)  # the suite's own module: a failure is a bug, raised
         _builtin_loaded = True
 
 
 def agent_names() -> list[str]:
     """All available agent names (built-in and entry points)."""
-    _load_builtin_agents()
+    load_builtin_agents()
     return AGENTS.names()
+
+
+def find_agent(name: str) -> Callable[..., Agent]:
+    """The class (or factory) registered as ``name``, built-in agents loaded first."""
+    load_builtin_agents()
+    return AGENTS.get(name)
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:
@@ -157,7 +182,7 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     The registered object may be an :class:`Agent` subclass or any factory returning an
     object with ``reset`` and ``act``.
     """
-    _load_builtin_agents()
+    load_builtin_agents()
     try:
         factory = AGENTS.get(name)
     except UnknownName as exc:

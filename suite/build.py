@@ -64,7 +64,7 @@ def shard_config(cfg: DictConfig) -> dict[str, Any]:
 
 def simulate_gt(env, episode: Episode, max_steps: int) -> dict[str, Any]:
     """Run the shortest-path expert in the simulator; its actions replay to its locations."""
-    from baselines.oracle import OracleAgent
+    from suite.oracle import OracleAgent
 
     ts = env.reset(episode)
     agent = OracleAgent()
@@ -239,7 +239,7 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
 
 
 if __name__ == "__main__":
-    from suite.cli import INTEGER, at_least, check_args, hydra_main
+    from core.config import INTEGER, at_least, check_args, hydra_main
 
     @hydra_main("build")
     def _main(cfg: Any) -> None:

@@ -25,9 +25,10 @@ from dm_control import mujoco as dm_mujoco
 from dm_control.rl import control
 from dm_env import specs
 
+from core.actions import ACTION_NAMES
 from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer
-from suite import robot as robot_lib
+import suite.robot as robot_lib
 from suite.episodes import MAX_TOKENS, Episode
 from suite.oracle import Oracle
 
@@ -44,8 +45,9 @@ class EpisodeView:
 
 
 @dataclass
-class House:
-    """Everything loaded once per house: physics with the robot, renderer, grids, maps."""
+class SimHouse:
+    """A house loaded into the simulator, once per house: physics with the robot, renderer, grids,
+    maps (scenes.house.House is the generated layout it was built from)."""
     scene_id: str
     physics: dm_mujoco.Physics
     robot: Any
@@ -59,7 +61,7 @@ class MissingHouseError(FileNotFoundError):
     pass
 
 
-def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -> House:
+def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -> SimHouse:
     d = Path(scenes_dir) / scene_id
     if not (d / "scene.xml").exists():
         raise MissingHouseError(f"house {scene_id!r} is missing: {d / 'scene.xml'} does not exist "
@@ -80,7 +82,7 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
     ng = NavGrid.load(d / "navgrid.npz")
     with np.load(d / "semantic.npz") as z:
         sem, origin = z["classes_012"], tuple(float(v) for v in z["origin_012"])
-    return House(scene_id, physics, bot, renderer, ng, sem, origin)
+    return SimHouse(scene_id, physics, bot, renderer, ng, sem, origin)
 
 
 class VLNTask(control.Task):
@@ -90,7 +92,7 @@ class VLNTask(control.Task):
         # The task owns its random state (dm_control convention).
         self.random = random if isinstance(random, np.random.RandomState) else np.random.RandomState(random)
         self.cfg = cfg
-        self.house: House | None = None
+        self.house: SimHouse | None = None
         self.episode: Episode | None = None
         self.steps = 0
         self.collisions = 0
@@ -101,7 +103,7 @@ class VLNTask(control.Task):
         self.trajectory: list[list[float]] = []
         self._start = (0.0, 0.0, 0.0)
 
-    def set_episode(self, house: House, episode: Episode) -> None:
+    def set_episode(self, house: SimHouse, episode: Episode) -> None:
         self.house, self.episode = house, episode
 
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
@@ -118,8 +120,8 @@ class VLNTask(control.Task):
 
     def before_step(self, action: Any, physics: dm_mujoco.Physics) -> None:
         a = int(np.asarray(action).reshape(()))
-        if a not in robot_lib.ACTIONS:
-            raise ValueError(f"action {a} is not one of {sorted(robot_lib.ACTIONS)} ({robot_lib.ACTIONS})")
+        if a not in ACTION_NAMES:
+            raise ValueError(f"action {a} is not one of {sorted(ACTION_NAMES)} ({ACTION_NAMES})")
         self.steps += 1
         if a == 0:
             self.stopped = True
@@ -169,7 +171,7 @@ class VLNTask(control.Task):
         return None
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.DiscreteArray:
-        return specs.DiscreteArray(num_values=len(robot_lib.ACTIONS), name="action")
+        return specs.DiscreteArray(num_values=len(ACTION_NAMES), name="action")
 
 
 class VLNEnv(dm_env.Environment):
@@ -185,13 +187,13 @@ class VLNEnv(dm_env.Environment):
         self.cfg = cfg
         self.render = render
         self.task = VLNTask(cfg, random=int(cfg.get("seed", 0)))
-        self._houses: dict[str, House] = {}
+        self._houses: dict[str, SimHouse] = {}
         self._next = 0
         self._done = True
         self._oracle: Oracle | None = None
 
     # -- episode control ---------------------------------------------------------------------
-    def house(self, scene_id: str) -> House:
+    def house(self, scene_id: str) -> SimHouse:
         if scene_id not in self._houses:
             # Keep a bounded number of houses in memory; episodes are grouped by house anyway.
             if len(self._houses) >= int(self.cfg.get("max_cached_houses", 2)):
@@ -268,7 +270,7 @@ class VLNEnv(dm_env.Environment):
 
     def episode_result(self) -> dict[str, Any]:
         """Metrics of the episode that just ended (needs the goal; the test split scores elsewhere)."""
-        from suite import metrics
+        import suite.metrics as metrics
 
         e, h, t = self.task.episode, self.task.house, self.task
         ng = h.navgrid
@@ -312,7 +314,7 @@ class VLNEnv(dm_env.Environment):
             instruction=instruction, pose=pose)
 
     def action_spec(self) -> specs.DiscreteArray:
-        return specs.DiscreteArray(num_values=len(robot_lib.ACTIONS), name="action")
+        return specs.DiscreteArray(num_values=len(ACTION_NAMES), name="action")
 
     def close(self) -> None:
         for h in self._houses.values():

@@ -5,19 +5,22 @@ the house's top-down semantic map. It gives the goal-directed shortest-path acti
 reference-path-aligned action, the ground-truth waypoint (where the shortest path to the
 next sub-goal crosses a circle around the agent), progress, and egocentric ground-truth maps.
 Evaluation code hands agents observations only; the oracle object stays with the trainer.
+:class:`OracleAgent` (registered as ``oracle``) is the one agent that follows it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
 
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 from scenes.navgrid import NavGrid
+from suite.agents import Agent, register_agent
 
-STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 BLOCKED_BELOW = 0.05   # metres; a FORWARD is 0.25 m
 
 
@@ -25,7 +28,7 @@ def blocked_forward(action: int | None, moved: float) -> bool:
     """Whether a step was a FORWARD the controller aborted against an obstacle: it moved the
     base less than BLOCKED_BELOW. Pushing into a wall still creeps a few millimetres per step,
     so an exact same-position test misses almost every such step."""
-    return action == FORWARD and moved < BLOCKED_BELOW
+    return action == MOVE_FORWARD and moved < BLOCKED_BELOW
 
 
 def _wrap(a: float) -> float:
@@ -109,17 +112,17 @@ class Oracle:
         xy = np.array([x, y])
         target = np.asarray(target, float)[:2]
         if self.ng.geodesic_distance(xy, target) <= self.cfg.stop_distance:
-            return STOP if stop_at_target else FORWARD
+            return STOP if stop_at_target else MOVE_FORWARD
         heading = self._heading_to(xy, target)
         if heading is None:
             # Nothing reachable improves: done if close, else turn in place to find a way.
             if self.ng.geodesic_distance(xy, target) <= 1.0:
-                return STOP if stop_at_target else FORWARD
-            return LEFT
+                return STOP if stop_at_target else MOVE_FORWARD
+            return TURN_LEFT
         err = _wrap(heading - yaw)
         if abs(err) <= self.cfg.turn_rad / 2 + 1e-6:
-            return FORWARD
-        return LEFT if err > 0 else RIGHT
+            return MOVE_FORWARD
+        return TURN_LEFT if err > 0 else TURN_RIGHT
 
     def shortest_path_action(self, pose: tuple[float, float, float]) -> int:
         """Goal-directed expert (VLN-CE's ShortestPathFollower)."""
@@ -213,3 +216,39 @@ class Oracle:
             cv2.polylines(mask, [pts.reshape(-1, 1, 2)], False, 0, 1)
             self._path_dist = (cv2.distanceTransform(mask, cv2.DIST_L2, 5) * ng.resolution).astype(np.float32)
         return self._egocentric(self._path_dist, self.ng.origin, self.ng.resolution, pose, size, cell, 99.0)
+
+
+@register_agent("oracle")
+class OracleAgent(Agent):
+    """VLN-CE's shortest-path follower to the goal: the task's privileged expert as an agent.
+
+    It is the only built-in agent that reads privileged state, so it says so (``privileged``)
+    and the runner binds it to the environment's oracle explicitly; results of privileged
+    agents are upper bounds, not entries to compare against. The dataset build replays it to
+    make the GT (suite.build.simulate_gt).
+    """
+
+    privileged = True
+
+    def __init__(self) -> None:
+        self._env: Any = None
+
+    def bind(self, env: Any) -> None:
+        """Give the agent the environment whose oracle and pose it may read."""
+        self._env = env
+
+    def reset(self, episode: Any) -> None:
+        super().reset(episode)
+        self._last_pos = None
+
+    def act(self, observation: dict) -> int:
+        if self._env is None:
+            raise RuntimeError("the oracle agent is privileged: the runner must call bind(env) first")
+        oracle = self._env.oracle()
+        pos = self._env.trajectory[-1]
+        if self._last_pos is not None and pos == self._last_pos and self._last_action == 1:
+            oracle.note_collision(self._env.pose())
+        oracle.tick()
+        self._last_action = oracle.shortest_path_action(self._env.pose())
+        self._last_pos = pos
+        return self._last_action

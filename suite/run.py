@@ -20,7 +20,6 @@ import multiprocessing
 import os
 import platform
 import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -28,22 +27,16 @@ from typing import Any, Callable
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
+from core.io import files_sha256
+from core.rules import contact_rule
 from scenes.fileio import atomic_write
-from suite.cli import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
-from suite.rules import contact_rule
+from suite.agents import agent_names, find_agent, make_agent
+from suite.datasets import load_split, split_by_house
+from suite.errors import RunError
+from suite.rollout import run_episodes
 
 log = logging.getLogger(__name__)
-
-
-# Agents of this project that are on the roadmap but not trained and registered yet.
-PLANNED_AGENTS: dict[str, str] = {}  # names announced before their agent lands -> when
-
-
-class RunError(SystemExit):
-    """A user-facing error: printed as one line, exit status 2."""
-
-    def __init__(self, msg: str) -> None:
-        super().__init__(f"error: {msg}")
 
 
 def _git_revision() -> str | None:
@@ -72,34 +65,6 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
-def load_split(cfg: DictConfig):
-    """Episodes of the requested split, building the dataset first if needed."""
-    from suite.build import SPLITS, build, dataset_dir
-    from suite.episodes import EpisodeFileError, load, load_gt
-
-    if cfg.split not in SPLITS:
-        raise RunError(f"unknown split {cfg.split!r}; choose one of: {', '.join(SPLITS)}")
-    root = dataset_dir(cfg)
-    if not (root / "dataset.json").exists():
-        print(f"dataset {cfg.dataset.name!r} is not built yet: building it in {root} (once; later runs reuse it)",
-              file=sys.stderr)
-        build(cfg)
-    try:
-        episodes, _ = load(root / f"{cfg.split}.json.gz")
-    except EpisodeFileError as e:
-        raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
-    if cfg.episodes is not None:
-        episodes = episodes[: int(cfg.episodes)]
-    gt = {}
-    if episodes and episodes[0].goal is not None:
-        try:
-            gt = load_gt(root / f"{cfg.split}_gt.json.gz")
-        except EpisodeFileError as e:
-            raise RunError(f"{e} (rebuild with: python -m suite.build dataset={cfg.dataset.name})")
-    return root, episodes, {e.episode_id: {"locations": gt[e.episode_id]["locations"]} for e in episodes
-                            if e.episode_id in gt}
-
-
 def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str, agent_args: dict,
             seed: int, mode: str, gt: dict, video_dir: str | None, queue, parent: int) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -112,65 +77,6 @@ def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str
     except Exception as e:  # reported by the parent as one line
         queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
     queue.put(("done", wid))
-
-
-def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
-                 seed: int, mode: str = "eval", gt: dict | None = None, video_dir: Path | None = None):
-    """Run episodes one by one; yields one result row per finished episode."""
-    from suite.agents import make_agent
-    from suite.env import VLNEnv
-
-    env = VLNEnv(episodes, scenes_dir, env_cfg, gt=gt)
-    agent = make_agent(agent_name, **agent_args)
-    if getattr(agent, "privileged", False):
-        agent.bind(env)
-    try:
-        for ep in episodes:
-            ts = env.reset(ep)
-            if hasattr(agent, "seed"):
-                agent.seed = seed
-            agent.reset(env.current_episode)
-            headings = [float(env.pose()[2])]
-            video = None
-            if video_dir is not None:
-                from suite.video import EpisodeVideo
-
-                h = env.task.house
-                video = EpisodeVideo(h.semantic, h.semantic_origin, 0.12, ep.reference_path)
-                video.add(ts.observation["rgb"], env.trajectory)
-            while not ts.last():
-                ts = env.step(agent.act(ts.observation))
-                headings.append(float(env.pose()[2]))
-                if video is not None:
-                    video.add(ts.observation["rgb"], env.trajectory)
-            if video is not None:
-                video.write(Path(video_dir) / f"{ep.episode_id}.mp4")
-            row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id}
-            if mode == "inference":
-                row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
-                                      for p, h in zip(env.trajectory, headings)]
-                row["predictions"][-1]["stop"] = bool(env.task.stopped)
-            else:
-                row.update(env.episode_result())
-                row["attribute_needed"] = ep.info.get("attribute_needed")
-                if hasattr(agent, "score_episode"):  # agent diagnostics scored after the episode (GT read now)
-                    row.update(agent.score_episode(env))
-            row["trajectory"] = env.trajectory
-            yield row
-    finally:
-        env.close()
-
-
-def _split_by_house(episodes: list, k: int, house: Callable[[Any], str] = lambda e: e.scene_id) -> list[list]:
-    """Give each worker whole houses, balancing episode counts (greedy, deterministic).
-    ``house`` names an item's house (items need not be episodes)."""
-    by_house: dict[str, list] = {}
-    for e in episodes:
-        by_house.setdefault(house(e), []).append(e)
-    buckets: list[list] = [[] for _ in range(k)]
-    for house in sorted(by_house, key=lambda h: (-len(by_house[h]), h)):
-        min(buckets, key=len).extend(by_house[house])
-    return [b for b in buckets if b]
 
 
 def _read_done(path: Path) -> dict[str, dict]:
@@ -186,22 +92,16 @@ def _read_done(path: Path) -> dict[str, dict]:
 
 
 def agent_arguments(cfg: DictConfig) -> dict[str, Any]:
-    """Constructor arguments of the agent: ``agent_args``, plus the ``wsmgmap.*`` options
-    (variant, checkpoint lookup) for WS-MGMap."""
+    """Constructor arguments of the agent: what it takes from the run config
+    (``Agent.config_arguments``: WS-MGMap's ``wsmgmap.*`` options), overridden by ``agent_args``."""
     args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
-    if str(cfg.agent) == "wsmgmap" and cfg.get("wsmgmap") is not None:
-        from agents.wsmgmap import DEFAULT_OPTIONS
-
-        opts = {k: OmegaConf.to_container(cfg.wsmgmap, resolve=True)[k] for k in DEFAULT_OPTIONS}
-        args = {**opts, "dataset": str(cfg.dataset.name), **args}
-    return args
+    from_config = getattr(find_agent(str(cfg.agent)), "config_arguments", None)
+    return {**from_config(cfg), **args} if from_config is not None else args
 
 
 def _check_agent(cfg: DictConfig) -> Any:
     """Build the agent once up front, so a missing checkpoint or a bad option is one clear line
     before any worker starts."""
-    from suite.agents import make_agent
-
     try:
         agent = make_agent(str(cfg.agent), **agent_arguments(cfg))
     except (FileNotFoundError, ValueError, TypeError) as exc:
@@ -215,14 +115,7 @@ def _check_agent(cfg: DictConfig) -> Any:
 def weights_hash(files: list[str]) -> str | None:
     """SHA-256 (16 hex digits) over the contents of an agent's weight files, in order; None
     for agents without any."""
-    if not files:
-        return None
-    h = hashlib.sha256()
-    for f in files:
-        with open(f, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                h.update(block)
-    return h.hexdigest()[:16]
+    return files_sha256(files) if files else None
 
 
 def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash: str | None,
@@ -250,17 +143,13 @@ RUN_ARGS = {
 }
 
 
-def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
-    from leaderboard.store import ResultsStore
-    from suite.agents import agent_names
-    from suite.metrics import aggregate
-
+def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
+    """Everything a run can refuse before it writes anything: the arguments, the agent (built
+    once), the environment config, the split and its houses. Returns (env yaml, checkpoint
+    hash, dataset root, episodes, GT)."""
     check_args(cfg, RUN_ARGS)
     names = agent_names()
     if cfg.agent not in names:
-        if cfg.agent in PLANNED_AGENTS:
-            raise RunError(f"agent {cfg.agent!r} is not built yet ({PLANNED_AGENTS[cfg.agent]}); "
-                           f"available now: {', '.join(names)}, e.g. python -m suite.run agent=oracle split={cfg.split}")
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
     from suite.env import env_config
 
@@ -270,17 +159,19 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         raise RunError(str(exc)) from None
     checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
-    mode = str(cfg.mode)
-    if mode == "eval" and episodes and episodes[0].goal is None:
+    if str(cfg.mode) == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
                        f"predictions with python -m leaderboard.evaluate")
     missing = sorted({e.scene_id for e in episodes if not (root / "scenes" / e.scene_id / "scene.xml").exists()})
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
                        f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
-    agent_args = agent_arguments(cfg)
-    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    return env_yaml, checkpoint_hash, root, episodes, gt
+
+
+def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any]) -> tuple[dict[str, dict], dict | None]:
+    """The finished episodes of the run folder and its run.json, if they belong to this run
+    (same fingerprint); a different run is refused, or discarded with resume=false."""
     rows_path = out_dir / "episodes.jsonl"
     run_file = out_dir / "run.json"
     done = _read_done(rows_path)
@@ -296,18 +187,86 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         rows_path.unlink()
     if rows_path.exists():  # drop a line cut by an interruption before appending
         atomic_write(rows_path, "".join(json.dumps(r) + "\n" for r in done.values()))
+    return done, previous
+
+
+def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None, fingerprint: dict[str, Any],
+               checkpoint_hash: str | None) -> int:
+    """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
+    if previous is not None and previous["run_id"] is not None:
+        return previous["run_id"]
+    run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
+                             split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
+                             code_revision=_git_revision(),
+                             seed=int(cfg.seed),
+                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
+    (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
+                                                  "versions": package_versions()}, indent=1) + "\n")
+    return run_id
+
+
+def _run_worker_pool(todo: list, k: int, scenes_dir: Path, env_yaml: str, agent: str, agent_args: dict, seed: int,
+                     mode: str, gt: dict, video_dir: Path | None, record: Callable[[dict], None]) -> list[str]:
+    """The local backend: ``k`` spawned worker processes, whole houses each; returns their errors."""
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    parts = split_by_house(todo, k)
+    procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, agent, agent_args, seed, mode,
+                                               {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
+                                               str(video_dir) if video_dir else None, queue, os.getpid()))
+             for i, p in enumerate(parts)]
+    for p in procs:
+        p.start()
+    running, errors = len(procs), []
+    while running:
+        kind, payload = queue.get()
+        if kind == "row":
+            record(payload)
+        elif kind == "error":
+            errors.append(payload)
+        else:
+            running -= 1
+    for p in procs:
+        p.join()
+    return errors
+
+
+def _run_todo(cfg: DictConfig, todo: list, scenes_dir: Path, env_yaml: str, agent_args: dict, gt: dict,
+              video_dir: Path | None, record: Callable[[dict], None], rows_path: Path) -> None:
+    """Run the unfinished episodes on the chosen backend: Ray, this process, or worker processes."""
+    agent, seed, mode = str(cfg.agent), int(cfg.seed), str(cfg.mode)
+    k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
+    if str(cfg.get("backend", "local")) == "ray":
+        from suite.distributed import run_on_ray
+
+        run_on_ray(todo, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir,
+                   workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
+    elif k == 1 and todo:
+        for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), agent, agent_args, seed, mode, gt,
+                                video_dir):
+            record(row)
+    elif todo:
+        errors = _run_worker_pool(todo, k, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir, record)
+        if errors:
+            raise RunError("; ".join(errors) + f" (finished episodes are kept in {rows_path}; re-run to resume)")
+
+
+def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    """Run (or resume) the evaluation of ``cfg.agent`` on ``cfg.split`` into ``out_dir``; returns
+    the metrics (eval) or where the predictions are (inference)."""
+    from suite.metrics import aggregate
+    from suite.store import ResultsStore
+
+    env_yaml, checkpoint_hash, root, episodes, gt = _check_run(cfg)
+    mode = str(cfg.mode)
+    agent_args = agent_arguments(cfg)
+    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows_path = out_dir / "episodes.jsonl"
+    done, previous = _resumable_rows(cfg, out_dir, fingerprint)
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
-    run_id = previous["run_id"] if previous is not None else None
-    if run_id is None:
-        run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
-                                 split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
-                                 code_revision=_git_revision(),
-                                 seed=int(cfg.seed),
-                                 config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
-        run_file.write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": package_versions()},
-                                       indent=1) + "\n")
-    scenes_dir = root / "scenes"
+    run_id = _store_run(cfg, store, out_dir, previous, fingerprint, checkpoint_hash)
     video_dir = None
     if cfg.video:
         video_dir = out_dir / "videos"
@@ -322,41 +281,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                 store.add_episodes(run_id, [{k: v for k, v in row.items() if k != "trajectory"}])
             bar.update()
 
-        k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
-        backend = str(cfg.get("backend", "local"))
-        if backend == "ray":
-            from suite.distributed import run_on_ray
-
-            run_on_ray(todo, scenes_dir, env_yaml, str(cfg.agent), agent_args, int(cfg.seed), mode, gt, video_dir,
-                       workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
-        elif k == 1 and todo:
-            for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), str(cfg.agent), agent_args,
-                                    int(cfg.seed), mode, gt, video_dir):
-                record(row)
-        elif todo:
-            ctx = multiprocessing.get_context("spawn")
-            queue = ctx.Queue()
-            parts = _split_by_house(todo, k)
-            procs = [ctx.Process(target=_worker, args=(i, p, str(scenes_dir), env_yaml, str(cfg.agent), agent_args,
-                                                       int(cfg.seed), mode,
-                                                       {e.episode_id: gt[e.episode_id] for e in p if e.episode_id in gt},
-                                                       str(video_dir) if video_dir else None, queue, os.getpid()))
-                     for i, p in enumerate(parts)]
-            for p in procs:
-                p.start()
-            running, errors = len(procs), []
-            while running:
-                kind, payload = queue.get()
-                if kind == "row":
-                    record(payload)
-                elif kind == "error":
-                    errors.append(payload)
-                else:
-                    running -= 1
-            for p in procs:
-                p.join()
-            if errors:
-                raise RunError("; ".join(errors) + f" (finished episodes are kept in {rows_path}; re-run to resume)")
+        _run_todo(cfg, todo, root / "scenes", env_yaml, agent_args, gt, video_dir, record, rows_path)
     bar.close()
     wall = time.perf_counter() - t0
     rows = _read_done(rows_path)
@@ -365,7 +290,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         preds = {r["episode_id"]: r["predictions"] for r in ordered}
         (out_dir / "predictions.json").write_text(json.dumps(preds) + "\n")
         return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
-    metrics = aggregate(ordered)
+    metrics = aggregate(ordered, getattr(find_agent(str(cfg.agent)), "diagnostics", ()))
     atomic_write(out_dir / "metrics.json", json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     store.finish_run(run_id, metrics)
     metrics["_wall_s"] = wall

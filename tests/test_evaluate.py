@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from core.config import compose_config
 from leaderboard import evaluate as ev
-from suite.cli import compose_config
 
 DATASET = "r2r_tiny"
 N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)
@@ -85,7 +85,7 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
                     "record=true", "agent=random"))
     assert r["metrics"]["num_episodes"] == len(_preds(tiny_lb, "random_test"))
     assert json.loads((tmp_path / "scores.json").read_text())["metrics"] == r["metrics"]
-    from leaderboard.store import ResultsStore
+    from suite.store import ResultsStore
 
     store = ResultsStore(tiny_lb / "lb.sqlite")
     assert r["rule"] == "sliding"
@@ -240,7 +240,7 @@ def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
     good = tiny_lb / "runs" / "random_test" / "predictions.json"
     r = _cli(tiny_lb, good, f"episodes={N}")
     assert r.returncode == 0, r.stderr
-    assert f"r2r_tiny/test ({N} episodes)" in r.stdout and " SR 0.000" in r.stdout
+    assert f"r2r_tiny/test, sliding rule ({N} episodes)" in r.stdout and " SR 0.000" in r.stdout
 
 
 def test_missing_file_and_unknown_split(tiny_lb, tmp_path):
