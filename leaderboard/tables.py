@@ -447,7 +447,7 @@ def localisation_table(results: Results) -> Table:
     return t
 
 
-#: The paper's orderings (worse first), as chains of (agent, variant); FACTS.md / paper.py.
+#: The paper's orderings (worse first), as chains of (agent, variant); the numbers are in leaderboard/paper.py.
 ORDERINGS: dict[str, list[tuple[str, str]]] = {
     "methods": [("seq2seq", DEFAULT_VARIANT), ("cma", DEFAULT_VARIANT), ("law", DEFAULT_VARIANT),
                 (WSMGMAP, DEFAULT_VARIANT)],

@@ -73,6 +73,13 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     encoder = Path(__file__).resolve().parents[1] / "agents" / "checkpoints" / "depth_r2r_mini.pt"
     with pytest.raises(ValueError, match="not an agent checkpoint"):
         make_agent("cma", checkpoint=str(encoder))
+    other = encoder.with_name("wsmgmap_r2r_mini.pt")             # another architecture
+    with pytest.raises(ValueError, match="holds a 'wsmgmap' policy"):
+        make_agent("cma", checkpoint=str(other))
+    with pytest.raises(ValueError, match="not a WS-MGMap one"):
+        make_agent("wsmgmap", checkpoint=str(encoder.with_name("cma_r2r_mini.pt")))
+    with pytest.raises(FileNotFoundError, match="no checkpoint at"):           # missing
+        make_agent("cma", checkpoint=str(bogus.with_name("missing.pt")))
     r = _run("suite.run", "agent=cma", "split=val_seen", f"+agent_args.checkpoint={bogus}",
              f"hydra.run.dir={tmp_path / 'run'}", f"data_dir={tmp_path / 'nodata'}")
     assert r.returncode != 0 and "Traceback" not in r.stderr

@@ -11,7 +11,8 @@ between the two wheels; +x is forward, +y left. Everything fits inside a 0.1 m r
 * Wheels are spheres (a unique contact point, independent of GJK's choice along a cylinder's
   line contact). Casters are frictionless spheres with condim 1 and priority 1 (otherwise the
   floor's condim 3 wins and the casters brake the base), raised 1 mm so the wheels carry the
-  load (see FACTS.md).
+  load (with wheels and casters at one height the wheels carried almost no load; docs/design.md,
+  "Reference points").
 * Masses sit low (a heavy chassis, a light mast) so the accelerations the controller uses stay
   far below the tipping limit. Numeric controller settings (gains, force limits, timestep) live
   in suite/conf/robot/default.yaml and are applied by build_model.
