@@ -153,10 +153,7 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
         raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
     from suite.env import env_config
 
-    try:
-        env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))
-    except ValueError as exc:
-        raise RunError(str(exc)) from None
+    env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))   # RUN_ARGS checked env.allow_sliding
     checkpoint_hash = weights_hash(_check_agent(cfg).weights())
     root, episodes, gt = load_split(cfg)
     if str(cfg.mode) == "eval" and episodes and episodes[0].goal is None:
@@ -195,13 +192,14 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
     """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
     if previous is not None and previous["run_id"] is not None:
         return previous["run_id"]
+    versions = package_versions()
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
                              split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
                              code_revision=_git_revision(),
                              seed=int(cfg.seed),
-                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": package_versions()})
+                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions})
     (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
-                                                  "versions": package_versions()}, indent=1) + "\n")
+                                                  "versions": versions}, indent=1) + "\n")
     return run_id
 
 
