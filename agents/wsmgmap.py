@@ -41,7 +41,7 @@ from agents.learners import Learner, pad_tokens, register_learner
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
-from core.actions import MOVE_FORWARD, STOP, TURN_LEFT
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, blocked_forward
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 
@@ -271,7 +271,7 @@ class WSMGMapAgent(Agent):
         self.t += 1
         pose = np.asarray(obs["pose"], float)
         self.occ.update(obs["depth"][..., 0], pose)
-        if self._last is not None and self._last[1] == MOVE_FORWARD and np.allclose(self._last[0][:2], pose[:2], atol=0.01):
+        if self._last is not None and blocked_forward(self._last[1], float(np.linalg.norm(pose[:2] - self._last[0][:2]))):
             self.occ.mark_bump(pose)
         look = int(ctl["lookaround"])
         if t < look:
@@ -359,15 +359,13 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
     rows: dict[str, list] = {}
     look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
     target_w: np.ndarray | None = None
-    last_pos, last_action = None, None
+    last_xy, last_action = None, None
     t = 0
     while not ts.last() and t < max_steps:
         obs = ts.observation
         wpose = env.pose()
-        pos = env.trajectory[-1]
-        if last_pos is not None and pos == last_pos and last_action == MOVE_FORWARD:
-            orc.note_collision(wpose)
-        orc.tick()
+        xy = np.asarray(obs["pose"][:2], np.float64)   # the GPS, as every bump test reads it
+        orc.observe_move(last_action, 0.0 if last_xy is None else float(np.linalg.norm(xy - last_xy)), wpose)
         if t < look:
             if t % map_every == 0:
                 perception.observe_map(obs)
@@ -398,7 +396,7 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
             if a is None:
                 a = orc.action_towards(wpose, target_w, stop_at_target=False)
         ts = env.step(a)
-        last_pos, last_action = pos, a
+        last_xy, last_action = xy, a
         t += 1
     if not rows:  # the step budget ended inside the look-around: one decision so the row set is not empty
         wpose = env.pose()

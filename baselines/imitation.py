@@ -20,8 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from agents.features import FeatureExtractor, encoder_record
 from agents.learners import Learner, pad_tokens
-from core.actions import NUM_ACTIONS
-from suite.oracle import BLOCKED_BELOW, blocked_forward
+from core.actions import BLOCKED_BELOW, NUM_ACTIONS, blocked_forward
 
 __all__ = ["BLOCKED", "prev_token", "build_policy", "PolicyStepper", "collect_episode", "collate", "loss_fn",
            "BaselineLearner"]
@@ -32,7 +31,7 @@ BLOCKED = NUM_ACTIONS + 1    # previous-action token of a FORWARD that did not m
 def prev_token(action: int, moved: float, bump: bool) -> int:
     """The previous-action token a policy sees after executing ``action``, which moved the
     robot ``moved`` metres (from the GPS): ``action + 1``, or ``BLOCKED`` for a blocked FORWARD
-    (:func:`suite.oracle.blocked_forward`) when the policy reads it (``bump``)."""
+    (:func:`core.actions.blocked_forward`) when the policy reads it (``bump``)."""
     if bump and blocked_forward(action, moved):
         return BLOCKED
     return int(action) + 1
@@ -66,10 +65,10 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
                     device: torch.device) -> dict[str, np.ndarray]:
     """One trajectory: per step features, expert label, executed action and its source.
 
-    beta = 1 is teacher forcing (the policy is not even run). Blocked FORWARDs
-    (:func:`suite.oracle.blocked_forward`, measured by the GPS) are reported to the oracle as
-    the oracle agent does, so the expert label after a bump turns away instead of repeating the
-    blocked move, and recorded as ``blocked`` for a bump policy.
+    beta = 1 is teacher forcing (the policy is not even run). Every move is reported to the
+    oracle as the oracle agent does (:meth:`suite.oracle.Oracle.observe_move`, the GPS
+    distance), so the expert label after a bump turns away instead of repeating the blocked
+    move; blocked FORWARDs are recorded as ``blocked`` for a bump policy.
     """
     ts = env.reset(episode)
     oracle = env.oracle()
@@ -82,11 +81,8 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
     while True:
         xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
         moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
-        blocked = moved is not None and blocked_forward(last_action, moved)
-        if blocked:
-            oracle.note_collision(env.pose())
-        oracle.tick()
         pose = env.pose()
+        blocked = oracle.observe_move(last_action, 0.0 if moved is None else moved, pose)
         a_exp = int(expert_fn(pose))
         steps["blocked"].append(int(blocked))   # recorded for every policy; a bump policy reads it
         f = extractor(ts.observation["rgb"], ts.observation["depth"])

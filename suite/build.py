@@ -58,7 +58,7 @@ def shard_config(cfg: DictConfig) -> dict[str, Any]:
     env = OmegaConf.to_container(cfg.env, resolve=True)
     env["allow_sliding"] = GT_ALLOW_SLIDING
     # format: bump when shard contents change for the same settings (stale shards are rebuilt).
-    return {"format": 5, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
+    return {"format": 6, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
             "env": env, "robot": OmegaConf.to_container(cfg.robot, resolve=True)}
 
 

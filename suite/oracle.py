@@ -17,19 +17,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
+from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, blocked_forward
 from scenes.navgrid import NavGrid
 from suite.agents import Agent, register_agent
-
-BLOCKED_BELOW = 0.05   # metres; a FORWARD is 0.25 m
-
-
-def blocked_forward(action: int | None, moved: float) -> bool:
-    """Whether a step was a FORWARD the controller aborted against an obstacle: it moved the
-    base less than BLOCKED_BELOW. Pushing into a wall still creeps a few millimetres per step,
-    so an exact same-position test misses almost every such step."""
-    return action == MOVE_FORWARD and moved < BLOCKED_BELOW
-
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
@@ -137,14 +127,18 @@ class Oracle:
             return self.shortest_path_action(pose)
         return self.action_towards(pose, sub, stop_at_target=False)
 
-    def note_collision(self, pose: tuple[float, float, float]) -> None:
-        """Mark the blocked heading so the follower tries another for a few steps."""
-        k = int(round((_wrap(pose[2]) + math.pi) / (2 * math.pi) * self.cfg.directions)) % self.cfg.directions
-        for dk in (-1, 0, 1):
-            self._blocked[(k + dk) % self.cfg.directions] = 4
-
-    def tick(self) -> None:
+    def observe_move(self, action: int | None, moved: float, pose: tuple[float, float, float]) -> bool:
+        """Tell the follower what the last action did before it picks the next one: after a
+        blocked FORWARD (:func:`core.actions.blocked_forward`) the heading at ``pose`` is
+        avoided for the next few steps, so the expert turns away instead of pushing again.
+        Call once per step (``action`` None at the first); returns whether it was blocked."""
+        blocked = blocked_forward(action, moved)
+        if blocked:
+            k = int(round((_wrap(pose[2]) + math.pi) / (2 * math.pi) * self.cfg.directions)) % self.cfg.directions
+            for dk in (-1, 0, 1):
+                self._blocked[(k + dk) % self.cfg.directions] = 4
         self._blocked = {k: v - 1 for k, v in self._blocked.items() if v > 1}
+        return blocked
 
     # -- waypoints and maps --------------------------------------------------------------------
     def subgoal(self, xy: np.ndarray, min_ahead: float = 0.5) -> np.ndarray | None:
@@ -239,16 +233,15 @@ class OracleAgent(Agent):
 
     def reset(self, episode: Any) -> None:
         super().reset(episode)
-        self._last_pos = None
+        self._last: tuple[np.ndarray, int] | None = None
 
     def act(self, observation: dict) -> int:
         if self._env is None:
             raise RuntimeError("the oracle agent is privileged: the runner must call bind(env) first")
         oracle = self._env.oracle()
-        pos = self._env.trajectory[-1]
-        if self._last_pos is not None and pos == self._last_pos and self._last_action == 1:
-            oracle.note_collision(self._env.pose())
-        oracle.tick()
-        self._last_action = oracle.shortest_path_action(self._env.pose())
-        self._last_pos = pos
-        return self._last_action
+        xy = np.asarray(observation["pose"][:2], np.float64)   # the GPS, as every bump test reads it
+        last_xy, last_action = self._last if self._last is not None else (xy, None)
+        oracle.observe_move(last_action, float(np.linalg.norm(xy - last_xy)), self._env.pose())
+        action = oracle.shortest_path_action(self._env.pose())
+        self._last = (xy, action)
+        return action

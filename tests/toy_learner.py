@@ -31,7 +31,6 @@ class ToyLearner(Learner):
         oracle = env.oracle()
         poses, labels = [], []
         while True:
-            oracle.tick()
             pose = env.pose()
             poses.append(np.asarray(pose, np.float32))
             labels.append(int(oracle.shortest_path_action(pose)))
