@@ -14,6 +14,7 @@ Unknown and duplicate names are errors that list the registered names.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -24,7 +25,8 @@ from omegaconf import DictConfig
 from core.registry import Registry, UnknownName
 from suite.agents import load_builtin_agents
 
-__all__ = ["Learner", "LEARNERS", "register_learner", "make_learner", "learner_names", "pad_tokens"]
+__all__ = ["Learner", "LEARNERS", "register_learner", "make_learner", "learner_names", "pad_tokens", "Step",
+           "expert_episode"]
 
 
 class Learner:
@@ -51,6 +53,7 @@ class Learner:
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
                 ) -> dict[str, np.ndarray]:
+        """One trajectory of ``episode`` to cache; step it with :func:`expert_episode`."""
         raise NotImplementedError
 
     def loss(self, trajs: list[dict[str, np.ndarray]], norm: dict[str, float] | None = None
@@ -106,3 +109,37 @@ def pad_tokens(trajs: list[dict[str, np.ndarray]]) -> torch.Tensor:
     for b, t in enumerate(trajs):
         tok[b] = t["tokens"][: tok.shape[1]]
     return torch.from_numpy(tok)
+
+
+@dataclass
+class Step:
+    """What a learner's collection sees before it picks an action."""
+
+    t: int                               # actions taken so far
+    observation: dict[str, Any]          # what the agent observes
+    pose: tuple[float, float, float]     # the world pose (privileged: the expert's input)
+    oracle: Any                          # the episode's suite.oracle.Oracle, told of the last move
+    last_action: int | None              # the action executed before (None: first step)
+    moved: float | None                  # GPS metres it moved the base (None: first step)
+    blocked: bool                        # the last action was a blocked FORWARD (core.actions.blocked_forward)
+
+
+def expert_episode(env: Any, episode: Any, act: Callable[[Step], int], max_steps: int) -> tuple[int, Any]:
+    """Step one training episode of ``env`` (a :class:`suite.env.VLNEnv`): the one stepping
+    loop every learner's collection runs, so each family's expert hears of bumps the way the
+    oracle agent that built the GT does (:meth:`suite.oracle.Oracle.observe_move`, from the
+    GPS). ``act`` sees each step and returns the action to execute; the episode ends when the
+    task does or after ``max_steps`` actions. Returns the number of actions and the last
+    time step."""
+    ts = env.reset(episode)
+    oracle = env.oracle()
+    last_xy, last_action, t = None, None, 0
+    while not ts.last() and t < max_steps:
+        xy = np.asarray(ts.observation["pose"][:2], np.float64)
+        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
+        pose = env.pose()
+        blocked = oracle.observe_move(last_action, 0.0 if moved is None else moved, pose)
+        action = int(act(Step(t, ts.observation, pose, oracle, last_action, moved, blocked)))
+        ts = env.step(action)
+        last_xy, last_action, t = xy, action, t + 1
+    return t, ts

@@ -37,7 +37,7 @@ import torch
 from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
-from agents.learners import Learner, pad_tokens, register_learner
+from agents.learners import Learner, Step, expert_episode, pad_tokens, register_learner
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
@@ -352,52 +352,45 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
     expert stops within ``expert_stop`` m (geodesic) of the goal, the network when its
     progress exceeds ``stop_progress``.
     """
-    ts = env.reset(episode)
-    orc = env.oracle()
     perception.reset()
     stepper = Stepper(net, np.asarray(episode.instruction_tokens), device) if beta < 1.0 and net is not None else None
     rows: dict[str, list] = {}
     look, map_every, every = int(control["lookaround"]), int(control["map_every"]), int(control["decision_every"])
     target_w: np.ndarray | None = None
-    last_xy, last_action = None, None
-    t = 0
-    while not ts.last() and t < max_steps:
-        obs = ts.observation
-        wpose = env.pose()
-        xy = np.asarray(obs["pose"][:2], np.float64)   # the GPS, as every bump test reads it
-        orc.observe_move(last_action, 0.0 if last_xy is None else float(np.linalg.norm(xy - last_xy)), wpose)
-        if t < look:
-            if t % map_every == 0:
+
+    def act(s: Step) -> int:
+        nonlocal target_w
+        obs, wpose, orc = s.observation, s.pose, s.oracle
+        if s.t < look:
+            if s.t % map_every == 0:
                 perception.observe_map(obs)
-            a = TURN_LEFT
-        else:
-            k = t - look
-            if k % map_every == 0:
-                perception.observe_map(obs)
-            a = None
-            if k % every == 0 or target_w is None:
-                gt_w = orc.waypoint(wpose, radius=float(control["waypoint_radius"]))
-                f = perception.features(obs)
-                row = _decision_row(f, orc, wpose, gt_w)
-                pred = stepper(f) if stepper is not None else None
-                from_expert = pred is None or bool(rng.random() < beta)
-                row["source"] = np.int8(from_expert)
-                for key, v in row.items():
-                    rows.setdefault(key, []).append(v)
-                if from_expert:
-                    if orc.distance_to_goal(np.asarray(wpose[:2])) <= float(control["expert_stop"]):
-                        a = STOP
-                    w = gt_w
-                else:
-                    if pred["progress"] > float(control["stop_progress"]):
-                        a = STOP
-                    w = pred["waypoint"]
-                target_w = np.asarray(wpose[:2]) + _rotate(wpose[2], w)
-            if a is None:
-                a = orc.action_towards(wpose, target_w, stop_at_target=False)
-        ts = env.step(a)
-        last_xy, last_action = xy, a
-        t += 1
+            return TURN_LEFT
+        k = s.t - look
+        if k % map_every == 0:
+            perception.observe_map(obs)
+        a = None
+        if k % every == 0 or target_w is None:
+            gt_w = orc.waypoint(wpose, radius=float(control["waypoint_radius"]))
+            f = perception.features(obs)
+            row = _decision_row(f, orc, wpose, gt_w)
+            pred = stepper(f) if stepper is not None else None
+            from_expert = pred is None or bool(rng.random() < beta)
+            row["source"] = np.int8(from_expert)
+            for key, v in row.items():
+                rows.setdefault(key, []).append(v)
+            if from_expert:
+                if orc.distance_to_goal(np.asarray(wpose[:2])) <= float(control["expert_stop"]):
+                    a = STOP
+                w = gt_w
+            else:
+                if pred["progress"] > float(control["stop_progress"]):
+                    a = STOP
+                w = pred["waypoint"]
+            target_w = np.asarray(wpose[:2]) + _rotate(wpose[2], w)
+        return orc.action_towards(wpose, target_w, stop_at_target=False) if a is None else a
+
+    t, ts = expert_episode(env, episode, act, max_steps)
+    orc = env.oracle()
     if not rows:  # the step budget ended inside the look-around: one decision so the row set is not empty
         wpose = env.pose()
         row = _decision_row(perception.features(ts.observation), orc, wpose, orc.waypoint(wpose))

@@ -10,7 +10,7 @@ previous-action tokens (:func:`prev_token`), so training and acting are the same
 
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -19,7 +19,7 @@ import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
 from agents.features import FeatureExtractor, encoder_record
-from agents.learners import Learner, pad_tokens
+from agents.learners import Learner, Step, expert_episode, pad_tokens
 from core.actions import BLOCKED_BELOW, NUM_ACTIONS, blocked_forward
 
 __all__ = ["BLOCKED", "prev_token", "build_policy", "PolicyStepper", "collect_episode", "collate", "loss_fn",
@@ -65,30 +65,24 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
                     device: torch.device) -> dict[str, np.ndarray]:
     """One trajectory: per step features, expert label, executed action and its source.
 
-    beta = 1 is teacher forcing (the policy is not even run). Every move is reported to the
-    oracle as the oracle agent does (:meth:`suite.oracle.Oracle.observe_move`, the GPS
-    distance), so the expert label after a bump turns away instead of repeating the blocked
-    move; blocked FORWARDs are recorded as ``blocked`` for a bump policy.
+    beta = 1 is teacher forcing (the policy is not even run). The shared stepping loop
+    (:func:`agents.learners.expert_episode`) tells the oracle of every move, so the expert label
+    after a bump turns away instead of repeating the blocked move; blocked FORWARDs are
+    recorded as ``blocked`` for a bump policy.
     """
-    ts = env.reset(episode)
-    oracle = env.oracle()
-    expert_fn: Callable = oracle.shortest_path_action if expert == "shortest_path" else oracle.path_aligned_action
     stepper = PolicyStepper(policy, np.asarray(episode.instruction_tokens), device) if beta < 1.0 else None
     bump = bool(getattr(policy, "bump", False))
     steps: dict[str, list] = {k: [] for k in ("expert", "executed", "source", "policy", "progress", "blocked")}
     feats: dict[str, list] = {}
-    last_action, last_xy = None, None
-    while True:
-        xy = np.asarray(ts.observation["pose"][:2], np.float64)   # the GPS, as the agent reads it
-        moved = None if last_xy is None else float(np.linalg.norm(xy - last_xy))
-        pose = env.pose()
-        blocked = oracle.observe_move(last_action, 0.0 if moved is None else moved, pose)
-        a_exp = int(expert_fn(pose))
-        steps["blocked"].append(int(blocked))   # recorded for every policy; a bump policy reads it
-        f = extractor(ts.observation["rgb"], ts.observation["depth"])
+
+    def act(s: Step) -> int:
+        label = s.oracle.shortest_path_action if expert == "shortest_path" else s.oracle.path_aligned_action
+        a_exp = int(label(s.pose))
+        steps["blocked"].append(int(s.blocked))   # recorded for every policy; a bump policy reads it
+        f = extractor(s.observation["rgb"], s.observation["depth"])
         for k, v in f.items():
             feats.setdefault(k, []).append(v)
-        prev = 0 if moved is None else prev_token(last_action, moved, bump)
+        prev = 0 if s.last_action is None else prev_token(s.last_action, s.moved, bump)
         a_pol = stepper(f, prev) if stepper is not None else -1
         from_expert = stepper is None or bool(rng.random() < beta)
         a = a_exp if from_expert else a_pol
@@ -96,11 +90,10 @@ def collect_episode(env: Any, episode: Any, extractor: FeatureExtractor, expert:
         steps["executed"].append(a)
         steps["source"].append(int(from_expert))
         steps["policy"].append(a_pol)
-        steps["progress"].append(oracle.progress(np.asarray(pose[:2])))
-        ts = env.step(a)
-        last_action, last_xy = a, xy
-        if ts.last() or len(steps["expert"]) >= max_steps:
-            break
+        steps["progress"].append(s.oracle.progress(np.asarray(s.pose[:2])))
+        return a
+
+    expert_episode(env, episode, act, max_steps)
     traj = {k: np.stack(v) for k, v in feats.items()}
     traj.update({k: np.asarray(steps[k], np.int8) for k in ("expert", "executed", "source", "policy", "blocked")})
     traj["progress"] = np.asarray(steps["progress"], np.float32)

@@ -64,3 +64,24 @@ def test_waypoint_lies_on_the_circle_towards_the_subgoal(room):
     assert wp == pytest.approx([3.0, 0.0], abs=0.1)
     wp = o.waypoint((1.0, 3.0, math.pi / 2), radius=2.0)  # agent faces +y: the waypoint is to its right
     assert wp == pytest.approx([0.0, -2.0], abs=0.1)
+
+
+def test_one_bump_rule_a_forward_that_moved_under_5cm():
+    from core.actions import BLOCKED_BELOW, blocked_forward
+
+    assert BLOCKED_BELOW == 0.05
+    assert blocked_forward(MOVE_FORWARD, 0.0) and blocked_forward(MOVE_FORWARD, 0.004)   # pressed, creeping
+    assert not blocked_forward(MOVE_FORWARD, 0.177)     # a slide along a wall at 45 degrees
+    assert not blocked_forward(TURN_LEFT, 0.0) and not blocked_forward(None, 0.0)
+
+
+def test_after_a_bump_the_expert_avoids_that_heading_for_a_few_steps(room):
+    o = Oracle(room, np.array([9.0, 3.0]), np.array([[1.0, 3.0], [9.0, 3.0]]))
+    pose = (5.0, 3.0, 0.0)
+    assert not o.observe_move(MOVE_FORWARD, 0.25, pose)
+    assert o.shortest_path_action(pose) == MOVE_FORWARD
+    assert o.observe_move(MOVE_FORWARD, 0.003, pose)        # the FORWARD did not get through
+    assert o.shortest_path_action(pose) != MOVE_FORWARD     # it turns to go round
+    for _ in range(3):
+        o.observe_move(TURN_LEFT, 0.0, pose)
+    assert o.shortest_path_action(pose) == MOVE_FORWARD     # the mark has expired

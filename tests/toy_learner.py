@@ -13,7 +13,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from agents.learners import Learner
+from agents.learners import Learner, Step, expert_episode
 
 
 class ToyLearner(Learner):
@@ -27,16 +27,14 @@ class ToyLearner(Learner):
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
                 ) -> dict[str, np.ndarray]:
-        ts = env.reset(episode)
-        oracle = env.oracle()
         poses, labels = [], []
-        while True:
-            pose = env.pose()
-            poses.append(np.asarray(pose, np.float32))
-            labels.append(int(oracle.shortest_path_action(pose)))
-            ts = env.step(labels[-1])
-            if ts.last() or len(labels) >= max_steps:
-                break
+
+        def act(s: Step) -> int:
+            poses.append(np.asarray(s.pose, np.float32))
+            labels.append(int(s.oracle.shortest_path_action(s.pose)))
+            return labels[-1]
+
+        expert_episode(env, episode, act, max_steps)
         return {"pose": np.stack(poses), "expert": np.asarray(labels, np.int8),
                 "source": np.ones(len(labels), np.int8)}
 
