@@ -5,7 +5,9 @@ trains many epochs on the stored outputs; we do the same. One key per trajectory
 (``%09d`` of its insertion index, so keys sort in insertion order and "the first n" is a
 prefix), the value is a compressed ``.npz`` of that trajectory's arrays (features in fp16,
 actions / targets in small integer or float types). ``.npz`` loads with
-``allow_pickle=False``, so a cache can be read without executing anything it contains.
+``allow_pickle=False``, so a cache can be read without executing anything it contains. A
+teacher-forcing trajectory of another instruction on an already collected path is stored as
+an alias of that record plus its own tokens (:meth:`TrajectoryCache.append_alias`).
 
 Sizing (measured on r2r_mini): compressed, a step costs about 4 KB for Seq2Seq (pooled RGB,
 depth vector, 64x7x7 depth map) and about 15 KB for CMA / LAW (plus the 256x7x7 RGB map), so
@@ -28,6 +30,7 @@ import numpy as np
 __all__ = ["TrajectoryCache", "encode_trajectory", "decode_trajectory"]
 
 _COUNT_KEY = b"__count__"
+_ALIAS_KEY = "__alias_back__"   # an alias record: how many records back its base trajectory is
 
 
 def encode_trajectory(traj: dict[str, np.ndarray]) -> bytes:
@@ -77,12 +80,26 @@ class TrajectoryCache:
             txn.put(_COUNT_KEY, str(i + 1).encode())
         return i
 
+    def append_alias(self, base: int, overrides: dict[str, np.ndarray]) -> int:
+        """Store a trajectory that is the earlier one at index ``base`` but for ``overrides``
+        (another instruction's tokens on the same path, say) without storing its features
+        again; returns its index. The alias records how far back its base is, so a copied
+        prefix (:meth:`extend_from`) or a truncated one (:meth:`truncate`) keeps it valid."""
+        i = len(self)
+        if not 0 <= base < i:
+            raise KeyError(f"alias of trajectory {base}: the cache {self.path} holds {i}")
+        return self.append({_ALIAS_KEY: np.asarray(i - base, np.int64), **overrides})
+
     def get(self, i: int) -> dict[str, np.ndarray]:
         with self.env.begin() as txn:
             data = txn.get(self._key(int(i)))
         if data is None:
             raise KeyError(f"trajectory {i} is not in the cache {self.path} ({len(self)} stored)")
-        return decode_trajectory(data)
+        traj = decode_trajectory(data)
+        if _ALIAS_KEY in traj:
+            back = int(traj.pop(_ALIAS_KEY))
+            traj = {**self.get(int(i) - back), **traj}
+        return traj
 
     def extend_from(self, other: "TrajectoryCache", n: int, drop: tuple[str, ...] = ()) -> int:
         """Append the first ``n`` trajectories of another cache in one transaction (a run killed
@@ -97,7 +114,8 @@ class TrajectoryCache:
                 data = src.get(self._key(j))
                 if drop:
                     traj = decode_trajectory(data)
-                    data = encode_trajectory({k: a for k, a in traj.items() if k not in drop})
+                    if _ALIAS_KEY not in traj:   # an alias holds no features to drop
+                        data = encode_trajectory({k: a for k, a in traj.items() if k not in drop})
                 txn.put(self._key(i + j), data)
             txn.put(_COUNT_KEY, str(i + n).encode())
         return i + n

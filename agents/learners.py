@@ -26,7 +26,7 @@ from core.registry import Registry, UnknownName
 from suite.agents import load_builtin_agents
 
 __all__ = ["Learner", "LEARNERS", "register_learner", "make_learner", "learner_names", "pad_tokens", "Step",
-           "expert_episode"]
+           "expert_episode", "path_key"]
 
 
 class Learner:
@@ -39,6 +39,15 @@ class Learner:
     policy: nn.Module
     config: dict[str, Any]
     log_fields: list[str] = []
+    #: Whether a teacher-forcing trajectory depends on the episode's path alone, not on its
+    #: instruction (the expert drives, the network is not run): then the trainer collects each
+    #: path once and stores its other instructions' trajectories as aliases differing in
+    #: :meth:`instruction_arrays`. False (the safe default) collects every episode.
+    teacher_path_only: bool = False
+
+    def instruction_arrays(self, episode: Any) -> dict[str, np.ndarray]:
+        """The arrays of a trajectory that come from the episode's instruction."""
+        return {"tokens": np.asarray(episode.instruction_tokens, np.int16)}
 
     @classmethod
     def from_config(cls, cfg: DictConfig, device: torch.device) -> "Learner":
@@ -143,3 +152,11 @@ def expert_episode(env: Any, episode: Any, act: Callable[[Step], int], max_steps
         ts = env.step(action)
         last_xy, last_action, t = xy, action, t + 1
     return t, ts
+
+
+def path_key(episode: Any) -> tuple:
+    """What the simulator and the experts read of an episode: episodes with equal keys (the
+    instructions of one R2R path) give the same expert trajectory."""
+    return (episode.scene_id, tuple(episode.start_position), float(episode.start_yaw),
+            None if episode.goal is None else tuple(episode.goal), float(episode.goal_radius),
+            None if episode.reference_path is None else tuple(map(tuple, episode.reference_path)))

@@ -45,7 +45,7 @@ import torch.nn as nn
 import torch.distributed as dist
 from omegaconf import DictConfig, OmegaConf
 
-from agents.learners import Learner, make_learner
+from agents.learners import Learner, make_learner, path_key
 from core.rules import RULES, contact_rule
 
 __all__ = ["train_epoch", "train", "Stage", "plan_stages", "release", "teacher_data", "reuse_teacher_data"]
@@ -363,46 +363,72 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
 
     seed, policy = int(cfg.seed), learner.policy
     episodes = pick_episodes(pool, st["episodes"], seed, si)
+    base = _shared_paths(episodes) if (st["beta"] >= 1.0 and learner.teacher_path_only
+                                       and bool(cfg.collect.get("share_paths", True))) else [None] * len(episodes)
     policy.eval()
-    t0, n_steps, src, n_src = time.perf_counter(), 0, 0, 0
-    start = len(cache) - int(state["cache_count"])  # episodes of this stage already cached
+    t0, n_steps, n_env_steps, src, n_src = time.perf_counter(), 0, 0, 0, 0
+    cached = int(state["cache_count"])   # the cache index of this stage's first episode
+    start = len(cache) - cached          # episodes of this stage already cached
     if start:
         print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
 
-    def tally(traj: dict[str, np.ndarray]) -> None:
-        nonlocal n_steps, src, n_src
-        n_steps += int(traj["steps"]) if "steps" in traj else len(traj["expert"])
+    def tally(traj: dict[str, np.ndarray], simulated: bool) -> None:
+        nonlocal n_steps, n_env_steps, src, n_src
+        steps = int(traj["steps"]) if "steps" in traj else len(traj["expert"])
+        n_steps += steps
+        n_env_steps += steps * simulated
         src += int(traj["source"].sum())
         n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
 
-    for i in range(int(state["cache_count"]), len(cache)):
-        tally(cache.get(i))
+    for i in range(cached, len(cache)):
+        tally(cache.get(i), base[i - cached] is None)
 
+    # Only the episodes that are not aliases of an earlier path are simulated.
+    todo = [ei for ei in range(start, len(episodes)) if base[ei] is None]
     if str(cfg.collect.get("backend", "local")) == "ray":
         from agents.collect_ray import collect_on_ray
 
         weights = ({k: v.detach().cpu() for k, v in policy.state_dict().items()}
                    if st["beta"] < 1 else None)
+        leaders = [ei for ei in range(len(episodes)) if base[ei] is None]
         stream = (t for _, t in collect_on_ray(
-            OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, episodes, weights,
+            OmegaConf.to_yaml(cfg, resolve=True), root / "scenes", gt, [episodes[ei] for ei in leaders], weights,
             float(st["beta"]), si, int(cfg.collect.max_steps), int(cfg.collect.workers),
-            cfg.collect.get("ray_address"), start=start))
+            cfg.collect.get("ray_address"), start=len(leaders) - len(todo)))
     else:
         env = local_env()
-        stream = (learner.collect(env, ep, float(st["beta"]), np.random.default_rng([seed, si, ei]),
+        stream = (learner.collect(env, episodes[ei], float(st["beta"]), np.random.default_rng([seed, si, ei]),
                                   int(cfg.collect.max_steps))
-                  for ei, ep in enumerate(episodes) if ei >= start)
+                  for ei in todo)
     desc = f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})"
-    for traj in tqdm(stream, total=len(episodes) - start, desc=desc, unit="ep", disable=not cfg.progress):
-        cache.append(traj)
-        _write_atomic(partial_path, json.dumps({"stage": si, "start": int(state["cache_count"]),
-                                                "done": len(cache) - int(state["cache_count"]),
+    for ei in tqdm(range(start, len(episodes)), desc=desc, unit="ep", disable=not cfg.progress):
+        if base[ei] is None:
+            traj = next(stream)
+            cache.append(traj)
+        else:
+            cache.append_alias(cached + base[ei], learner.instruction_arrays(episodes[ei]))
+            traj = cache.get(cached + ei)
+        _write_atomic(partial_path, json.dumps({"stage": si, "start": cached, "done": len(cache) - cached,
                                                 "config": state["config"]}))
-        tally(traj)
+        tally(traj, base[ei] is None)
     wall = time.perf_counter() - t0
-    state["collect"].append({"stage": si, "episodes": len(episodes), "steps": n_steps,
+    state["collect"].append({"stage": si, "episodes": len(episodes),
+                             "simulated": sum(b is None for b in base), "steps": n_steps,
                              "expert_share": src / max(1, n_src), "wall_s": wall,
-                             "env_steps_per_s": n_steps / max(wall, 1e-9)})
+                             "env_steps_per_s": n_env_steps / max(wall, 1e-9),
+                             "trajectory_steps_per_s": n_steps / max(wall, 1e-9)})
+
+
+def _shared_paths(episodes: list[Any]) -> list[int | None]:
+    """Per episode, the index of an earlier episode on the same path (:func:`agents.learners.path_key`),
+    whose teacher-forcing trajectory it shares; None for the first episode of each path."""
+    first: dict[tuple, int] = {}
+    base: list[int | None] = []
+    for ei, ep in enumerate(episodes):
+        key = path_key(ep)
+        base.append(first.get(key))
+        first.setdefault(key, ei)
+    return base
 
 
 def train(cfg: DictConfig) -> dict[str, Any]:

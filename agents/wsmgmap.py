@@ -442,6 +442,8 @@ class WSMGMapLearner(Learner):
     """Builds the network and perception from the train config and tells the shared trainer
     how to collect a trajectory and compute the loss (agents/trainer.py)."""
 
+    teacher_path_only = True   # teacher forcing: GT waypoints and the follower; the network is not run
+
     @classmethod
     def from_config(cls, cfg: Any, device: torch.device) -> "WSMGMapLearner":
         torch.manual_seed(int(cfg.seed))

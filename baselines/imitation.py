@@ -175,6 +175,7 @@ class BaselineLearner(Learner):
     ``policy_cls``) and the expert that labels its data by default."""
 
     log_fields = ["accuracy"]
+    teacher_path_only = True   # teacher forcing: the expert acts, the policy is not run
     arch: ClassVar[str]
     policy_cls: ClassVar[type[nn.Module]]
     default_expert: ClassVar[str] = "shortest_path"

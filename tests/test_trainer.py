@@ -56,6 +56,31 @@ def seq2seq_run(tiny_data, tiny_encoders, tmp_path_factory):
     return cfg, train(cfg)
 
 
+def test_cache_alias_is_its_base_but_for_the_overrides_after_copying_and_truncating(tmp_path):
+    from agents.cache import TrajectoryCache
+
+    rng = np.random.default_rng(0)
+    base = {"rgb": rng.random((7, 16)).astype(np.float16), "expert": np.arange(7, dtype=np.int8),
+            "tokens": np.array([5, 6, 0], np.int16)}
+    a = TrajectoryCache(tmp_path / "a")
+    a.append(base)
+    a.append({**base, "expert": np.zeros(7, np.int8)})
+    a.append_alias(0, {"tokens": np.array([9, 9, 9], np.int16)})
+    got = a.get(2)
+    assert got.keys() == base.keys() and np.array_equal(got["rgb"], base["rgb"])
+    assert np.array_equal(got["tokens"], [9, 9, 9]) and np.array_equal(got["expert"], base["expert"])
+    b = TrajectoryCache(tmp_path / "b")
+    b.append({**base, "expert": np.ones(7, np.int8)})
+    b.extend_from(a, 3, drop=("nothing",))   # shifted by one record: the alias still finds its base
+    assert np.array_equal(b.get(3)["expert"], base["expert"]) and np.array_equal(b.get(3)["tokens"], [9, 9, 9])
+    a.truncate(2)
+    assert len(a) == 2
+    with pytest.raises(KeyError, match="holds 2"):
+        a.append_alias(2, {})
+    a.close()
+    b.close()
+
+
 def test_two_episode_training_lowers_the_loss(seq2seq_run):
     from agents.cache import TrajectoryCache
 
@@ -168,6 +193,31 @@ def test_killed_run_resumes_to_the_same_result(tiny_data, tiny_encoders, tmp_pat
     w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
     assert w_full.keys() == w_cut.keys()
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
+def test_teacher_forcing_simulates_each_path_once_and_caches_what_collecting_each_episode_would(
+        tiny_data, tiny_encoders, tmp_path):
+    from agents.cache import TrajectoryCache
+    from agents.trainer import train
+
+    common = ["agent=cma", "schedule.tf.episodes=null", "schedule.tf.epochs=1", "schedule.dagger.iterations=0",
+              "schedule.collect_max_steps=20"]
+    runs = {share: train(train_cfg(tiny_data, tiny_encoders, tmp_path / str(share), *common,
+                                   f"collect.share_paths={str(share).lower()}")) for share in (True, False)}
+    rec = {share: m["collect"][0] for share, m in runs.items()}
+    # the pool: train (6 paths x 3 instructions) and train_aug (6 paths x 1)
+    assert rec[False]["episodes"] == rec[True]["episodes"] == rec[False]["simulated"] == 24
+    assert rec[True]["simulated"] == 12 and rec[True]["steps"] == rec[False]["steps"]
+    caches = {share: TrajectoryCache(tmp_path / str(share) / "cache.lmdb", readonly=True) for share in runs}
+    try:
+        assert len(caches[True]) == len(caches[False]) == 24
+        for a, b in zip(caches[True], caches[False]):
+            assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+        assert caches[True].nbytes() < 0.6 * caches[False].nbytes()
+    finally:
+        for c in caches.values():
+            c.close()
+    assert [h["loss"] for h in runs[True]["history"]] == [h["loss"] for h in runs[False]["history"]]
 
 
 def test_cma_sequence_forward_equals_step_by_step():

@@ -38,6 +38,8 @@ collect:
   backend: local          # local | ray: spread the episodes of a collection stage over Ray workers
   workers: 2              # Ray workers (one simulator + learner copy each)
   ray_address: null       # join this Ray cluster; null = start Ray on this machine
+  share_paths: true       # teacher forcing: simulate each path once; its other instructions' trajectories are
+                          # cache aliases (the same data as collecting each; 1/3 of the simulation at 3 per path)
 cache:
   map_size: 68719476736   # 64 GiB of address space (file grows with the data); paper scale needs more
   tf_from: null           # a run dir whose teacher-forcing trajectories this run copies instead of collecting

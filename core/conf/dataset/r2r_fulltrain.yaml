@@ -1,0 +1,18 @@
+# r2r_mini's evaluation splits with R2R's training scale: 61 train houses and 10,980 train
+# episodes (R2R's train split: 10,819 in 61 scenes), so agents train at VLN-CE's data scale and
+# are ranked on the default dataset's val_unseen / test. Everything but the train group is
+# r2r_mini's (the defaults below): its val_unseen and test houses, paths and instructions are
+# r2r_mini's (a house's shard depends only on the seed, the house and its group's per-house
+# counts); val_seen differs (drawn after the train paths), and so do the vocabulary indices
+# (built from more train text; checkpoints carry their word list).
+#   python -m suite.build dataset=r2r_fulltrain
+defaults:
+  - r2r_mini
+  - _self_
+
+name: r2r_fulltrain
+houses:
+  train: ${range:100,161}     # 61 houses: train, val_seen, train_aug
+paths_per_house:
+  train: 60                   # x 3 instructions x 61 houses = 10,980 episodes
+  train_aug: 4                # the teacher-forcing pool is train; a few augmented paths keep the split
