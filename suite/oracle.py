@@ -67,19 +67,22 @@ class Oracle:
         field = self.ng.geodesic_field(target)
         c = self.cfg
         angles = np.linspace(-math.pi, math.pi, c.directions, endpoint=False)
+        units = np.array([[math.cos(a), math.sin(a)] for a in angles])
         here = self._field_at(field, self.ng.snap(xy) if not self.ng.is_navigable(xy) else xy)
+        open_k = [k for k in range(c.directions) if self._blocked.get(k, 0) <= 0]
+        h, w = field.shape
         # Shorter look-aheads rescue the follower in tight spots (door frames, corners).
         for reach in (c.lookahead, c.lookahead * 0.6, c.lookahead * 0.3):
+            pts = xy[None] + reach * units          # all directions at once; the scan below keeps their order
+            free = self.ng.is_navigable(pts)
+            ij = self.ng.world_to_cell(pts)
+            inside = (ij[:, 0] >= 0) & (ij[:, 0] < h) & (ij[:, 1] >= 0) & (ij[:, 1] < w)
+            vals = np.where(inside, field[np.clip(ij[:, 0], 0, h - 1), np.clip(ij[:, 1], 0, w - 1)].astype(np.float64),
+                            math.inf).tolist()   # Python floats, compared as _field_at's are
             best, best_v = None, here
-            for k, a in enumerate(angles):
-                if self._blocked.get(k, 0) > 0:
-                    continue
-                p = xy + reach * np.array([math.cos(a), math.sin(a)])
-                if not self.ng.is_navigable(p):
-                    continue
-                v = self._field_at(field, p)
-                if v < best_v - 1e-6 and self._free_segment(xy, p):
-                    best, best_v = a, v
+            for k in open_k:
+                if free[k] and vals[k] < best_v - 1e-6 and self._free_segment(xy, pts[k]):
+                    best, best_v = angles[k], vals[k]
             if best is not None:
                 return best
         return None
