@@ -226,11 +226,13 @@ def release(policy: nn.Module, config: dict[str, Any], metrics: dict[str, Any], 
 
 def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     """What decides a run's teacher-forcing trajectories: which episodes (dataset, seed, splits,
-    count, step cap; :func:`pick_episodes` is seeded by these), the contact rule they were driven under
-    and what is recorded of them."""
+    count, step cap; :func:`pick_episodes` is seeded by these; with the whole pool, ``episodes``
+    null, the seed orders the same episodes only, so it does not count), the contact rule they
+    were driven under and what is recorded of them."""
     sched = config.get("schedule", {})
     tf = sched.get("tf", {})
-    return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": config.get("seed"),
+    seed = config.get("seed") if tf.get("episodes") is not None else None
+    return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": seed,
             "splits": tf.get("splits"),
             "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
             **learner.recorded(config)}

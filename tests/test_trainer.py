@@ -200,20 +200,20 @@ def test_teacher_forcing_simulates_each_path_once_and_caches_what_collecting_eac
     from agents.cache import TrajectoryCache
     from agents.trainer import train
 
-    common = ["agent=cma", "schedule.tf.episodes=null", "schedule.tf.epochs=1", "schedule.dagger.iterations=0",
-              "schedule.collect_max_steps=20"]
+    common = ["agent=cma", "schedule.tf.splits=[train]", "schedule.tf.episodes=null", "schedule.tf.epochs=1",
+              "schedule.dagger.iterations=0", "schedule.collect_max_steps=20"]
     runs = {share: train(train_cfg(tiny_data, tiny_encoders, tmp_path / str(share), *common,
                                    f"collect.share_paths={str(share).lower()}")) for share in (True, False)}
     rec = {share: m["collect"][0] for share, m in runs.items()}
-    # the pool: train (6 paths x 3 instructions) and train_aug (6 paths x 1)
-    assert rec[False]["episodes"] == rec[True]["episodes"] == rec[False]["simulated"] == 24
-    assert rec[True]["simulated"] == 12 and rec[True]["steps"] == rec[False]["steps"]
+    # r2r_tiny's train split: 6 paths x 3 instructions
+    assert rec[False]["episodes"] == rec[True]["episodes"] == rec[False]["simulated"] == 18
+    assert rec[True]["simulated"] == 6 and rec[True]["steps"] == rec[False]["steps"]
     caches = {share: TrajectoryCache(tmp_path / str(share) / "cache.lmdb", readonly=True) for share in runs}
     try:
-        assert len(caches[True]) == len(caches[False]) == 24
+        assert len(caches[True]) == len(caches[False]) == 18
         for a, b in zip(caches[True], caches[False]):
             assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
-        assert caches[True].nbytes() < 0.6 * caches[False].nbytes()
+        assert caches[True].nbytes() < 0.5 * caches[False].nbytes()
     finally:
         for c in caches.values():
             c.close()
