@@ -13,7 +13,9 @@ Read top to bottom (CleanRL style), :func:`train` does:
    (:class:`agents.features.FeatureExtractor`) and store the
    per-step features (fp16), the expert action, the executed action, its source (expert or
    policy), the progress target and the instruction tokens as one LMDB record
-   (:mod:`agents.cache`). Images are never stored.
+   (:mod:`agents.cache`). Images are never stored. In teacher forcing the instructions of one
+   path drive the same trajectory, so each path is simulated once and its other episodes are
+   stored as aliases with their own tokens (``collect.share_paths``).
 3. **Training** (:func:`train_epoch`): shuffled batches of 5 cached trajectories, padded and
    time-major; cross-entropy with inflection weight 3.2 where the expert action changes, plus
    a progress-monitor MSE; Adam 2.5e-4. DAgger retrains on the whole aggregate cache.
