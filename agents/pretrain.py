@@ -61,7 +61,8 @@ def _frame_settings(cfg: DictConfig) -> tuple[int, int, int, float]:
     return int(cfg.seed), int(cfg.frame_size), int(e.get("ego_cells", 32)), float(e.get("ego_res", 0.2))
 
 
-def load_split(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | None) -> dict[str, np.ndarray]:
+def load_frames(cfg: DictConfig, split: str, n_per_house: int, max_houses: int | None) -> dict[str, np.ndarray]:
+    """Rendered frames and their labels for encoder training, ``n_per_house`` per house of ``split``."""
     return split_frames(cfg.data_dir, cfg.dataset.name, split, n_per_house, *_frame_settings(cfg), max_houses,
                         cfg.progress)
 
@@ -87,7 +88,7 @@ def load_train(cfg: DictConfig) -> dict[str, np.ndarray]:
     resumably, under ``extra_houses_dir``; frames cached under ``<data_dir>/frames/extra/<house
     config hash>/``, so a changed generator setting never reads stale frames)."""
     n = int(cfg.encoder.frames_per_house)
-    train = load_split(cfg, "train", n, cfg.max_train_houses)
+    train = load_frames(cfg, "train", n, cfg.max_train_houses)
     seeds = extra_train_seeds(cfg)
     if not seeds:
         return train
@@ -226,7 +227,7 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
 
     # 1. Frames (rendered once, cached under <data_dir>/frames/<dataset>/).
     train = load_train(cfg)
-    val = load_split(cfg, cfg.val_split, int(e.val_frames_per_house), None)
+    val = load_frames(cfg, cfg.val_split, int(e.val_frames_per_house), None)
     n_train = len(train["poses"])
 
     # 2. Model, loss, optimizer, schedule.
