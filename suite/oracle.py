@@ -49,6 +49,7 @@ class Oracle:
         self.d0 = self.ng.geodesic_distance(self.ref[0], self.goal)
         self._path_dist: np.ndarray | None = None
         self._blocked: dict[int, int] = {}
+        self._dirs: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- distances ---------------------------------------------------------------------------
     def distance_to_goal(self, xy: np.ndarray) -> float:
@@ -66,19 +67,14 @@ class Oracle:
         geodesic distance to target, reached by a straight free segment."""
         field = self.ng.geodesic_field(target)
         c = self.cfg
-        angles = np.linspace(-math.pi, math.pi, c.directions, endpoint=False)
-        units = np.array([[math.cos(a), math.sin(a)] for a in angles])
-        here = self._field_at(field, self.ng.snap(xy) if not self.ng.is_navigable(xy) else xy)
+        angles, units = self._directions()
+        here = float(self._field_at(field, self.ng.snap(xy) if not self.ng.is_navigable(xy) else xy))
         open_k = [k for k in range(c.directions) if self._blocked.get(k, 0) <= 0]
-        h, w = field.shape
         # Shorter look-aheads rescue the follower in tight spots (door frames, corners).
         for reach in (c.lookahead, c.lookahead * 0.6, c.lookahead * 0.3):
             pts = xy[None] + reach * units          # all directions at once; the scan below keeps their order
             free = self.ng.is_navigable(pts)
-            ij = self.ng.world_to_cell(pts)
-            inside = (ij[:, 0] >= 0) & (ij[:, 0] < h) & (ij[:, 1] >= 0) & (ij[:, 1] < w)
-            vals = np.where(inside, field[np.clip(ij[:, 0], 0, h - 1), np.clip(ij[:, 1], 0, w - 1)].astype(np.float64),
-                            math.inf).tolist()   # Python floats, compared as _field_at's are
+            vals = self._field_at(field, pts).tolist()
             best, best_v = None, here
             for k in open_k:
                 if free[k] and vals[k] < best_v - 1e-6 and self._free_segment(xy, pts[k]):
@@ -87,12 +83,20 @@ class Oracle:
                 return best
         return None
 
-    def _field_at(self, field: np.ndarray, xy: np.ndarray) -> float:
+    def _directions(self) -> tuple[np.ndarray, np.ndarray]:
+        """The follower's candidate headings and their unit vectors (computed once)."""
+        if self._dirs is None:
+            angles = np.linspace(-math.pi, math.pi, self.cfg.directions, endpoint=False)
+            self._dirs = (angles, np.array([[math.cos(a), math.sin(a)] for a in angles]))
+        return self._dirs
+
+    def _field_at(self, field: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """The field's value (float64) at each world point (..., 2); inf outside the grid."""
         ij = self.ng.world_to_cell(np.asarray(xy))
         h, w = field.shape
-        if not (0 <= ij[0] < h and 0 <= ij[1] < w):
-            return math.inf
-        return float(field[ij[0], ij[1]])
+        inside = (ij[..., 0] >= 0) & (ij[..., 0] < h) & (ij[..., 1] >= 0) & (ij[..., 1] < w)
+        vals = field[np.clip(ij[..., 0], 0, h - 1), np.clip(ij[..., 1], 0, w - 1)].astype(np.float64)
+        return np.where(inside, vals, math.inf)
 
     def _free_segment(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Free from just past a to b: the robot may stand a few cm off the eroded grid."""
