@@ -376,16 +376,24 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
     if start:
         print(f"resuming the collection of stage {si}: {start} of {len(episodes)} episodes kept")
 
-    def tally(traj: dict[str, np.ndarray], simulated: bool) -> None:
-        nonlocal n_steps, n_env_steps, src, n_src
-        steps = int(traj["steps"]) if "steps" in traj else len(traj["expert"])
-        n_steps += steps
-        n_env_steps += steps * simulated
-        src += int(traj["source"].sum())
-        n_src += len(traj["source"])  # per step (baselines) or per decision (WS-MGMap)
+    counts: dict[int, tuple[int, int, int]] = {}   # per episode: steps, expert-sourced, sourced rows
 
-    for i in range(cached, len(cache)):
-        tally(cache.get(i), base[i - cached] is None)
+    def tally(ei: int, traj: dict[str, np.ndarray] | None) -> None:
+        """Count episode ``ei`` (an alias counts as its base, whose features are not decoded again)."""
+        nonlocal n_steps, n_env_steps, src, n_src
+        if traj is None:
+            counts[ei] = counts[base[ei]]
+        else:   # source: per step (baselines) or per decision (WS-MGMap)
+            steps = int(traj["steps"]) if "steps" in traj else len(traj["expert"])
+            counts[ei] = (steps, int(traj["source"].sum()), len(traj["source"]))
+        steps, s, n = counts[ei]
+        n_steps += steps
+        n_env_steps += steps * (base[ei] is None)
+        src += s
+        n_src += n
+
+    for ei in range(start):
+        tally(ei, cache.get(cached + ei) if base[ei] is None else None)
 
     # Only the episodes that are not aliases of an earlier path are simulated.
     todo = [ei for ei in range(start, len(episodes)) if base[ei] is None]
@@ -406,15 +414,15 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
                   for ei in todo)
     desc = f"collect {st['kind']} {st['n']} (beta {st['beta']:.3f})"
     for ei in tqdm(range(start, len(episodes)), desc=desc, unit="ep", disable=not cfg.progress):
+        traj = None
         if base[ei] is None:
             traj = next(stream)
             cache.append(traj)
         else:
             cache.append_alias(cached + base[ei], learner.instruction_arrays(episodes[ei]))
-            traj = cache.get(cached + ei)
         _write_atomic(partial_path, json.dumps({"stage": si, "start": cached, "done": len(cache) - cached,
                                                 "config": state["config"]}))
-        tally(traj, base[ei] is None)
+        tally(ei, traj)
     wall = time.perf_counter() - t0
     state["collect"].append({"stage": si, "episodes": len(episodes),
                              "simulated": sum(b is None for b in base), "steps": n_steps,
