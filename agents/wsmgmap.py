@@ -28,11 +28,13 @@ with 90 deg HFOV consecutive map frames still overlap. ``map_every: 1`` restores
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
@@ -42,14 +44,21 @@ from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
 from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
 from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, blocked_forward
+from scenes.categories import NUM_CLASSES
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 
-__all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS"]
+__all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS",
+           "PERCEPTIONS"]
 
 
 #: The full model; every ablation changes one of these (core/conf/wsmgmap/default.yaml).
-DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True}
+#: ``perception`` is a diagnostic, not an ablation: ``gt_segmentation`` reads the simulator's
+#: segmentation instead of the U-Net (privileged, so never ranked).
+DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hallucination": True, "dagger": True,
+                   "perception": "unet"}
+#: What fills the fine-grained map: the frozen U-Net's features, or the one-hot simulator classes.
+PERCEPTIONS = ("unet", "gt_segmentation")
 _LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
 
 
@@ -88,27 +97,44 @@ class Perception:
     ``observe_map(obs)`` runs the U-Net once and fuses the frame into the map;
     ``features(obs)`` returns what the network reads at a decision, already rounded to fp16
     exactly as the training cache stores it.
+
+    ``perception="gt_segmentation"`` (the diagnostic that separates perception from policy and
+    data) fills the fine map, and the observed semantic map, with the one-hot simulator classes
+    of each frame instead of U-Net features; the U-Net still gives f_R. It needs the frame's
+    labels from the environment: :meth:`bind` a ``VLNEnv.segmentation``.
     """
 
     def __init__(self, unet: str | Path, depth: str | Path, feature_layer: str = "last", sem_obs: bool = False,
-                 stride: int = 1, device: torch.device | str = "cpu", record_all: bool = False) -> None:
+                 stride: int = 1, device: torch.device | str = "cpu", record_all: bool = False,
+                 perception: str = "unet") -> None:
         if feature_layer not in FEATURE_LAYERS:
             raise ValueError(f"feature_layer must be one of {', '.join(FEATURE_LAYERS)}, not {feature_layer!r}")
+        if perception not in PERCEPTIONS:
+            raise ValueError(f"perception must be one of {', '.join(PERCEPTIONS)}, not {perception!r}")
+        self.gt = perception == "gt_segmentation"
+        if self.gt and (feature_layer != "last" or record_all):
+            raise ValueError("perception=gt_segmentation projects the simulator's classes: it takes no "
+                             f"feature_layer (got {feature_layer!r}) and no record_all")
+        self._segment: Callable[[], np.ndarray] | None = None
         self.device = torch.device(device)
         self.unet = load_encoder(resolve_path(unet), self.device)
         self.depth_enc = load_encoder(resolve_path(depth), self.device)
         self.layer = _LAYER_KEY[feature_layer]
         u = self.unet
         channels = {"first": u.width, "last": u.dec_out, "logits": u.num_classes}
-        self.fine_channels = channels[self.layer]
+        self.fine_channels = NUM_CLASSES if self.gt else channels[self.layer]
         self.dims = {"rgb": 8 * u.width, "depth": self.depth_enc.out_dim, "fine": self.fine_channels}
         self.mapper = FeatureMapper(self.fine_channels, stride=stride, device=self.device)
         # record_all (training data shared by variants): the other layers' maps as fine_<layer>
         self.extra = {name: FeatureMapper(channels[_LAYER_KEY[name]], stride=stride, device=self.device)
                       for name in FEATURE_LAYERS if record_all and name != feature_layer}
-        self.sem_mapper = FeatureMapper(u.num_classes, stride=stride, device=self.device) \
+        self.sem_mapper = FeatureMapper(NUM_CLASSES if self.gt else u.num_classes, stride=stride, device=self.device) \
             if sem_obs or record_all else None
         self._rgb_vec: np.ndarray | None = None
+
+    def bind(self, segment: Callable[[], np.ndarray]) -> None:
+        """The source of the current frame's class ids (perception=gt_segmentation only)."""
+        self._segment = segment
 
     def reset(self) -> None:
         self.mapper.reset()
@@ -127,6 +153,11 @@ class Perception:
         out = self.unet(x)
         depth = torch.from_numpy(np.ascontiguousarray(obs["depth"][..., 0]))[None].to(self.device)
         pose = self._pose(obs).to(self.device)
+        if self.gt:
+            if self._segment is None:
+                raise RuntimeError("perception=gt_segmentation reads the simulator's labels: bind(env.segmentation) first")
+            classes = torch.from_numpy(np.ascontiguousarray(self._segment())).long().to(self.device)
+            out[self.layer] = out["logits"] = F.one_hot(classes, NUM_CLASSES).permute(2, 0, 1)[None].float()
         self.mapper.update(out[self.layer], depth, pose)
         for name, m in self.extra.items():
             m.update(out[_LAYER_KEY[name]], depth, pose)
@@ -231,15 +262,22 @@ class WSMGMapAgent(Agent):
         self.net.load_state_dict(ck["state_dict"])
         self.net.eval()
         check_encoders(cfg["encoders"], path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])
+        perception = cfg["model_options"].get("perception", DEFAULT_OPTIONS["perception"])
         self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"], cfg["model_options"]["feature_layer"],
                                      sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
-                                     stride=int(ctl.get("pixel_stride", 1)), device=self.device)
+                                     stride=int(ctl.get("pixel_stride", 1)), device=self.device, perception=perception)
+        #: The simulator-segmentation diagnostic reads the ground truth: the runner binds it, tables never rank it.
+        self.privileged = self.perception.gt
         self.variant = variant_name(cfg["model_options"])
         self._weights = [str(resolve_path(f)) for f in (path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])]
         self._stepper: Stepper | None = None
 
     def weights(self) -> list[str]:
         return list(self._weights)
+
+    def bind(self, env: Any) -> None:
+        """perception=gt_segmentation: read each frame's class ids from the environment."""
+        self.perception.bind(env.segmentation)
 
     def unfit_for(self, dataset: str) -> str | None:
         return checkpoint_unfit_for(self.config, self._weights[0], dataset)
@@ -470,7 +508,7 @@ class WSMGMapLearner(Learner):
         record_all = bool(w.get("record_all", False))
         self.perception = Perception(cfg.encoders.unet, cfg.encoders.depth, self.options["feature_layer"], sem_obs=sem_obs,
                                      stride=int(self.control.get("pixel_stride", 1)), device=device,
-                                     record_all=record_all)
+                                     record_all=record_all, perception=self.options["perception"])
         model_cfg["fine_channels"] = self.perception.fine_channels
         self.policy = WSMGMapNet(self.perception.dims, **model_cfg).to(device)
         self.config = {"agent": "wsmgmap", "arch": "wsmgmap", "expert": "waypoint", "model": model_cfg,
@@ -483,6 +521,8 @@ class WSMGMapLearner(Learner):
 
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
                 ) -> dict[str, np.ndarray]:
+        if self.perception.gt:
+            self.perception.bind(env.segmentation)
         return collect_episode(env, episode, self.perception, self.control, beta, rng,
                                self.policy if beta < 1 else None, max_steps, self.device)
 
@@ -507,7 +547,7 @@ class WSMGMapLearner(Learner):
         sem_obs = every or observes_semantics(opts.get("map", "multi"), opts.get("hallucination", True))
         dims = {k: v for k, v in config.get("dims", {}).items() if k != "fine"}  # "fine" follows the layer
         return {"agent": config.get("agent"), "encoders": config.get("encoders"), "dims": dims,
-                "control": config.get("control"),
+                "control": config.get("control"), "perception": opts.get("perception", DEFAULT_OPTIONS["perception"]),
                 "layers": sorted(FEATURE_LAYERS if every else [opts.get("feature_layer")]), "sem_obs": sem_obs}
 
     @staticmethod

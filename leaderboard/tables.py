@@ -73,6 +73,9 @@ AGENT_ORDER = ("random", "handcrafted", "seq2seq", "cma", "law", "wsmgmap", "ora
 EXPECTED_AGENTS = ("seq2seq", "cma", "law", "wsmgmap")
 #: Agents that read the ground truth: shown, but never bold.
 PRIVILEGED = {"oracle"}
+#: Variant options that read the ground truth: WS-MGMap's diagnostic on the simulator's
+#: segmentation (agents.wsmgmap, perception=gt_segmentation). Shown like the oracle, never ranked.
+PRIVILEGED_OPTIONS = {"perception=gt_segmentation"}
 WSMGMAP = "wsmgmap"
 DEFAULT_VARIANT = "default"
 #: The ablation study trained without DAgger compares against this variant.
@@ -171,12 +174,15 @@ class Entry:
 
     @property
     def privileged(self) -> bool:
-        return self.agent in PRIVILEGED
+        return self.agent in PRIVILEGED or bool(PRIVILEGED_OPTIONS & set(self.variant.split(",")))
 
 
 def agent_label(agent: str, variant: str) -> str:
     base = AGENT_LABELS.get(agent, agent)
-    return base if variant == DEFAULT_VARIANT else f"{base} ({variant})"
+    if variant == DEFAULT_VARIANT:
+        return base
+    privileged = " (privileged)" if PRIVILEGED_OPTIONS & set(variant.split(",")) else ""
+    return f"{base} ({variant}){privileged}"
 
 
 def is_ablation_variant(variant: str) -> bool:
@@ -717,7 +723,7 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
 
     out = [f"# Results: dataset {report.dataset}, {_track(report)}", "",
            (f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
-            f"{_describe(report)}. Bold: best of our rows (privileged oracle excluded). "
+            f"{_describe(report)}. Bold: best of our rows (privileged rows excluded). "
             + (f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
                f"(Matterport3D), for reference only." if report.rule == RULES[0] else
                f"The WS-MGMap paper's numbers were measured under the sliding rule and are shown "

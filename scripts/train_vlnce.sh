@@ -7,10 +7,10 @@
 # teacher-forcing data (seq2seq and the second CMA seed copy CMA's).
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
-#   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1
+#   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1
 set -euo pipefail
 cd "$(dirname "$0")/.."
-step="${1:?name a step: cma, seq2seq, law, cma_seed1}"
+step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
 runs=outputs/train/r2r_fulltrain
 common=(dataset=r2r_fulltrain encoders.unet=agents/checkpoints/unet_v4_r2r_mini.pt progress=false)
 python -m suite.build dataset=r2r_fulltrain
@@ -20,5 +20,8 @@ case "$step" in
   law) python -m suite.train agent=law schedule=vlnce_cpu "${common[@]}" ;;
   cma_seed1) python -m suite.train agent=cma schedule=vlnce_cpu seed=1 "${common[@]}" \
                "run_dir=$runs/cma_vlnce_cpu_seed1" "cache.tf_from=$runs/cma_vlnce_cpu" ;;
-  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1" >&2; exit 2 ;;
+  wsmgmap) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu "${common[@]}" ;;
+  wsmgmap_seed1) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu seed=1 "${common[@]}" \
+                   "run_dir=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1" "cache.tf_from=$runs/wsmgmap_wsmgmap_vlnce_cpu" ;;
+  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac

@@ -264,6 +264,15 @@ class VLNEnv(dm_env.Environment):
     def pose(self) -> tuple[float, float, float]:
         return self.task.house.robot.pose()
 
+    def segmentation(self) -> np.ndarray:
+        """Privileged: the simulator's class id (scenes.categories) of every pixel of the current
+        view, uint8 (H, W), the labels the U-Net learns. Never an observation: only diagnostics
+        that measure what perfect perception buys read it, and such agents declare ``privileged``."""
+        h = self.task.house
+        if h.renderer is None:
+            raise ValueError("segmentation needs a rendering environment (render=True)")
+        return h.renderer.segmentation(h.physics.data.ptr)[0]
+
     @property
     def trajectory(self) -> list[list[float]]:
         return self.task.trajectory

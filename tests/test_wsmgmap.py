@@ -311,3 +311,53 @@ def test_variants_reuse_teacher_forcing_data_only_when_it_records_what_they_need
                                                 "wsmgmap.hallucination": False, "cache.tf_from": str(tmp_path / "all")})
     m = train(cls)
     assert m["collect"][0]["copied_from"] == str(tmp_path / "all") and np.isfinite(m["final_loss"])
+
+
+def test_simulator_segmentation_diagnostic_trains_evaluates_and_is_never_ranked(ws_run, tmp_path):
+    """perception=gt_segmentation: the fine map holds the one-hot simulator classes (27 binary
+    channels, only classes the frames showed), its teacher-forcing data is not the U-Net run's,
+    and the agent is privileged: the runner binds it and the tables never rank it."""
+    from agents.cache import TrajectoryCache
+    from agents.trainer import train
+    from leaderboard.tables import Entry, agent_label
+    from suite.run import evaluate
+
+    cfg, _, data = ws_run
+    reuse = _variant_of(cfg, tmp_path / "refused", **{"wsmgmap.perception": "gt_segmentation",
+                                                       "cache.tf_from": str(cfg.run_dir)})
+    with pytest.raises(SystemExit, match=r"differs .* in perception \('unet' there, 'gt_segmentation' here\)"):
+        train(reuse)
+    gt = _variant_of(cfg, tmp_path / "gt", **{"wsmgmap.perception": "gt_segmentation"})
+    m = train(gt)
+    assert np.isfinite(m["final_loss"])
+    fine = TrajectoryCache(tmp_path / "gt" / "cache.lmdb").get(0)["fine"]
+    assert fine.shape[1:] == (27, 100, 100) and set(np.unique(fine)) == {0.0, 1.0}  # unobserved cells are 0
+    ck = torch.load(gt.out, weights_only=True)
+    assert ck["config"]["variant"] == "dagger=false,perception=gt_segmentation" and ck["config"]["dims"]["fine"] == 27
+
+    # The map holds exactly the labels of the frame it was built from.
+    from agents.wsmgmap import Perception
+    from agents.trainer import episode_pool
+    from suite.env import VLNEnv, env_config
+
+    pool, _, root = episode_pool(cfg, ["train"])
+    env = VLNEnv(pool[:1], root / "scenes", env_config(cfg))
+    try:
+        obs = env.reset().observation
+        p = Perception(cfg.encoders.unet, cfg.encoders.depth, perception="gt_segmentation")
+        with pytest.raises(RuntimeError, match="bind"):
+            p.observe_map(obs)
+        p.bind(env.segmentation)
+        p.observe_map(obs)
+        labels = set(np.unique(env.segmentation()).tolist())
+        mapped = set(np.flatnonzero((p.mapper.global_map()[0] == 1).flatten(1).any(1).numpy()).tolist())
+    finally:
+        env.close()
+    assert len(mapped) >= 2 and mapped <= labels, (mapped, labels)
+
+    run = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=wsmgmap", "split=val_unseen",
+                                 "episodes=1", "env.max_steps=30", "wsmgmap.perception=gt_segmentation",
+                                 f"+agent_args.checkpoint={gt.out}", f"results_store={tmp_path / 'r.sqlite'}"])
+    assert evaluate(run, tmp_path / "eval")["num_episodes"] == 1
+    e = Entry("wsmgmap", "perception=gt_segmentation", agent_label("wsmgmap", "perception=gt_segmentation"))
+    assert e.privileged and "privileged" in e.label and not Entry("wsmgmap", "map=fine", "x").privileged
