@@ -10,12 +10,12 @@ reproducible from the results store alone.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean"]
+__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean", "paired_difference"]
 
 DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
@@ -70,3 +70,13 @@ def bootstrap_mean(values: Sequence[float] | np.ndarray, *, resamples: int = DEF
     alpha = (1 - level) / 2
     lo, hi = np.quantile(means, [alpha, 1 - alpha])
     return Interval(mean, float(lo), float(hi), int(x.size))
+
+
+def paired_difference(a: Mapping[str, float], b: Mapping[str, float], *, resamples: int = DEFAULT_RESAMPLES,
+                      seed: int = DEFAULT_SEED, level: float = 0.95) -> Interval:
+    """Mean of b - a over the episodes both runs hold (keys: episode ids), with its bootstrap
+    interval. Pairing removes the episodes' shared difficulty from the comparison, so it
+    resolves differences two separate intervals cannot. The episodes are taken in sorted id
+    order, so every tool that pairs the same two runs prints the same interval."""
+    shared = sorted(set(a) & set(b))
+    return bootstrap_mean([float(b[e]) - float(a[e]) for e in shared], resamples=resamples, seed=seed, level=level)

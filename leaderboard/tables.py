@@ -42,7 +42,7 @@ import pandas as pd
 
 from core.rules import RULES
 from leaderboard import paper, plots
-from leaderboard.bootstrap import Interval, bootstrap_mean
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
 from scenes.fileio import atomic_write
 
 __all__ = [
@@ -515,16 +515,13 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                     continue  # the TF-only study lists only what was run
                 t.rows.append(Row((label, "released", "not run"), [paper_cell, Cell(), Cell()]))
                 continue
-            e1 = results.episodes(r1).set_index("episode_id")["SR"]
-            e2 = results.episodes(r2).set_index("episode_id")["SR"]
-            shared = e1.index.intersection(e2.index)
-            diff = (pd.to_numeric(e2[shared]) - pd.to_numeric(e1[shared])).to_numpy(np.float64) * 100
-            iv = bootstrap_mean(diff, resamples=results.resamples, seed=results.seed, level=results.level)
+            sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
+            iv = paired_difference(sr(r1), sr(r2), resamples=results.resamples, seed=results.seed, level=results.level)
             verdict = ("yes" if iv.lo is not None and iv.lo > 0 else
                        "reversed" if iv.hi is not None and iv.hi < 0 else
                        f"not resolved ({'higher' if iv.mean > 0 else 'lower' if iv.mean < 0 else 'equal'})")
             t.rows.append(Row((label, "TF only" if tf_only else "released", verdict),
-                              [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(len(shared)))]))
+                              [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(iv.n))]))
     return t
 
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from leaderboard.bootstrap import bootstrap_mean
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
 from leaderboard.failures import stuck_runs, summarise
 from scenes.navgrid import NavGrid
 from core.rules import RULES
@@ -35,8 +35,8 @@ def _rows(folder: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
 
 
-def _ci(values: list[float]) -> str:
-    iv = bootstrap_mean(np.asarray(values, float) * 100)
+def _ci(values: list[float] | Interval) -> str:
+    iv = values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)
     return f"{iv.mean:.1f} [{iv.lo:.1f}, {iv.hi:.1f}]" if iv.lo is not None else f"{iv.mean:.1f}"
 
 
@@ -70,9 +70,9 @@ def main() -> None:
             print(f"| {agent} | {rule} | {len(rows)} | {_ci([r['SR'] for r in rows])} | {100 * mean('OS'):.1f} "
                   f"| {mean('NE'):.2f} | {mean('TL'):.2f} | {mean('collisions'):.1f} | {mean('slid_moves'):.1f} "
                   f"| {mean('blocked_moves'):.1f} | {s['step_limit']} | {100 * s['stuck_steps'] / max(1, s['steps']):.0f} |")
-        shared = sorted(set(by_rule[RULES[0]]) & set(by_rule[RULES[1]]))
-        diff = [float(by_rule[RULES[0]][e]["SR"]) - float(by_rule[RULES[1]][e]["SR"]) for e in shared]
-        deltas.append((agent, len(shared), _ci(diff)))
+        sr = lambda rule: {e: 100.0 * float(r["SR"]) for e, r in by_rule[rule].items()}
+        iv = paired_difference(sr(RULES[1]), sr(RULES[0]))
+        deltas.append((agent, iv.n, _ci(iv)))
     print()
     print("| Agent | Episodes | SR(sliding) - SR(no_sliding), points [paired 95% CI] |")
     print("|:--|--:|--:|")

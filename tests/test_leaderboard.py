@@ -13,7 +13,7 @@ import pytest
 
 from core.config import compose_config
 from leaderboard import tables
-from leaderboard.bootstrap import bootstrap_mean
+from leaderboard.bootstrap import bootstrap_mean, paired_difference
 from suite.metrics import aggregate
 from suite.store import ResultsStore
 
@@ -355,6 +355,21 @@ def test_bootstrap_interval():
     inf = bootstrap_mean([1.0, np.inf], seed=0)
     assert inf.mean == np.inf and inf.lo is None
     assert bootstrap_mean([], seed=0).n == 0
+
+
+def test_paired_difference_is_over_shared_episodes_and_independent_of_their_order():
+    rng = np.random.default_rng(1)
+    ids = [f"ep{i:03d}" for i in range(200)]
+    base = rng.random(200) < 0.3
+    better = base | (rng.random(200) < 0.15)         # the same episodes, plus some
+    a = dict(zip(ids, base.astype(float)))
+    b = dict(zip(ids, better.astype(float)))
+    b["only_here"] = 1.0                              # not shared: not counted
+    iv = paired_difference(a, b, resamples=1000, seed=0)
+    assert iv.n == 200 and iv.mean == pytest.approx(float((better.astype(float) - base).mean()))
+    assert iv.lo > 0                                  # pairing resolves what two marginal intervals would not
+    shuffled = dict(reversed(list(b.items())))
+    assert paired_difference(dict(reversed(list(a.items()))), shuffled, resamples=1000, seed=0) == iv
 
 
 def test_cli_subprocess_csv_and_bad_format(store, tmp_path):

@@ -1,5 +1,6 @@
-# r2r_mini's evaluation splits with R2R's training scale: 61 train houses and 10,980 train
-# episodes (R2R's train split: 10,819 in 61 scenes), so agents train at VLN-CE's data scale and
+# r2r_mini's evaluation splits with R2R's training scale: 72 train houses and ~11,000 train
+# episodes (R2R's train split: 10,819 in 61 scenes; small houses hold fewer than 60 distinct
+# paths, so 61 houses gave 9,333), so agents train at VLN-CE's data scale and
 # are ranked on the default dataset's val_unseen / test. Everything but the train group is
 # r2r_mini's (the defaults below): its val_unseen and test houses, paths and instructions are
 # r2r_mini's (a house's shard depends only on the seed, the house and its group's per-house
@@ -12,7 +13,7 @@ defaults:
 
 name: r2r_fulltrain
 houses:
-  train: ${range:100,161}     # 61 houses: train, val_seen, train_aug
+  train: ${range:100,172}     # 72 houses: train, val_seen, train_aug
 paths_per_house:
-  train: 60                   # x 3 instructions x 61 houses = 10,980 episodes
+  train: 60                   # at most; x 3 instructions
   train_aug: 4                # the teacher-forcing pool is train; a few augmented paths keep the split

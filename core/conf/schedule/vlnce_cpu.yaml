@@ -1,6 +1,6 @@
 # VLN-CE's data scale, sized for the 2-core CPU (spread over sessions; every stage and epoch
-# resumes): teacher forcing on the whole train split of dataset=r2r_fulltrain (10,980 episodes,
-# 3,660 paths in 61 houses; each path simulated once, collect.share_paths), then DAgger
+# resumes): teacher forcing on the whole train split of dataset=r2r_fulltrain (11,301 episodes,
+# 3,767 paths in 72 houses; each path simulated once, collect.share_paths), then DAgger
 # iterations of 1,000 episodes with VLN-CE's expert probability 0.75 ** n. Estimated from the
 # measured rates on one core (collection ~25-30 env steps/s, CMA training ~1,100 trajectory
 # steps/s): CMA ~9 h (teacher-forcing collection 2.7, its 8 epochs 1.8, DAgger 4.5), Seq2Seq

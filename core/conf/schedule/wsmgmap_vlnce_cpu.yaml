@@ -1,6 +1,6 @@
 # WS-MGMap at VLN-CE's data scale, sized for the 2-core CPU (spread over sessions; every stage
-# and epoch resumes): teacher forcing on the whole train split of dataset=r2r_fulltrain (10,980
-# episodes, 3,660 paths in 61 houses; each path simulated once, collect.share_paths), then one
+# and epoch resumes): teacher forcing on the whole train split of dataset=r2r_fulltrain (11,301
+# episodes, 3,767 paths in 72 houses; each path simulated once, collect.share_paths), then one
 # DAgger iteration of 1,000 episodes with the paper's expert probability 0.5. Smaller than
 # vlnce_cpu because a WS-MGMap decision row costs ~25x a CMA step to train: measured on one
 # core, collection ~21 env steps/s (U-Net + projection every 3 steps), training ~32-46 decision

@@ -1,0 +1,67 @@
+"""Paired comparison of evaluation runs on the same episodes, for studies outside the leaderboard.
+
+`python scripts/compare_runs.py NAME=RUN_DIR NAME=RUN_DIR [...]`
+
+Each RUN_DIR is a `python -m suite.run ... hydra.run.dir=RUN_DIR` folder (its episodes.jsonl).
+Prints one Markdown row per run (SR, OS, SPL with bootstrap 95% intervals, NE, TL), then the
+paired difference of each later run minus the first over the episodes both hold, in points,
+with its paired 95% interval. Used for the diagnostics the tables never rank (for example
+scripts/diagnose_perception.sh: WS-MGMap on the simulator's segmentation vs. on the U-Net).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
+
+
+def _rows(folder: Path) -> dict[str, dict[str, Any]]:
+    f = folder / "episodes.jsonl"
+    if not f.exists():
+        raise SystemExit(f"error: {f} does not exist (run: python -m suite.run ... hydra.run.dir={folder})")
+    rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+    return {str(r["episode_id"]): r for r in rows}
+
+
+def _ci(values: list[float] | Interval) -> str:
+    iv = values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)
+    return f"{iv.mean:.1f} [{iv.lo:.1f}, {iv.hi:.1f}]" if iv.lo is not None else f"{iv.mean:.1f}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="+", metavar="NAME=RUN_DIR")
+    a = ap.parse_args()
+    runs: list[tuple[str, dict[str, dict[str, Any]]]] = []
+    for spec in a.runs:
+        name, sep, folder = spec.partition("=")
+        if not sep or not name or not folder:
+            raise SystemExit(f"error: run {spec!r}: expected NAME=RUN_DIR")
+        runs.append((name, _rows(Path(folder))))
+    if len(runs) < 2:
+        raise SystemExit("error: name at least two runs to compare (NAME=RUN_DIR NAME=RUN_DIR)")
+
+    print("| Run | Episodes | SR % [95% CI] | OS % [95% CI] | SPL % [95% CI] | NE m | TL m |")
+    print("|:--|--:|--:|--:|--:|--:|--:|")
+    for name, rows in runs:
+        col = lambda k: [float(r[k]) for r in rows.values()]
+        print(f"| {name} | {len(rows)} | {_ci(col('SR'))} | {_ci(col('OS'))} | {_ci(col('SPL'))} "
+              f"| {np.mean(col('NE')):.2f} | {np.mean(col('TL')):.2f} |")
+    print()
+    print("| Pair | Episodes | SR difference, points [paired 95% CI] |")
+    print("|:--|--:|--:|")
+    base_name, base = runs[0]
+    for name, rows in runs[1:]:
+        sr = lambda rs: {e: 100.0 * float(r["SR"]) for e, r in rs.items()}
+        iv = paired_difference(sr(base), sr(rows))
+        print(f"| {name} - {base_name} | {iv.n} | {_ci(iv) if iv.n else 'no shared episodes'} |")
+
+
+if __name__ == "__main__":
+    main()
