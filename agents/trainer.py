@@ -19,13 +19,14 @@ Read top to bottom (CleanRL style), :func:`train` does:
 3. **Training** (:func:`train_epoch`): shuffled batches of 5 cached trajectories, padded and
    time-major; cross-entropy with inflection weight 3.2 where the expert action changes, plus
    a progress-monitor MSE; Adam 2.5e-4. DAgger retrains on the whole aggregate cache.
-4. **Resume.** After collection and after every epoch ``<run_dir>/state.pt`` (model,
-   optimizer, stage, epoch, cache count) is written atomically, with ``state.json`` as a
-   readable mirror; while a stage collects, ``collect.json`` counts its finished episodes. A
-   restarted run truncates the LMDB cache to the recorded count (plus the finished episodes of
-   an interrupted collection, which it does not collect again) and continues; every random
-   draw is seeded by (seed, stage, epoch / episode), so the resumed run ends with the same
-   weights as an uninterrupted one (tested).
+4. **Resume.** After collection, after every epoch and every ``checkpoint_every_s`` within
+   one ``<run_dir>/state.pt`` (model, optimizer, stage, epoch, batch, cache count) is written
+   atomically, with ``state.json`` as a readable mirror; while a stage collects,
+   ``collect.json`` counts its finished episodes. A restarted run truncates the LMDB cache to
+   the recorded count (plus the finished episodes of an interrupted collection, which it does
+   not collect again) and continues; every random draw is seeded by (seed, stage, epoch /
+   episode, batch), so the resumed run ends with the same weights as an uninterrupted one
+   (tested).
 5. **Output.** ``out`` is ``{"state_dict", "config", "metrics"}`` (plain types only, so
    ``torch.load(weights_only=True)`` reads it) after every stage; ``log.csv`` (and TensorBoard
    when installed) in the run dir.
@@ -76,22 +77,37 @@ class _Objective(nn.Module):
 
 def train_epoch(learner: "Learner", optim: torch.optim.Optimizer, cache: Any, indices: list[int],
                 ocfg: DictConfig, rng: np.random.Generator, bar: Any = None,
-                objective: nn.Module | None = None) -> dict[str, float]:
+                objective: nn.Module | None = None, *, epoch_seed: int = 0, resume: dict[str, Any] | None = None,
+                checkpoint: Callable[[dict[str, Any]], None] | None = None,
+                checkpoint_every_s: float = float("inf")) -> dict[str, float]:
     """One pass over ``indices`` of the cache in shuffled batches of ``ocfg.batch_size`` trajectories.
 
     With ``objective`` (a DDP-wrapped :class:`_Objective`) every rank draws the same shuffled
     global batches and trains on its slice of each; the gradients are averaged by DDP.
+
+    An epoch can be hours long (WS-MGMap at VLN-CE's scale on a CPU), so it can be cut and
+    resumed in the middle: at most every ``checkpoint_every_s`` seconds ``checkpoint`` receives
+    the position and running sums (the caller saves them with the model and optimizer), and
+    ``resume`` (such a record) skips the batches already trained. torch is reseeded from
+    (``epoch_seed``, batch) before every batch, so a resumed epoch ends exactly as an
+    uninterrupted one.
     """
     policy = learner.policy
     policy.train()
     order = rng.permutation(np.asarray(indices, np.int64))
     bs = int(ocfg.batch_size)
-    tot: dict[str, float] = {}
-    nb, steps, t0 = 0, 0, time.perf_counter()
-    t_train = 0.0
+    part = resume or {"batch": 0, "tot": {}, "steps": 0, "t_train": 0.0, "wall_s": 0.0}
+    tot: dict[str, float] = dict(part["tot"])
+    start, steps, t_train, wall0 = int(part["batch"]), part["steps"], float(part["t_train"]), float(part["wall_s"])
+    t0 = last_save = time.perf_counter()
     rank, world = (dist.get_rank(), dist.get_world_size()) if objective is not None else (0, 1)
-    for s in range(0, len(order), bs):
-        batch_idx = order[s: s + bs]
+    starts = range(0, len(order), bs)
+    if bar is not None and start:
+        bar.update(min(len(order), start * bs))
+    nb = start
+    for b in range(start, len(starts)):
+        torch.manual_seed((epoch_seed * 1_000_003 + b) & 0x7FFFFFFF)
+        batch_idx = order[starts[b]: starts[b] + bs]
         trajs = [cache.get(int(i)) for i in batch_idx[rank::world]]  # this rank's share of the global batch
         t1 = time.perf_counter()
         if objective is None:
@@ -113,9 +129,13 @@ def train_epoch(learner: "Learner", optim: torch.optim.Optimizer, cache: Any, in
         steps += info["steps"]
         nb += 1
         if bar is not None:
-            bar.update(len(trajs))
+            bar.update(len(batch_idx))
             bar.set_postfix(loss=f"{info['loss']:.3f}")
-    wall = time.perf_counter() - t0
+        if checkpoint is not None and nb < len(starts) and time.perf_counter() - last_save >= checkpoint_every_s:
+            checkpoint({"batch": nb, "tot": dict(tot), "steps": steps, "t_train": t_train,
+                        "wall_s": wall0 + time.perf_counter() - t0})
+            last_save = time.perf_counter()
+    wall = wall0 + time.perf_counter() - t0
     out = {k: v / max(1, steps) for k, v in tot.items()}
     out.update(batches=nb, steps=steps, wall_s=wall, steps_per_s=steps / max(wall, 1e-9),
                train_steps_per_s=steps / max(t_train, 1e-9))
@@ -549,11 +569,21 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                           f"re-run the same command to resume")
                     return {"stopped": True, **metrics}
                 e = state["epoch"]
-                torch.manual_seed((seed * 1_000_003 + si * 1009 + e) & 0x7FFFFFFF)
                 rng = np.random.default_rng([seed, si, e, 1])
                 bar = tqdm(total=len(indices), desc=f"train {st['kind']} {st['n']} epoch {e + 1}/{st['epochs']}",
                            unit="traj", disable=not (cfg.progress and lead))
-                m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar, objective)
+
+                def checkpoint(part: dict[str, Any]) -> None:
+                    state["part"] = part
+                    save_state()
+
+                if state.get("part"):
+                    print(f"resuming epoch {e + 1} of stage {si} at batch {state['part']['batch']}")
+                m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar, objective,
+                                epoch_seed=seed * 1_000_003 + si * 1009 + e, resume=state.get("part"),
+                                checkpoint=checkpoint if world == 1 else None,
+                                checkpoint_every_s=float(cfg.get("checkpoint_every_s", float("inf"))))
+                state["part"] = None
                 bar.close()
                 row = {"stage": si, "kind": st["kind"], "n": st["n"], "beta": st["beta"], "epoch": e + 1,
                        "trajectories": len(indices), **{k: m[k] for k in fields if k in m}}

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The retraining at VLN-CE's data scale under the default (sliding) rule: dataset r2r_fulltrain
-# (61 train houses, 10,980 train episodes; r2r_mini's val_unseen and test), schedule vlnce_cpu,
+# (72 train houses, 11,301 train episodes; r2r_mini's val_unseen and test), schedule vlnce_cpu,
 # the best released U-Net (v4). Every run resumes where it stopped, so re-running a step after
 # an interruption (or in the next session) continues it; a finished run only rewrites its
 # checkpoint. One step per core; the order matters only where a run copies another's

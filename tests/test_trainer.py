@@ -195,6 +195,41 @@ def test_killed_run_resumes_to_the_same_result(tiny_data, tiny_encoders, tmp_pat
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
 
 
+def test_a_run_killed_inside_an_epoch_resumes_at_the_batch_it_reached(tiny_data, tiny_encoders, tmp_path, monkeypatch):
+    """checkpoint_every_s=0 saves after every batch; a run killed in its third batch resumes
+    there (the batches before are not trained again) and ends with the uninterrupted weights."""
+    import json
+
+    import agents.trainer as trainer
+    from baselines.imitation import BaselineLearner
+
+    common = ["agent=cma", "schedule.tf.episodes=4", "schedule.tf.epochs=2", "schedule.dagger.iterations=0",
+              "schedule.collect_max_steps=20", "optim.batch_size=1", "checkpoint_every_s=0"]
+    full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
+    real, calls = BaselineLearner.loss, []
+
+    def dies_at(n):
+        def loss(self, *args, **kwargs):
+            if len(calls) == n:
+                raise KeyboardInterrupt("killed")
+            calls.append(1)
+            return real(self, *args, **kwargs)
+        return loss
+
+    monkeypatch.setattr(BaselineLearner, "loss", dies_at(6))     # epoch 2, batch 3 of 4
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    saved = json.loads((tmp_path / "cut" / "state.json").read_text())
+    assert saved["epoch"] == 1 and saved["part"]["batch"] == 2
+    monkeypatch.setattr(BaselineLearner, "loss", dies_at(10 ** 6))
+    resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert len(calls) == 6 + 2                                   # only the two batches left were trained
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
 def test_teacher_forcing_simulates_each_path_once_and_caches_what_collecting_each_episode_would(
         tiny_data, tiny_encoders, tmp_path):
     from agents.cache import TrajectoryCache

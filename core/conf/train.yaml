@@ -48,6 +48,8 @@ run_dir: outputs/train/${dataset.name}/${agent}${variant_tag:${agent}}_${schedul
 out: ${run_dir}/${agent}${variant_tag:${agent}}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
 resume: true
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume)
+checkpoint_every_s: 900   # also save the run inside an epoch at most this often (one process; a WS-MGMap epoch
+                          # at VLN-CE's scale takes hours): a resumed run continues from the batch it reached
 progress: true
 tensorboard: true         # only used when the tensorboard package is importable
 
