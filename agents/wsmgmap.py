@@ -450,12 +450,22 @@ _FEATURES = ("fine", "rgb", "depth", "sem_obs")
 _TARGETS = ("waypoint", "progress", "sem_gt", "path_dist")
 
 
+#: Per-row maps: packed over the real rows (see :meth:`WSMGMapNet.forward`), the rest padded.
+_MAPS = ("fine", "sem_obs", "sem_gt", "path_dist")
+
+
 def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str | None = None
             ) -> dict[str, torch.Tensor]:
-    """Pad decision rows to the longest trajectory, time-major (T, B, ...); ``mask`` marks real rows.
+    """A batch of trajectories, time-major: ``mask`` (T, B) marks the real decision rows of the
+    padded (T, B, ...) arrays; the per-row maps (fine, sem_obs, sem_gt, path_dist) hold only
+    those N rows, packed in (t, b) order (N, ...), since padding them would only cost.
 
     ``layer``: read ``fine`` from ``fine_<layer>`` where a shared (record_all) cache has it."""
     T, B = max(len(t["progress"]) for t in trajs), len(trajs)
+    mask = np.zeros((T, B), bool)
+    for b, t in enumerate(trajs):
+        mask[: len(t["progress"]), b] = True
+    rows = list(zip(*np.nonzero(mask)))                       # (t, b) of the real rows, t-major
     out: dict[str, torch.Tensor] = {}
     for k in _FEATURES + _TARGETS:
         src = f"fine_{layer}" if k == "fine" and layer and f"fine_{layer}" in trajs[0] else k
@@ -463,13 +473,14 @@ def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str
             continue
         first = trajs[0][src]
         integer = first.dtype == np.uint8
+        if k in _MAPS:
+            packed = np.stack([trajs[b][src][t] for t, b in rows])
+            out[k] = torch.from_numpy(packed) if integer else torch.from_numpy(packed).float()
+            continue
         buf = np.zeros((T, B, *first.shape[1:]), np.uint8 if integer else np.float32)
         for b, t in enumerate(trajs):
             buf[: len(t[src]), b] = t[src]
         out[k] = torch.from_numpy(buf)
-    mask = np.zeros((T, B), bool)
-    for b, t in enumerate(trajs):
-        mask[: len(t["progress"]), b] = True
     out["mask"] = torch.from_numpy(mask)
     out["tokens"] = pad_tokens(trajs)
     return {k: v.to(device) for k, v in out.items()}

@@ -162,6 +162,45 @@ def test_sequence_forward_equals_step_by_step_for_every_map_variant(options):
         assert seq["semantic_logits"].shape == (T, B, 27, 50, 50)
 
 
+@pytest.mark.parametrize("options", [{}, {"map": "fine"}, {"hallucination": False}])
+def test_a_packed_batch_gives_the_padded_batchs_outputs_on_every_real_row(options):
+    """collate packs the per-row maps over the real rows; forward(mask=...) must return, on
+    those rows, what the padded forward does (eval mode: BatchNorm uses its running statistics)."""
+    from agents.wsmgmap import collate
+
+    torch.manual_seed(0)
+    net = _net(**options).eval()
+    rng = np.random.default_rng(0)
+    lens = [3, 5, 2]
+    trajs = [{"fine": rng.random((n, 8, 100, 100)).astype(np.float16), "rgb": rng.random((n, 12), np.float32),
+              "depth": rng.random((n, 10), np.float32), "sem_obs": rng.integers(0, 27, (n, 100, 100)).astype(np.uint8),
+              "waypoint": rng.random((n, 2), np.float32), "progress": rng.random(n).astype(np.float32),
+              "sem_gt": rng.integers(0, 27, (n, 100, 100)).astype(np.uint8),
+              "path_dist": rng.random((n, 100, 100)).astype(np.float16),
+              "tokens": rng.integers(2, 40, 12).astype(np.int16)} for n in lens]
+    batch = collate(trajs, torch.device("cpu"))
+    m = batch["mask"]
+    assert batch["fine"].shape[0] == sum(lens) and m.shape == (5, 3) and int(m.sum()) == sum(lens)
+    padded = {}
+    for k in ("fine", "sem_obs"):
+        v = batch[k]
+        full = v.new_zeros(m.numel(), *v.shape[1:])
+        full[m.reshape(-1)] = v
+        padded[k] = full.view(*m.shape, *v.shape[1:])
+    feats = {k: batch[k] for k in ("rgb", "depth")}
+    instr = net.encode_instruction(batch["tokens"])
+    with torch.no_grad():
+        packed_out, _ = net(instr, {**feats, "fine": batch["fine"], "sem_obs": batch["sem_obs"]}, mask=m)
+        padded_out, _ = net(instr, {**feats, **padded})
+    for k in ("waypoint", "progress", "loc_logits"):
+        if k in padded_out:
+            assert torch.allclose(packed_out[k][m], padded_out[k][m], atol=1e-5), k
+    if "semantic_logits" in padded_out:
+        assert torch.allclose(packed_out["semantic_logits"], padded_out["semantic_logits"][m], atol=1e-5)
+    # The rows are packed t-major: row 1 is trajectory 1's first decision.
+    assert torch.equal(batch["fine"][1], torch.from_numpy(trajs[1]["fine"][0]).float())
+
+
 def test_bad_options_name_the_key_and_the_choices():
     from agents.wsmgmap_model import WSMGMapNet
 
@@ -305,8 +344,8 @@ def test_variants_reuse_teacher_forcing_data_only_when_it_records_what_they_need
     t = TrajectoryCache(tmp_path / "all" / "cache.lmdb").get(0)
     assert t["fine"].shape[1] == 8 and t["fine_last"].shape[1] == 64 and t["fine_classification"].shape[1] == 27
     assert t["sem_obs"].dtype == np.uint8
-    assert collate([t], torch.device("cpu"), "classification")["fine"].shape[2] == 27
-    assert collate([t], torch.device("cpu"), "first")["fine"].shape[2] == 8
+    assert collate([t], torch.device("cpu"), "classification")["fine"].shape[1] == 27
+    assert collate([t], torch.device("cpu"), "first")["fine"].shape[1] == 8
     cls = _variant_of(cfg, tmp_path / "cls", **{"wsmgmap.feature_layer": "classification",
                                                 "wsmgmap.hallucination": False, "cache.tf_from": str(tmp_path / "all")})
     m = train(cls)
