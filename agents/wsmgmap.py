@@ -279,6 +279,9 @@ class WSMGMapAgent(Agent):
         """perception=gt_segmentation: read each frame's class ids from the environment."""
         self.perception.bind(env.segmentation)
 
+    def training_seed(self) -> int | None:
+        return int(self.config.get("seed", 0))
+
     def unfit_for(self, dataset: str) -> str | None:
         return checkpoint_unfit_for(self.config, self._weights[0], dataset)
 

@@ -128,6 +128,9 @@ class LearnedAgent(Agent):
     def weights(self) -> list[str]:
         return list(self._weights)
 
+    def training_seed(self) -> int | None:
+        return int(self.config.get("seed", 0))
+
     def unfit_for(self, dataset: str) -> str | None:
         return checkpoint_unfit_for(self.config, self._weights[0], dataset)
 

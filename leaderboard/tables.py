@@ -43,6 +43,7 @@ import pandas as pd
 from core.rules import RULES
 from leaderboard import paper, plots
 from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
+from suite.agents import variant_seed
 from scenes.fileio import atomic_write
 
 __all__ = [
@@ -311,7 +312,8 @@ def method_entries(results: Results, splits: Sequence[str],
                    expected: Sequence[str] = EXPECTED_AGENTS) -> list[Entry]:
     """Rows of a method table: the expected methods plus every non-ablation run in ``splits``."""
     pairs = {(a, DEFAULT_VARIANT) for a in expected}
-    pairs |= {(a, v) for a, v, s in results.run_keys() if s in splits and not is_ablation_variant(v)}
+    pairs |= {(a, v) for a, v, s in results.run_keys()
+              if s in splits and not is_ablation_variant(v) and variant_seed(v)[1] == 0}
     ordered = sorted(pairs, key=lambda p: (_agent_rank(p[0]), p[1] != DEFAULT_VARIANT, p[1]))
     return [Entry(a, v, agent_label(a, v)) for a, v in ordered]
 
@@ -449,6 +451,35 @@ def localisation_table(results: Results) -> Table:
             t.rows.append(Row((name + " (TF only)",), [results.cell(run, c) for c in cols], compete=False))
     for variant, vals in paper.LOCALISATION.items():
         t.rows.append(_paper_row((names[variant],), vals, cols))
+    t.mark_best()
+    return t
+
+
+def seeds_table(results: Results, split: str = "val_unseen") -> Table:
+    """Training seeds: each learned model's SR over the seeds evaluated (variant "seed=N"; seed
+    0 is the released run), their mean and spread, so a difference between agents can be told
+    apart from a difference between seeds of one agent."""
+    cols = [Column("n", "Seeds", 0, None, False), Column("mean", "Mean SR", 1, "high", False),
+            Column("min", "Min SR", 1, None, False), Column("max", "Max SR", 1, None, False),
+            Column("spread", "Spread", 1, None, False)]
+    t = Table("seeds", f"Training seeds ({split.replace('_', '-')} SR, %)", ("Method", "Seeds: SR"), [("", cols)],
+              note="Spread = max - min over seeds; a difference between two agents' means smaller than "
+                   "their spreads is a difference between seeds, not between agents")
+    by_model: dict[tuple[str, str], dict[int, float]] = {}
+    for agent, variant, s in results.run_keys():
+        base, seed = variant_seed(variant)
+        run = results.latest(agent, variant, split) if s == split and agent in LEARNED_AGENTS else None
+        if run is None or is_ablation_variant(base) or Entry(agent, base, "").privileged:
+            continue
+        iv = results.interval(run, "SR")
+        if iv is not None:
+            by_model.setdefault((agent, base), {})[seed] = 100.0 * iv.mean
+    for (agent, base), srs in sorted(by_model.items(), key=lambda kv: (_agent_rank(kv[0][0]), kv[0][1])):
+        v = [srs[k] for k in sorted(srs)]
+        listed = ", ".join(f"{k}: {srs[k]:.1f}" for k in sorted(srs))
+        t.rows.append(Row((agent_label(agent, base), listed),
+                          [Cell(float(len(v))), Cell(float(np.mean(v))), Cell(min(v)), Cell(max(v)),
+                           Cell(max(v) - min(v))]))
     t.mark_best()
     return t
 
@@ -624,7 +655,7 @@ def _breakdown_table(key: str, title: str, records: Sequence[plots.Breakdown],
 # -- assembling --------------------------------------------------------------------------------
 
 TABLE_KEYS = ("table1", "test", "ablation_map", "ablation_aux", "ablation_feature_layer",
-              "ablation_hallucination", "ablation_dagger", "rxr", "localisation", "orderings",
+              "ablation_hallucination", "ablation_dagger", "rxr", "localisation", "orderings", "seeds",
               "ambiguity", "path_length", "houses")
 
 
@@ -648,7 +679,7 @@ def build_tables(results: Results, *, data_dir: str | Path | None = None,
     """Every table (in paper order) and, if ``figures``, the breakdown PNGs."""
     tables = [table1(results), test_table(results)]
     tables += [ablation_table(results, k) for k in ABLATION_KEYS]
-    tables += [rxr_table(results), localisation_table(results), orderings_table(results)]
+    tables += [rxr_table(results), localisation_table(results), orderings_table(results), seeds_table(results)]
     b = breakdowns(results, splits, data_dir, length_edges, length_key)
     tables += [
         _breakdown_table("ambiguity", "SR by instruction ambiguity (attribute needed to pick "

@@ -33,6 +33,7 @@ from core.registry import Registry, UnknownName
 
 __all__ = [
     "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "load_builtin_agents", "EpisodeLike",
+    "variant_seed", "seed_variant",
 ]
 
 #: Packages whose top-level modules may register built-in agents.
@@ -108,6 +109,13 @@ class Agent(abc.ABC):
         """
         return []
 
+    def training_seed(self) -> int | None:
+        """The seed a learned agent's checkpoint was trained with (None: not a trained agent).
+
+        Results of another seed than 0 (the released checkpoints' seed) are recorded as their
+        own variant, :func:`seed_variant`, and the runner checks that the variant says so."""
+        return None
+
     def unfit_for(self, dataset: str) -> str | None:
         """Why this agent cannot be evaluated on `dataset` (one line), or None if it can.
 
@@ -118,6 +126,26 @@ class Agent(abc.ABC):
 
 
 AGENTS: Registry[Callable[..., Agent]] = Registry("agent", entry_point_group="suite.agents")
+
+#: The variant component naming a training seed: "seed=1", "map=fine,seed=1".
+SEED_KEY = "seed"
+
+
+def variant_seed(variant: str) -> tuple[str, int]:
+    """(the variant without its seed, the training seed): ('default', 0) for 'default',
+    ('map=fine', 1) for 'map=fine,seed=1'."""
+    parts = [p for p in variant.split(",") if p and p != "default"]
+    seeds = [int(p.split("=", 1)[1]) for p in parts if p.startswith(f"{SEED_KEY}=")]
+    rest = ",".join(p for p in parts if not p.startswith(f"{SEED_KEY}="))
+    return rest or "default", seeds[0] if seeds else 0
+
+
+def seed_variant(variant: str, seed: int) -> str:
+    """The results-store variant of ``variant`` trained with ``seed`` (seed 0: itself)."""
+    base, _ = variant_seed(variant)
+    if not seed:
+        return base
+    return f"{SEED_KEY}={seed}" if base == "default" else f"{base},{SEED_KEY}={seed}"
 
 
 def register_agent(name: str) -> Callable[[Any], Any]:

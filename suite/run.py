@@ -31,7 +31,7 @@ from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_
 from core.io import files_sha256
 from core.rules import contact_rule
 from scenes.fileio import atomic_write
-from suite.agents import agent_names, find_agent, make_agent
+from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
 from suite.datasets import load_split, split_by_house
 from suite.errors import RunError
 from suite.rollout import run_episodes
@@ -109,6 +109,17 @@ def _check_agent(cfg: DictConfig) -> Any:
     reason = agent.unfit_for(str(cfg.dataset.name))
     if reason:
         raise RunError(reason)
+    own = getattr(agent, "variant", None)   # a checkpoint that knows its variant (WS-MGMap's options)
+    if own is not None and own != variant_seed(str(cfg.variant))[0]:
+        raise RunError(f"variant: the checkpoint is WS-MGMap variant {own!r} but the options select "
+                       f"{variant_seed(str(cfg.variant))[0]!r}; pass the options it was trained with "
+                       f"({' '.join('wsmgmap.' + kv for kv in own.split(',')) if own != 'default' else 'the defaults'})")
+    trained, (_, recorded) = agent.training_seed(), variant_seed(str(cfg.variant))
+    if trained is not None and trained != recorded:
+        want = seed_variant(str(cfg.variant), trained)
+        raise RunError(f"variant: the checkpoint was trained with seed {trained}, so its results are variant "
+                       f"{want!r}, not {str(cfg.variant)!r}; run with \"variant='{want}'\" and a run folder of its "
+                       f"own (hydra.run.dir=...)")
     return agent
 
 

@@ -7,6 +7,7 @@ interrupted run from its run_dir (checkpoint, LMDB trajectory cache, state.json)
 
 from __future__ import annotations
 
+import shlex
 from typing import Any
 
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
@@ -14,8 +15,19 @@ from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main
 
 def eval_overrides(cfg: Any) -> list[str]:
     """The ``suite.run`` overrides that evaluate this run's checkpoint (``agent_args`` starts empty,
-    hence Hydra's ``+``)."""
-    return [f"agent={cfg.agent}", "split=val_unseen", f"+agent_args.checkpoint={cfg.out}"]
+    hence Hydra's ``+``): its WS-MGMap options, and for a seed other than 0 the variant that
+    says so and a run folder of its own."""
+    from suite.agents import find_agent, seed_variant
+
+    out = [f"agent={cfg.agent}", "split=val_unseen", f"+agent_args.checkpoint={cfg.out}"]
+    agent = find_agent(str(cfg.agent))
+    group = getattr(agent, "config_group", None)
+    variant = agent.variant_name(dict(cfg[group])) if group and cfg.get(group) is not None else "default"
+    if variant != "default":
+        out += [f"{group}.{kv}" for kv in variant.split(",")]
+    if int(cfg.seed):
+        out += [f"variant='{seed_variant(variant, int(cfg.seed))}'", f"hydra.run.dir={cfg.run_dir}/eval_val_unseen"]
+    return out
 
 
 #: What `python -m suite.train` accepts, checked before anything is collected or written.
@@ -29,6 +41,7 @@ TRAIN_ARGS = {
     "optim.lr": positive_number(), "optim.batch_size": at_least(1),
     "collect.backend": one_of("local", "ray"), "collect.workers": at_least(1),
     "resume": BOOLEAN, "stop_after_epochs": at_least(1, null="no limit"), "progress": BOOLEAN,
+    "checkpoint_every_s": Rule("a number of seconds >= 0", lambda v: isinstance(v, (int, float)) and v >= 0),
 }
 
 
@@ -46,7 +59,7 @@ def main(cfg: Any) -> None:
                       if isinstance(last.get(k), float) and last[k] == last[k])
     print(f"{cfg.agent} ({cfg.schedule.name}) on {cfg.dataset.name}: {m['trajectories']} cached trajectories, "
           f"final loss {last.get('loss', float('nan')):.4f} ({terms}) -> {cfg.out}")
-    print(f"evaluate: python -m suite.run {' '.join(eval_overrides(cfg))}")
+    print(f"evaluate: python -m suite.run {' '.join(shlex.quote(o) for o in eval_overrides(cfg))}")
 
 
 if __name__ == "__main__":

@@ -419,3 +419,31 @@ def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle
     assert [r.episode_id for r in runs] == ["1", "2"]
     s = summarise(rows, runs, max_steps=500, under_m=0.12)
     assert (s["step_limit"], s["with_stuck_run"], s["under_furniture_runs"], s["under_furniture_steps"]) == (1, 2, 1, 59)
+
+
+def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one(store, tmp_path):
+    """A run of another training seed (variant "seed=N") is a row of the seeds table (mean and
+    spread with the released seed 0), never a Table 1 entry; privileged diagnostics are left out."""
+    def run_with(agent: str, variant: str, successes: int) -> None:
+        run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
+                              checkpoint_hash=None, code_revision=None, seed=0, config={"agent": agent})
+        rows = _rows(agent, "val_unseen", 12, 0)
+        for i, r in enumerate(rows):
+            r["SR"] = float(i < successes)
+        store.add_episodes(run, rows)
+        store.finish_run(run, aggregate(rows))
+
+    run_with("cma", "default", 3)
+    run_with("cma", "seed=1", 6)
+    run_with("wsmgmap", "default", 9)
+    run_with("wsmgmap", "perception=gt_segmentation", 12)
+    text = tables.run(_cfg(store, tmp_path, "tables=[seeds,table1]"))
+    assert _md_row(text, "Training seeds", "CMA")[1:] == ["0: 25.0, 1: 50.0", "2", "37.5", "25.0", "50.0", "25.0"]
+    assert _md_row(text, "Training seeds", "WS-MGMap")[1:3] == ["0: 75.0", "1"]
+    with pytest.raises(AssertionError, match="no row"):
+        _md_row(text, "Training seeds", "WS-MGMap (perception=gt_segmentation) (privileged)")
+    with pytest.raises(AssertionError, match="no row"):
+        _md_row(text, "Table 1", "CMA (seed=1)")
+    # The diagnostic is shown in Table 1, labelled, and never bold (never ranked).
+    diag = _md_row(text, "Table 1", "WS-MGMap (perception=gt_segmentation) (privileged)")
+    assert not any(c.startswith("**") for c in diag[1:])

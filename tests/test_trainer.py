@@ -314,6 +314,36 @@ def test_agents_register_load_and_run_through_evaluate(seq2seq_run, tiny_data, t
     assert len(row) == 1
 
 
+def test_another_training_seed_is_recorded_as_its_own_variant(seq2seq_run, tiny_data, tmp_path):
+    """A checkpoint trained with seed 1 evaluated as the default variant would shadow the released
+    model's results: the runner refuses it by name; eval_overrides (what suite.train prints) gives
+    the variant and a run folder of its own, and that evaluation is recorded as 'seed=1'."""
+    from omegaconf import OmegaConf
+
+    from suite.run import RunError, evaluate
+    from suite.store import ResultsStore
+    from suite.train import eval_overrides
+
+    ck = torch.load(seq2seq_run[0].out, weights_only=True)
+    ck["config"]["seed"] = 1
+    torch.save(ck, tmp_path / "seed1.pt")
+    train_cfg = seq2seq_run[0].copy()
+    OmegaConf.set_struct(train_cfg, False)
+    train_cfg.seed, train_cfg.out, train_cfg.run_dir = 1, str(tmp_path / "seed1.pt"), str(tmp_path / "run1")
+    common = ["dataset=r2r_tiny", f"data_dir={tiny_data}", "episodes=1", "env.max_steps=20",
+              f"results_store={tmp_path / 'r.sqlite'}"]
+    plain = compose_config("run", [*common, "agent=seq2seq", "split=val_unseen",
+                                   f"+agent_args.checkpoint={tmp_path / 'seed1.pt'}"])
+    with pytest.raises(RunError, match=r"trained with seed 1, so its results are variant 'seed=1'"):
+        evaluate(plain, tmp_path / "eval_plain")
+    overrides = eval_overrides(train_cfg)
+    assert "variant='seed=1'" in overrides and f"hydra.run.dir={tmp_path / 'run1'}/eval_val_unseen" in overrides
+    cfg = compose_config("run", [*common, *[o for o in overrides if not o.startswith("hydra.")]])
+    evaluate(cfg, tmp_path / "eval1")
+    runs = ResultsStore(tmp_path / "r.sqlite").runs(dataset="r2r_tiny")
+    assert list(runs["variant"]) == ["seed=1"]
+
+
 def test_an_agent_refuses_an_encoder_file_other_than_the_one_it_was_trained_on(seq2seq_run, tmp_path):
     """Releasing a retrained U-Net under the old name must not silently feed old policies new features."""
     from agents.encoders import SemanticUNet, save_encoder

@@ -359,7 +359,7 @@ def test_simulator_segmentation_diagnostic_trains_evaluates_and_is_never_ranked(
     from agents.cache import TrajectoryCache
     from agents.trainer import train
     from leaderboard.tables import Entry, agent_label
-    from suite.run import evaluate
+    from suite.run import RunError, evaluate
 
     cfg, _, data = ws_run
     reuse = _variant_of(cfg, tmp_path / "refused", **{"wsmgmap.perception": "gt_segmentation",
@@ -397,6 +397,13 @@ def test_simulator_segmentation_diagnostic_trains_evaluates_and_is_never_ranked(
     run = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=wsmgmap", "split=val_unseen",
                                  "episodes=1", "env.max_steps=30", "wsmgmap.perception=gt_segmentation",
                                  f"+agent_args.checkpoint={gt.out}", f"results_store={tmp_path / 'r.sqlite'}"])
+    with pytest.raises(RunError, match=r"variant: the checkpoint is WS-MGMap variant 'dagger=false,perception="
+                                       r"gt_segmentation' .*\(wsmgmap.dagger=false wsmgmap.perception=gt_segmentation\)"):
+        evaluate(run, tmp_path / "eval")
+    run = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=wsmgmap", "split=val_unseen",
+                                 "episodes=1", "env.max_steps=30", "wsmgmap.perception=gt_segmentation",
+                                 "wsmgmap.dagger=false", f"+agent_args.checkpoint={gt.out}",
+                                 f"results_store={tmp_path / 'r.sqlite'}"])
     assert evaluate(run, tmp_path / "eval")["num_episodes"] == 1
     e = Entry("wsmgmap", "perception=gt_segmentation", agent_label("wsmgmap", "perception=gt_segmentation"))
     assert e.privileged and "privileged" in e.label and not Entry("wsmgmap", "map=fine", "x").privileged
