@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# After scripts/train_vlnce.sh: release each finished VLN-CE-scale model as its agent's checkpoint
+# (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset) and
+# evaluate it on r2r_mini's val_unseen and test under the default sliding rule; seed-1 models are
+# evaluated from their run folder as variant seed=1 (the tables' seeds table). Each evaluation has
+# its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]), so re-running
+# resumes it. A model whose training has not finished every stage is skipped with a line.
+#   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap cma_seed1 wsmgmap_seed1]
+#   python -m leaderboard.tables tables=orderings,seeds ci=interval
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=outputs/train/r2r_fulltrain
+steps=("$@")
+[ ${#steps[@]} -gt 0 ] || steps=(seq2seq cma law wsmgmap cma_seed1 wsmgmap_seed1)
+for step in "${steps[@]}"; do
+  case $step in
+    seq2seq|cma|law) agent=$step dir=$runs/${step}_vlnce_cpu seed=0 ;;
+    wsmgmap) agent=wsmgmap dir=$runs/wsmgmap_wsmgmap_vlnce_cpu seed=0 ;;
+    cma_seed1) agent=cma dir=$runs/cma_vlnce_cpu_seed1 seed=1 ;;
+    wsmgmap_seed1) agent=wsmgmap dir=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1 seed=1 ;;
+    *) echo "error: unknown step '$step'; steps: seq2seq, cma, law, wsmgmap, cma_seed1, wsmgmap_seed1" >&2; exit 2 ;;
+  esac
+  ck=$dir/${agent}_r2r_fulltrain.pt
+  if ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
+sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
+    echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh $step"
+    continue
+  fi
+  if [ "$seed" = 0 ]; then
+    cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
+    model=() tag=vlnce
+  else
+    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=vlnce_seed$seed
+  fi
+  for split in val_unseen test; do
+    echo "== $step: evaluate $split"
+    python -m suite.run agent=$agent split=$split "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/$split/${agent}_$tag"
+  done
+done
