@@ -13,7 +13,7 @@ from typing import Any
 
 import torch
 
-__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for"]
+__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for", "checkpoint_training"]
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -42,6 +42,13 @@ def read_agent_checkpoint(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
                          f"an encoder checkpoint?)")
     return ck
+
+
+def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:
+    """What a learned agent's checkpoint says of its training: dataset, schedule name, seed."""
+    sched = config.get("schedule")
+    return {"dataset": config.get("dataset"), "schedule": sched.get("name") if isinstance(sched, dict) else None,
+            "seed": int(config.get("seed", 0))}
 
 
 def checkpoint_unfit_for(config: dict[str, Any], path: str | Path, dataset: str) -> str | None:

@@ -573,14 +573,19 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 bar = tqdm(total=len(indices), desc=f"train {st['kind']} {st['n']} epoch {e + 1}/{st['epochs']}",
                            unit="traj", disable=not (cfg.progress and lead))
 
-                def checkpoint(part: dict[str, Any]) -> None:
-                    state["part"] = part
+                where = {"stage": si, "epoch": e, "trajectories": len(indices), "batch_size": int(ocfg.batch_size)}
+                part = state.get("part")
+                if part and {k: part.get(k) for k in where} != where:
+                    part = None   # saved inside another epoch or batching: not this one's position
+                if part:
+                    print(f"resuming epoch {e + 1} of stage {si} at batch {part['batch']}")
+
+                def checkpoint(p: dict[str, Any]) -> None:
+                    state["part"] = {**where, **p}
                     save_state()
 
-                if state.get("part"):
-                    print(f"resuming epoch {e + 1} of stage {si} at batch {state['part']['batch']}")
                 m = train_epoch(learner, optim, cache, indices, ocfg, rng, bar, objective,
-                                epoch_seed=seed * 1_000_003 + si * 1009 + e, resume=state.get("part"),
+                                epoch_seed=seed * 1_000_003 + si * 1009 + e, resume=part,
                                 checkpoint=checkpoint if world == 1 else None,
                                 checkpoint_every_s=float(cfg.get("checkpoint_every_s", float("inf"))))
                 state["part"] = None
@@ -596,7 +601,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             metrics = _metrics(state, si + 1, len(stages), len(cache))
             if lead:
                 release(policy, ck_config, metrics, Path(cfg.out))
-            state.update(stage=si + 1, collected=False, epoch=0)
+            state.update(stage=si + 1, collected=False, epoch=0, part=None)
             save_state()
     finally:
         if env is not None:

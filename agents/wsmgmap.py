@@ -36,7 +36,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
+from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
 from agents.learners import Learner, Step, expert_episode, pad_tokens, register_learner
@@ -279,8 +279,8 @@ class WSMGMapAgent(Agent):
         """perception=gt_segmentation: read each frame's class ids from the environment."""
         self.perception.bind(env.segmentation)
 
-    def training_seed(self) -> int | None:
-        return int(self.config.get("seed", 0))
+    def training(self) -> dict[str, Any] | None:
+        return checkpoint_training(self.config)
 
     def unfit_for(self, dataset: str) -> str | None:
         return checkpoint_unfit_for(self.config, self._weights[0], dataset)

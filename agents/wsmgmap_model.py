@@ -224,9 +224,9 @@ class WSMGMapNet(nn.Module):
             state = self.initial_state(B, x[0].device)
         s, h1 = self.gru1(torch.cat(x, -1), state[0])                       # (T, B, H)
         # State -> instruction attention (padding masked).
-        tok, mask = instr["tokens"], instr["mask"]                           # (B, L, t), (B, L)
+        tok, tok_mask = instr["tokens"], instr["mask"]                       # (B, L, t), (B, L)
         scores = torch.einsum("tbd,bld->tbl", self.state_q(s), tok) / math.sqrt(tok.shape[-1])
-        scores = scores.masked_fill(~mask.unsqueeze(0), float("-inf"))
+        scores = scores.masked_fill(~tok_mask.unsqueeze(0), float("-inf"))
         i_bar = torch.einsum("tbl,bld->tbd", torch.softmax(scores, -1), tok)
         nav_in = [i_bar, s]
         if self.uses_map:

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from agents.checkpoint_io import checkpoint_unfit_for, read_agent_checkpoint
+from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, read_agent_checkpoint
 from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
 from agents.instruction_encoder import InstructionEncoder
 from agents.learners import register_learner
@@ -128,8 +128,8 @@ class LearnedAgent(Agent):
     def weights(self) -> list[str]:
         return list(self._weights)
 
-    def training_seed(self) -> int | None:
-        return int(self.config.get("seed", 0))
+    def training(self) -> dict[str, Any] | None:
+        return checkpoint_training(self.config)
 
     def unfit_for(self, dataset: str) -> str | None:
         return checkpoint_unfit_for(self.config, self._weights[0], dataset)

@@ -261,6 +261,15 @@ class Results:
                 counts[key] = counts.get(key, 0) + 1
         return [f"{k} ({n} run{'s' if n != 1 else ''})" for k, n in sorted(counts.items(), key=lambda kv: -kv[1])]
 
+    def trained(self, run_id: int | None) -> str | None:
+        """'DATASET/SCHEDULE' the run's model was trained with (recorded by suite.run), or None
+        (an older run, a submission, an agent that is not trained)."""
+        if run_id is None:
+            return None
+        rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
+        t = rows.iloc[0].get("trained") if len(rows) and isinstance(rows.iloc[0], dict) else None
+        return f"{t.get('dataset')}/{t.get('schedule')}" if isinstance(t, dict) else None
+
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:
             self._episodes[run_id] = self.store.episodes(run_id)
@@ -409,10 +418,17 @@ def ablation_table(results: Results, key: str) -> Table:
                    f"({FULL_MODEL[key]}) falls back to variant {DEFAULT_VARIANT}")
     tf_only = {v: _study_variant(v, True) for v in rows} if key != "dagger" else {FULL_MODEL[key]: TF_ONLY}
     extra = sorted(v for a, v, s in results.run_keys()
-                   if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows and v not in tf_only.values())
+                   if a == WSMGMAP and v.startswith(f"{key}=") and v not in rows and v not in tf_only.values()
+                   and variant_seed(v)[1] == 0 and not Entry(WSMGMAP, v, "").privileged)
+    reference = results.trained(_wsmgmap_run(results, FULL_MODEL[key], "val_unseen", FULL_MODEL[key]))
     for variant in list(rows) + extra:
         labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
         run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key])
+        trained = results.trained(run)
+        if trained and reference and trained != reference:   # another study's model: shown, not compared
+            t.rows.append(Row(labels[:-1] + (f"{labels[-1]} [trained {trained}]",),
+                              [results.cell(run, c) for c in nav_columns()], compete=False))
+            continue
         t.rows.append(Row(labels, [results.cell(run, c) for c in nav_columns()]))
     # The teacher-forcing-only study (scripts/ablations.sh): each variant with dagger=false
     # against the full model with dagger=false. Shown when any of its variants has a run.
@@ -545,6 +561,11 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                 if tf_only:
                     continue  # the TF-only study lists only what was run
                 t.rows.append(Row((label, "released", "not run"), [paper_cell, Cell(), Cell()]))
+                continue
+            t1, t2 = results.trained(r1), results.trained(r2)
+            if key not in methods and t1 and t2 and t1 != t2:   # an ablation compares one training setup
+                t.rows.append(Row((label, "TF only" if tf_only else "released",
+                                   f"not comparable (trained {t1} vs {t2})"), [paper_cell, Cell(), Cell()]))
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
             iv = paired_difference(sr(r1), sr(r2), resamples=results.resamples, seed=results.seed, level=results.level)

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # After scripts/train_vlnce.sh: release each finished VLN-CE-scale model as its agent's checkpoint
 # (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset) and
-# evaluate it on r2r_mini's val_unseen and test under the default sliding rule; seed-1 models are
-# evaluated from their run folder as variant seed=1 (the tables' seeds table). Each evaluation has
-# its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]), so re-running
-# resumes it. A model whose training has not finished every stage is skipped with a line.
+# evaluate it on r2r_mini's val_unseen (suite.run) and test (held-out goals: suite.run
+# mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
+# seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table).
+# Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
+# so re-running resumes it. A model whose training has not finished every stage is skipped.
 #   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
 set -euo pipefail
@@ -28,12 +29,15 @@ sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
   fi
   if [ "$seed" = 0 ]; then
     cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
-    model=() tag=vlnce
+    model=() tag=vlnce variant=default
   else
-    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=vlnce_seed$seed
+    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=vlnce_seed$seed variant=seed=$seed
   fi
-  for split in val_unseen test; do
-    echo "== $step: evaluate $split"
-    python -m suite.run agent=$agent split=$split "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/$split/${agent}_$tag"
-  done
+  echo "== $step: evaluate val_unseen"
+  python -m suite.run agent=$agent split=val_unseen "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/${agent}_$tag"
+  echo "== $step: test (inference, then scored)"
+  out=outputs/runs/r2r_mini/sliding/test/${agent}_$tag
+  python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
+  python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
+    "variant='$variant'" "out=$out/scores.json"
 done

@@ -109,11 +109,12 @@ class Agent(abc.ABC):
         """
         return []
 
-    def training_seed(self) -> int | None:
-        """The seed a learned agent's checkpoint was trained with (None: not a trained agent).
-
-        Results of another seed than 0 (the released checkpoints' seed) are recorded as their
-        own variant, :func:`seed_variant`, and the runner checks that the variant says so."""
+    def training(self) -> dict[str, Any] | None:
+        """How a learned agent's checkpoint was trained: ``{"dataset", "schedule", "seed"}``
+        (None: not a trained agent). The runner records it with every result, so tables never
+        compare models trained on different data as if they were one study, and results of a
+        seed other than 0 (the released checkpoints') must be their own variant,
+        :func:`seed_variant`."""
         return None
 
     def unfit_for(self, dataset: str) -> str | None:

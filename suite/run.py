@@ -109,16 +109,17 @@ def _check_agent(cfg: DictConfig) -> Any:
     reason = agent.unfit_for(str(cfg.dataset.name))
     if reason:
         raise RunError(reason)
+    variant, (options, _) = str(cfg.variant), variant_seed(str(cfg.variant))
     own = getattr(agent, "variant", None)   # a checkpoint that knows its variant (WS-MGMap's options)
-    if own is not None and own != variant_seed(str(cfg.variant))[0]:
+    if own is not None and own != options:
         raise RunError(f"variant: the checkpoint is WS-MGMap variant {own!r} but the options select "
-                       f"{variant_seed(str(cfg.variant))[0]!r}; pass the options it was trained with "
+                       f"{options!r}; pass the options it was trained with "
                        f"({' '.join('wsmgmap.' + kv for kv in own.split(',')) if own != 'default' else 'the defaults'})")
-    trained, (_, recorded) = agent.training_seed(), variant_seed(str(cfg.variant))
-    if trained is not None and trained != recorded:
-        want = seed_variant(str(cfg.variant), trained)
-        raise RunError(f"variant: the checkpoint was trained with seed {trained}, so its results are variant "
-                       f"{want!r}, not {str(cfg.variant)!r}; run with \"variant='{want}'\" and a run folder of its "
+    training = getattr(agent, "training", lambda: None)()
+    if training is not None and variant != seed_variant(options, training["seed"]):
+        want = seed_variant(options, training["seed"])
+        raise RunError(f"variant: the checkpoint was trained with seed {training['seed']}, so its results are "
+                       f"variant {want!r}, not {variant!r}; run with \"variant='{want}'\" and a run folder of its "
                        f"own (hydra.run.dir=...)")
     return agent
 
@@ -154,10 +155,10 @@ RUN_ARGS = {
 }
 
 
-def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
+def _check_run(cfg: DictConfig) -> tuple[str, str | None, dict[str, Any] | None, Path, list, dict]:
     """Everything a run can refuse before it writes anything: the arguments, the agent (built
     once), the environment config, the split and its houses. Returns (env yaml, checkpoint
-    hash, dataset root, episodes, GT)."""
+    hash, how the agent was trained, dataset root, episodes, GT)."""
     check_args(cfg, RUN_ARGS)
     names = agent_names()
     if cfg.agent not in names:
@@ -165,7 +166,8 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
     from suite.env import env_config
 
     env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))   # RUN_ARGS checked env.allow_sliding
-    checkpoint_hash = weights_hash(_check_agent(cfg).weights())
+    agent = _check_agent(cfg)
+    checkpoint_hash = weights_hash(agent.weights())
     root, episodes, gt = load_split(cfg)
     if str(cfg.mode) == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
@@ -174,7 +176,7 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, Path, list, dict]:
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "
                        f"rebuild with: python -m suite.build dataset={cfg.dataset.name}")
-    return env_yaml, checkpoint_hash, root, episodes, gt
+    return env_yaml, checkpoint_hash, getattr(agent, "training", lambda: None)(), root, episodes, gt
 
 
 def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any]) -> tuple[dict[str, dict], dict | None]:
@@ -199,7 +201,7 @@ def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any])
 
 
 def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None, fingerprint: dict[str, Any],
-               checkpoint_hash: str | None) -> int:
+               checkpoint_hash: str | None, training: dict[str, Any] | None) -> int:
     """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
     if previous is not None and previous["run_id"] is not None:
         return previous["run_id"]
@@ -208,7 +210,8 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                              split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
                              code_revision=_git_revision(),
                              seed=int(cfg.seed),
-                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions})
+                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
+                                     "trained": training})
     (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
                                                   "versions": versions}, indent=1) + "\n")
     return run_id
@@ -266,7 +269,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from suite.metrics import aggregate
     from suite.store import ResultsStore
 
-    env_yaml, checkpoint_hash, root, episodes, gt = _check_run(cfg)
+    env_yaml, checkpoint_hash, training, root, episodes, gt = _check_run(cfg)
     mode = str(cfg.mode)
     agent_args = agent_arguments(cfg)
     fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
@@ -275,7 +278,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     done, previous = _resumable_rows(cfg, out_dir, fingerprint)
     todo = [e for e in episodes if e.episode_id not in done]
     store = ResultsStore(Path(cfg.results_store))
-    run_id = _store_run(cfg, store, out_dir, previous, fingerprint, checkpoint_hash)
+    run_id = _store_run(cfg, store, out_dir, previous, fingerprint, checkpoint_hash, training)
     video_dir = None
     if cfg.video:
         video_dir = out_dir / "videos"

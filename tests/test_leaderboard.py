@@ -45,10 +45,12 @@ def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
 
 def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
-             extra: dict | None = None, rule: str = "sliding", versions: dict | None = None) -> int:
+             extra: dict | None = None, rule: str = "sliding", versions: dict | None = None,
+             trained: dict | None = None) -> int:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
                           checkpoint_hash=None, code_revision=None, seed=seed,
-                          config={"agent": agent, "episodes": episodes_limit, "versions": versions})
+                          config={"agent": agent, "episodes": episodes_limit, "versions": versions,
+                                  "trained": trained})
     rows = _rows(agent, split, n, seed)
     for r in rows:
         r.update(extra or {})
@@ -447,3 +449,27 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
     # The diagnostic is shown in Table 1, labelled, and never bold (never ranked).
     diag = _md_row(text, "Table 1", "WS-MGMap (perception=gt_segmentation) (privileged)")
     assert not any(c.startswith("**") for c in diag[1:])
+
+
+def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
+    """The released full model trained at VLN-CE's scale and a DAgger-free variant trained on the
+    mini schedule are two studies: the ablation row says so and is not ranked, and the ordering
+    is 'not comparable' instead of a verdict; seed and privileged variants are no ablation rows."""
+    scale = {"dataset": "r2r_fulltrain", "schedule": "wsmgmap_vlnce_cpu", "seed": 0}
+    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0}
+    _add_run(store, "wsmgmap", "val_unseen", trained=scale, extra={"SR": 1.0})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=mini)
+    _add_run(store, "wsmgmap", "val_unseen", variant="map=fine", trained=scale)
+    _add_run(store, "wsmgmap", "val_unseen", variant="map=fine,seed=1", trained={**scale, "seed": 1})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false,perception=gt_segmentation", trained=mini)
+    text = tables.run(_cfg(store, tmp_path, "tables=[ablation_dagger,ablation_map,orderings]", "ci=interval"))
+    row = _md_row(text, "Ablation: DAgger", "w/o DAgger Training [trained r2r_mini/wsmgmap_mini]")
+    assert not any(c.startswith("**") for c in row[1:])
+    assert _md_row(text, "Ablation: DAgger", "w/ DAgger Training")[1:] != [""] * 5
+    assert _md_row(text, "The paper's orderings", "dagger=false < dagger=true")[2] == \
+        "not comparable (trained r2r_mini/wsmgmap_mini vs r2r_fulltrain/wsmgmap_vlnce_cpu)"
+    assert _md_row(text, "The paper's orderings", "map=fine < map=semantic")[2] == "not run"
+    for label in ("map=fine,seed=1", "dagger=false,perception=gt_segmentation"):
+        for section in ("Ablation: map", "Ablation: DAgger"):
+            with pytest.raises(AssertionError, match="no row"):
+                _md_row(text, section, label)

@@ -229,6 +229,20 @@ def test_a_run_killed_inside_an_epoch_resumes_at_the_batch_it_reached(tiny_data,
     w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
 
+    # Killed inside epoch 2 again, then resumed with one teacher-forcing epoch (a TRAINING_ONLY
+    # change) and a DAgger stage: the saved position belongs to the skipped epoch, so the DAgger
+    # epoch trains every batch instead of skipping two.
+    dagger_stage = ["schedule.dagger.episodes=2", "schedule.dagger.epochs=1", "schedule.dagger.p=0.5"]
+    monkeypatch.setattr(BaselineLearner, "loss", dies_at(len(calls) + 6))
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut2", *common, *dagger_stage))
+    monkeypatch.setattr(BaselineLearner, "loss", dies_at(10 ** 6))
+    before = len(calls)
+    m = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut2", *common, *dagger_stage,
+                                "schedule.tf.epochs=1", "schedule.dagger.iterations=1"))
+    dagger = [h for h in m["history"] if h["kind"] == "dagger"]
+    assert len(dagger) == 1 and len(calls) - before == dagger[0]["trajectories"]   # batch size 1: one call each
+
 
 def test_teacher_forcing_simulates_each_path_once_and_caches_what_collecting_each_episode_would(
         tiny_data, tiny_encoders, tmp_path):
