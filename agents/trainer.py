@@ -463,6 +463,26 @@ def _shared_paths(episodes: list[Any]) -> list[int | None]:
     return base
 
 
+def _lock_run_dir(run_dir: Path) -> Any:
+    """Hold ``run_dir/train.lock`` for the life of the process: two trainers appending to one
+    cache and state would corrupt both, so a second one is refused with one line."""
+    import fcntl
+
+    f = open(run_dir / "train.lock", "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        holder = f.read().strip() or "another process"
+        f.close()
+        raise SystemExit(f"error: run_dir={run_dir} is being trained by {holder}; wait for it, or stop it "
+                         f"and re-run this command to resume") from None
+    f.truncate(0)
+    f.write(f"pid {os.getpid()}\n")
+    f.flush()
+    return f
+
+
 def train(cfg: DictConfig) -> dict[str, Any]:
     """Run (or resume) the whole schedule; returns the final metrics."""
     from tqdm import tqdm
@@ -476,6 +496,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     seed = int(cfg.seed)
     run_dir = Path(cfg.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    lock = _lock_run_dir(run_dir) if lead else None
     sched, ocfg = cfg.schedule, cfg.optim
     learner = make_learner(cfg, device)
     policy = learner.policy
@@ -607,6 +628,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         if env is not None:
             env.close()
         cache.close()
+        if lock is not None:
+            lock.close()
         if tb is not None:
             tb.close()
         if own_group:

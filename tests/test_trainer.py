@@ -612,3 +612,19 @@ def test_a_checkpoint_reads_instructions_with_the_vocabulary_it_was_trained_on(s
     assert all(torch.equal(mine[k], agent._instr[k]) for k in mine)
     # Without a recorded list (checkpoints trained before it was recorded) the ids are used as given.
     assert (instruction_tokens(shifted, None) == np.asarray(shifted.instruction_tokens)).all()
+
+
+def test_a_second_trainer_on_the_same_run_dir_is_refused(tiny_data, tiny_encoders, tmp_path):
+    import fcntl
+
+    from agents.trainer import train
+
+    run = tmp_path / "busy"
+    run.mkdir()
+    with open(run / "train.lock", "w") as held:
+        held.write("pid 12345\n")
+        held.flush()
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(SystemExit, match=r"run_dir=.*busy is being trained by pid 12345"):
+            train(train_cfg(tiny_data, tiny_encoders, run, "agent=cma", "schedule.tf.episodes=1",
+                            "schedule.dagger.iterations=0", "schedule.collect_max_steps=10"))
