@@ -13,6 +13,9 @@ cd "$(dirname "$0")/.."
 step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
 runs=outputs/train/r2r_fulltrain
 common=(dataset=r2r_fulltrain encoders.unet=agents/checkpoints/unet_v4_r2r_mini.pt progress=false)
+case "$step" in cma|seq2seq|law|cma_seed1|wsmgmap|wsmgmap_seed1) ;;
+  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
+esac
 python -m suite.build dataset=r2r_fulltrain
 case "$step" in
   cma) python -m suite.train agent=cma schedule=vlnce_cpu "${common[@]}" ;;
@@ -23,5 +26,4 @@ case "$step" in
   wsmgmap) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu "${common[@]}" ;;
   wsmgmap_seed1) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu seed=1 "${common[@]}" \
                    "run_dir=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1" "cache.tf_from=$runs/wsmgmap_wsmgmap_vlnce_cpu" ;;
-  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac

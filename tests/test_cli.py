@@ -115,3 +115,14 @@ def test_a_checkpoint_without_a_word_list_is_refused_on_another_dataset():
         assert agent.unfit_for("r2r_mini") is None
         assert "trained on r2r_mini and carries no word list" in agent.unfit_for("r2r_small")
     assert make_agent("random").unfit_for("r2r_small") is None
+
+
+@pytest.mark.parametrize("script", ["train_vlnce.sh", "eval_vlnce.sh", "ablations.sh"])
+def test_queue_scripts_refuse_an_unknown_step_before_running_anything(script):
+    """A typo'd step is one line and exit 2, before any build, training or evaluation starts."""
+    repo = Path(__file__).resolve().parents[1]
+    r = subprocess.run(["bash", str(repo / "scripts" / script), "bogus=1" if script == "ablations.sh" else "bogus"],
+                       capture_output=True, text=True, timeout=60, cwd=repo)
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("error: unknown") and len(r.stderr.strip().splitlines()) == 1
+    assert r.stdout == ""
