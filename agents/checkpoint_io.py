@@ -45,10 +45,12 @@ def read_agent_checkpoint(path: str | Path) -> dict[str, Any]:
 
 
 def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:
-    """What a learned agent's checkpoint says of its training: dataset, schedule name, seed."""
+    """What a learned agent's checkpoint says of its training: dataset, schedule name, seed and
+    the frozen U-Net it read (its file name; two studies on different encoders differ here)."""
     sched = config.get("schedule")
+    unet = (config.get("encoders") or {}).get("unet")
     return {"dataset": config.get("dataset"), "schedule": sched.get("name") if isinstance(sched, dict) else None,
-            "seed": int(config.get("seed", 0))}
+            "seed": int(config.get("seed", 0)), "unet": Path(unet).stem if unet else None}
 
 
 def checkpoint_unfit_for(config: dict[str, Any], path: str | Path, dataset: str) -> str | None:

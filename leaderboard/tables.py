@@ -262,13 +262,15 @@ class Results:
         return [f"{k} ({n} run{'s' if n != 1 else ''})" for k, n in sorted(counts.items(), key=lambda kv: -kv[1])]
 
     def trained(self, run_id: int | None) -> str | None:
-        """'DATASET/SCHEDULE' the run's model was trained with (recorded by suite.run), or None
+        """'DATASET/SCHEDULE/UNET' the run's model was trained with (recorded by suite.run), or None
         (an older run, a submission, an agent that is not trained)."""
         if run_id is None:
             return None
         rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
         t = rows.iloc[0].get("trained") if len(rows) and isinstance(rows.iloc[0], dict) else None
-        return f"{t.get('dataset')}/{t.get('schedule')}" if isinstance(t, dict) else None
+        if not isinstance(t, dict):
+            return None
+        return "/".join(str(t[k]) for k in ("dataset", "schedule", "unet") if t.get(k))
 
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:

@@ -455,19 +455,19 @@ def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
     """The released full model trained at VLN-CE's scale and a DAgger-free variant trained on the
     mini schedule are two studies: the ablation row says so and is not ranked, and the ordering
     is 'not comparable' instead of a verdict; seed and privileged variants are no ablation rows."""
-    scale = {"dataset": "r2r_fulltrain", "schedule": "wsmgmap_vlnce_cpu", "seed": 0}
-    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0}
+    scale = {"dataset": "r2r_fulltrain", "schedule": "wsmgmap_vlnce_cpu", "seed": 0, "unet": "unet_v4_r2r_mini"}
+    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0, "unet": "unet_r2r_mini"}
     _add_run(store, "wsmgmap", "val_unseen", trained=scale, extra={"SR": 1.0})
     _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=mini)
     _add_run(store, "wsmgmap", "val_unseen", variant="map=fine", trained=scale)
     _add_run(store, "wsmgmap", "val_unseen", variant="map=fine,seed=1", trained={**scale, "seed": 1})
     _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false,perception=gt_segmentation", trained=mini)
     text = tables.run(_cfg(store, tmp_path, "tables=[ablation_dagger,ablation_map,orderings]", "ci=interval"))
-    row = _md_row(text, "Ablation: DAgger", "w/o DAgger Training [trained r2r_mini/wsmgmap_mini]")
+    row = _md_row(text, "Ablation: DAgger", "w/o DAgger Training [trained r2r_mini/wsmgmap_mini/unet_r2r_mini]")
     assert not any(c.startswith("**") for c in row[1:])
     assert _md_row(text, "Ablation: DAgger", "w/ DAgger Training")[1:] != [""] * 5
     assert _md_row(text, "The paper's orderings", "dagger=false < dagger=true")[2] == \
-        "not comparable (trained r2r_mini/wsmgmap_mini vs r2r_fulltrain/wsmgmap_vlnce_cpu)"
+        "not comparable (trained r2r_mini/wsmgmap_mini/unet_r2r_mini vs r2r_fulltrain/wsmgmap_vlnce_cpu/unet_v4_r2r_mini)"
     assert _md_row(text, "The paper's orderings", "map=fine < map=semantic")[2] == "not run"
     for label in ("map=fine,seed=1", "dagger=false,perception=gt_segmentation"):
         for section in ("Ablation: map", "Ablation: DAgger"):
