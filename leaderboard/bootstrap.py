@@ -37,6 +37,11 @@ class Interval:
             return None
         return (self.hi - self.lo) / 2
 
+    def text(self, decimals: int = 1) -> str:
+        """'mean [lo, hi]' (just the mean where no interval is computable), as the reports print it."""
+        m = f"{self.mean:.{decimals}f}"
+        return m if self.lo is None or self.hi is None else f"{m} [{self.lo:.{decimals}f}, {self.hi:.{decimals}f}]"
+
     def scaled(self, factor: float) -> Interval:
         """The same interval in other units (fractions -> percent)."""
         s = lambda v: None if v is None else v * factor

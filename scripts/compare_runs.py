@@ -30,8 +30,8 @@ def _rows(folder: Path) -> dict[str, dict[str, Any]]:
 
 
 def _ci(values: list[float] | Interval) -> str:
-    iv = values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)
-    return f"{iv.mean:.1f} [{iv.lo:.1f}, {iv.hi:.1f}]" if iv.lo is not None else f"{iv.mean:.1f}"
+    """Percent points with their bootstrap interval; an Interval is already in points."""
+    return (values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)).text()
 
 
 def main() -> None:
