@@ -13,7 +13,7 @@ train=outputs/train/r2r_mini/diagnose_perception
 out=outputs/diagnostics/perception
 for p in unet gt_segmentation; do
   echo "== perception=$p: train"
-  python -m suite.train agent=wsmgmap encoders.unet=agents/checkpoints/unet_v4_r2r_mini.pt schedule=wsmgmap_mini "wsmgmap.perception=$p" progress=false \
+  python -m suite.train agent=wsmgmap schedule=wsmgmap_mini "wsmgmap.perception=$p" progress=false \
     "run_dir=$train/$p" "out=$train/$p/wsmgmap.pt"
   echo "== perception=$p: evaluate val_unseen"
   python -m suite.run agent=wsmgmap split=val_unseen "wsmgmap.perception=$p" "+agent_args.checkpoint=$train/$p/wsmgmap.pt" \

@@ -38,6 +38,8 @@ sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
   echo "== $step: test (inference, then scored)"
   out=outputs/runs/r2r_mini/sliding/test/${agent}_$tag
   python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
-  python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
-    "variant='$variant'" "out=$out/scores.json"
+  if [ "$out/predictions.json" -nt "$out/scores.json" ]; then   # scored once: a re-run records no duplicate
+    python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
+      "variant='$variant'" "out=$out/scores.json"
+  fi
 done

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The retraining at VLN-CE's data scale under the default (sliding) rule: dataset r2r_fulltrain
 # (72 train houses, 11,301 train episodes; r2r_mini's val_unseen and test), schedule vlnce_cpu,
-# the best released U-Net (v4). Every run resumes where it stopped, so re-running a step after
+# the training default U-Net (v4). Every run resumes where it stopped, so re-running a step after
 # an interruption (or in the next session) continues it; a finished run only rewrites its
 # checkpoint. One step per core; the order matters only where a run copies another's
 # teacher-forcing data (seq2seq and the second CMA seed copy CMA's).
@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
 runs=outputs/train/r2r_fulltrain
-common=(dataset=r2r_fulltrain encoders.unet=agents/checkpoints/unet_v4_r2r_mini.pt progress=false)
+common=(dataset=r2r_fulltrain progress=false)
 case "$step" in cma|seq2seq|law|cma_seed1|wsmgmap|wsmgmap_seed1) ;;
   *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac

@@ -117,7 +117,7 @@ def test_a_checkpoint_without_a_word_list_is_refused_on_another_dataset():
     assert make_agent("random").unfit_for("r2r_small") is None
 
 
-@pytest.mark.parametrize("script", ["train_vlnce.sh", "eval_vlnce.sh", "ablations.sh"])
+@pytest.mark.parametrize("script", ["train_vlnce.sh", "eval_vlnce.sh", "ablations.sh", "queue_vlnce.sh"])
 def test_queue_scripts_refuse_an_unknown_step_before_running_anything(script):
     """A typo'd step is one line and exit 2, before any build, training or evaluation starts."""
     repo = Path(__file__).resolve().parents[1]

@@ -25,7 +25,7 @@ data_dir: ${oc.env:SUITE_DATA_DIR,data}
 split: train              # used only to locate the dataset; the schedule names the splits
 episodes: null
 encoders:                 # frozen encoders (python -m agents.pretrain); relative paths = repo root
-  unet: agents/checkpoints/unet_r2r_mini.pt   # v1: every released agent was trained on it; unet_v4_r2r_mini.pt is better (docs/results.md "Encoders")
+  unet: agents/checkpoints/unet_v4_r2r_mini.pt   # the best released U-Net (29.2% mIoU; v1 14.9%, docs/results.md "Encoders")
   depth: agents/checkpoints/depth_r2r_mini.pt
 optim:
   lr: ${schedule.lr}      # the schedule's: VLN-CE's 2.5e-4 at paper scale
