@@ -60,6 +60,14 @@ class Learner:
         (WS-MGMap: its DAgger base and the no-DAgger ablation); none by default."""
         return {}
 
+    @staticmethod
+    def without_dagger(config: dict[str, Any]) -> dict[str, Any] | None:
+        """The checkpoint config of this family's variant trained without DAgger, or None when
+        it has no such variant. A run that also does DAgger releases its model at the end of
+        teacher forcing under this config: the very weights that variant's run would train
+        (same seed, data and batches), so the ablation costs no second training."""
+        return None
+
     def collect(self, env: Any, episode: Any, beta: float, rng: np.random.Generator, max_steps: int
                 ) -> dict[str, np.ndarray]:
         """One trajectory of ``episode`` to cache; step it with :func:`expert_episode`."""

@@ -622,6 +622,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             metrics = _metrics(state, si + 1, len(stages), len(cache))
             if lead:
                 release(policy, ck_config, metrics, Path(cfg.out))
+                twin = learner.without_dagger(ck_config) if st["kind"] == "tf" and len(stages) > 1 else None
+                if twin is not None and cfg.get("tf_only_out"):
+                    release(policy, twin, _metrics(state, 1, 1, len(cache)), Path(cfg.tf_only_out))
             state.update(stage=si + 1, collected=False, epoch=0, part=None)
             save_state()
     finally:

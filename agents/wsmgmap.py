@@ -506,6 +506,14 @@ class WSMGMapLearner(Learner):
         """WS-MGMap's DAgger base (0.5 in the paper) and its "without DAgger" ablation."""
         return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
 
+    @staticmethod
+    def without_dagger(config: dict[str, Any]) -> dict[str, Any] | None:
+        """The same model with option dagger=false (the paper's "w/o DAgger" ablation)."""
+        if not config["model_options"].get("dagger", True):
+            return None
+        options = {**config["model_options"], "dagger": False}
+        return {**config, "model_options": options, "variant": variant_name(options)}
+
     def __init__(self, cfg: Any, device: torch.device) -> None:
         from omegaconf import OmegaConf
 

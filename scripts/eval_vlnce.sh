@@ -3,28 +3,37 @@
 # (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset) and
 # evaluate it on r2r_mini's val_unseen (suite.run) and test (held-out goals: suite.run
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
-# seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table).
+# seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
+# and WS-MGMap's model after teacher forcing (tf_only_r2r_fulltrain.pt, variant dagger=false: the
+# DAgger ablation at this scale) on val_unseen only.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
 # so re-running resumes it. A model whose training has not finished every stage is skipped.
-#   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap cma_seed1 wsmgmap_seed1]
+#   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=(seq2seq cma law wsmgmap cma_seed1 wsmgmap_seed1)
+[ ${#steps[@]} -gt 0 ] || steps=(seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
 for step in "${steps[@]}"; do
   case $step in
-    seq2seq|cma|law) agent=$step dir=$runs/${step}_vlnce_cpu seed=0 ;;
-    wsmgmap) agent=wsmgmap dir=$runs/wsmgmap_wsmgmap_vlnce_cpu seed=0 ;;
-    cma_seed1) agent=cma dir=$runs/cma_vlnce_cpu_seed1 seed=1 ;;
-    wsmgmap_seed1) agent=wsmgmap dir=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1 seed=1 ;;
-    *) echo "error: unknown step '$step'; steps: seq2seq, cma, law, wsmgmap, cma_seed1, wsmgmap_seed1" >&2; exit 2 ;;
+    seq2seq|cma|law) agent=$step ck=$runs/${step}_vlnce_cpu/${step}_r2r_fulltrain.pt seed=0 ;;
+    wsmgmap) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/wsmgmap_r2r_fulltrain.pt seed=0 ;;
+    wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
+    cma_seed1) agent=cma ck=$runs/cma_vlnce_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
+    wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
+    *) echo "error: unknown step '$step'; steps: seq2seq, cma, law, wsmgmap, wsmgmap_tf_only, cma_seed1, wsmgmap_seed1" >&2
+       exit 2 ;;
   esac
-  ck=$dir/${agent}_r2r_fulltrain.pt
   if ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
 sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
-    echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh $step"
+    echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
+    continue
+  fi
+  if [ "$step" = wsmgmap_tf_only ]; then   # an ablation row, not a release
+    echo "== $step: evaluate val_unseen"
+    python -m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "+agent_args.checkpoint=$ck" \
+      "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"
     continue
   fi
   if [ "$seed" = 0 ]; then

@@ -3,8 +3,9 @@
 #   nohup nice -n 5 bash scripts/queue_vlnce.sh a > logs/queue_a.log 2>&1 &
 #   nohup nice -n 5 bash scripts/queue_vlnce.sh b > logs/queue_b.log 2>&1 &
 # Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW.
-# Lane b: WS-MGMap, its second seed (copies WS-MGMap's teacher-forcing data), then the WS-MGMap
-# ablation study (scripts/ablations.sh, r2r_mini scale). Each model is evaluated (and released,
+# Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
+# (copies WS-MGMap's teacher-forcing data), then the WS-MGMap ablation study (scripts/ablations.sh,
+# r2r_mini scale). Each model is evaluated (and released,
 # scripts/eval_vlnce.sh) as soon as it is trained. Every step resumes where it stopped and a
 # finished one only re-checks its outputs, so restarting a lane after an interruption continues
 # it; a failing step stops its lane with that step's message last in the log.
@@ -24,7 +25,7 @@ for step in "${steps[@]}"; do
     bash scripts/ablations.sh
   else
     bash scripts/train_vlnce.sh "$step"
-    bash scripts/eval_vlnce.sh "$step"
+    if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only; else bash scripts/eval_vlnce.sh "$step"; fi
   fi
 done
 echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"

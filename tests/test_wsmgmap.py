@@ -352,6 +352,26 @@ def test_variants_reuse_teacher_forcing_data_only_when_it_records_what_they_need
     assert m["collect"][0]["copied_from"] == str(tmp_path / "all") and np.isfinite(m["final_loss"])
 
 
+def test_a_dagger_runs_teacher_forcing_model_is_the_no_dagger_variant_byte_for_byte(ws_run, tmp_path):
+    """The full run also releases its model as it stood after teacher forcing (tf_only_out), as
+    variant dagger=false: the same weights, config and history as training that variant itself."""
+    from agents.trainer import train
+
+    cfg, _, _ = ws_run
+    twin = torch.load(cfg.tf_only_out, weights_only=True)
+    own_cfg = _variant_of(cfg, tmp_path / "tf", **{"schedule.tf.epochs": 25, "cache.tf_from": str(cfg.run_dir)})
+    train(own_cfg)
+    own = torch.load(own_cfg.out, weights_only=True)
+    assert not Path(own_cfg.tf_only_out).exists()   # a run without DAgger has no twin to write
+    assert twin["config"] == own["config"] and twin["config"]["variant"] == "dagger=false"
+    assert twin["state_dict"].keys() == own["state_dict"].keys()
+    assert all(torch.equal(twin["state_dict"][k], own["state_dict"][k]) for k in own["state_dict"])
+    assert twin["metrics"]["stages"] == twin["metrics"]["stages_done"] == 1
+    timing = ("steps_per_s", "train_steps_per_s", "wall_s")
+    assert [{k: v for k, v in h.items() if k not in timing} for h in twin["metrics"]["history"]] == \
+        [{k: v for k, v in h.items() if k not in timing} for h in own["metrics"]["history"]]
+
+
 def test_simulator_segmentation_diagnostic_trains_evaluates_and_is_never_ranked(ws_run, tmp_path):
     """perception=gt_segmentation: the fine map holds the one-hot simulator classes (27 binary
     channels, only classes the frames showed), its teacher-forcing data is not the U-Net run's,

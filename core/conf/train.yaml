@@ -46,6 +46,8 @@ cache:
                           # (checked: same episodes, encoders and recorded features; e.g. WS-MGMap map/aux variants)
 run_dir: outputs/train/${dataset.name}/${agent}${variant_tag:${agent}}_${schedule.name}
 out: ${run_dir}/${agent}${variant_tag:${agent}}_${dataset.name}.pt   # copy to agents/checkpoints/ to make it the agent's default
+tf_only_out: ${run_dir}/tf_only_${dataset.name}.pt   # WS-MGMap with DAgger: also the model after teacher forcing,
+                          # as variant dagger=false (the very weights that run would train); null: not written
 resume: true
 stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume)
 checkpoint_every_s: 900   # also save the run inside an epoch at most this often (one process; a WS-MGMap epoch
