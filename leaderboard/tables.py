@@ -190,6 +190,14 @@ def is_ablation_variant(variant: str) -> bool:
     return any(variant.startswith(f"{k}=") for k in ABLATION_KEYS)
 
 
+def _trained_text(config: Any) -> str | None:
+    """A run config's record of how its model was trained, as 'DATASET/SCHEDULE/UNET'."""
+    t = config.get("trained") if isinstance(config, dict) else None
+    if not isinstance(t, dict):
+        return None
+    return "/".join(str(t[k]) for k in ("dataset", "schedule", "unet") if t.get(k))
+
+
 class Results:
     """Read-only view of the store for one dataset: latest runs, their metrics and episodes.
 
@@ -216,7 +224,7 @@ class Results:
             self.store = ResultsStore(store_path)
             self._runs = self.store.runs(dataset=dataset, rule=rule)
         self._episodes: dict[int, pd.DataFrame] = {}
-        self._latest: dict[tuple[str, str, str], int | None] = {}
+        self._latest: dict[tuple[str, str, str, str | None], int | None] = {}
 
     def run_keys(self) -> list[tuple[str, str, str]]:
         """(agent, variant, split) of every finished run, sorted."""
@@ -224,24 +232,31 @@ class Results:
         return sorted({(str(a), str(v), str(s)) for a, v, s in
                        zip(df["agent"], df["variant"], df["split"])})
 
-    def latest(self, agent: str, variant: str, split: str) -> int | None:
-        """The run a table shows for this key (see ``full_split_only``), or ``None``."""
-        key = (agent, variant, split)
+    def latest(self, agent: str, variant: str, split: str, trained: str | None = None) -> int | None:
+        """The run a table shows for this key (see ``full_split_only``), or ``None``. With
+        ``trained`` ('DATASET/SCHEDULE/UNET', as :meth:`trained` reads it), the latest run whose
+        model was trained that way if there is one, else the latest of any training: one variant
+        may have been trained at two scales (the DAgger ablation at VLN-CE's scale and in the
+        r2r_mini study), and a comparison takes the one trained like its reference."""
+        key = (agent, variant, split, trained)
         if key not in self._latest:
-            self._latest[key] = self._pick(agent, variant, split)
+            run = self._pick(agent, variant, split, trained) if trained else None
+            self._latest[key] = run if run is not None else self._pick(agent, variant, split)
         return self._latest[key]
 
-    def _pick(self, agent: str, variant: str, split: str) -> int | None:
+    def _pick(self, agent: str, variant: str, split: str, trained: str | None = None) -> int | None:
         if self.store is None:
             return None
-        if not self.full_split_only:
+        if not self.full_split_only and trained is None:
             return self.store.latest_run(agent, variant, self.dataset, split, self.rule)
         df = self._runs
         df = df[(df["agent"] == agent) & (df["variant"] == variant) & (df["split"] == split)
                 & df["finished_at"].notna()]
-        # A run limited with episodes=N covers a prefix of the split: not comparable.
-        df = df[[not (isinstance(c, dict) and c.get("episodes") is not None)
-                 for c in df["config"]]]
+        if self.full_split_only:  # a run limited with episodes=N covers a prefix of the split: not comparable
+            df = df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
+                                  for c in df["config"]], dtype=bool)]
+        if trained is not None:
+            df = df.loc[np.array([_trained_text(c) == trained for c in df["config"]], dtype=bool)]
         if df.empty:
             return None
         # the same order as ResultsStore.latest_run: newest start, then highest id
@@ -267,10 +282,7 @@ class Results:
         if run_id is None:
             return None
         rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
-        t = rows.iloc[0].get("trained") if len(rows) and isinstance(rows.iloc[0], dict) else None
-        if not isinstance(t, dict):
-            return None
-        return "/".join(str(t[k]) for k in ("dataset", "schedule", "unet") if t.get(k))
+        return _trained_text(rows.iloc[0]) if len(rows) else None
 
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:
@@ -403,12 +415,25 @@ ABLATION_SPECS: dict[str, tuple[str, tuple[str, ...], dict[str, tuple[str, ...]]
 }
 
 
-def _wsmgmap_run(results: Results, variant: str, split: str, full: str | None) -> int | None:
-    """A WS-MGMap variant's run; the full-model setting falls back to the default run."""
-    run = results.latest(WSMGMAP, variant, split)
+def _wsmgmap_run(results: Results, variant: str, split: str, full: str | None, trained: str | None = None
+                 ) -> int | None:
+    """A WS-MGMap variant's run (trained like ``trained`` where it can); the full-model setting
+    falls back to the default run."""
+    run = results.latest(WSMGMAP, variant, split, trained)
     if run is None and variant == full:
         run = results.latest(WSMGMAP, DEFAULT_VARIANT, split)
     return run
+
+
+def _study_training(results: Results, split: str = "val_unseen") -> str | None:
+    """How the teacher-forcing-only study's models were trained (scripts/ablations.sh): as its
+    newest variant run ('KEY=VALUE,dagger=false'); its base, variant dagger=false, may also exist
+    at another scale, so the study's rows are matched to this."""
+    runs = [results.latest(a, v, s) for a, v, s in results.run_keys()
+            if a == WSMGMAP and s == split and v.endswith("," + TF_ONLY) and variant_seed(v)[1] == 0
+            and not Entry(a, v, "").privileged]
+    runs = [r for r in runs if r is not None]
+    return results.trained(max(runs)) if runs else None
 
 
 def ablation_table(results: Results, key: str) -> Table:
@@ -425,7 +450,7 @@ def ablation_table(results: Results, key: str) -> Table:
     reference = results.trained(_wsmgmap_run(results, FULL_MODEL[key], "val_unseen", FULL_MODEL[key]))
     for variant in list(rows) + extra:
         labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
-        run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key])
+        run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key], reference)
         trained = results.trained(run)
         if trained and reference and trained != reference:   # another study's model: shown, not compared
             t.rows.append(Row(labels[:-1] + (f"{labels[-1]} [trained {trained}]",),
@@ -434,11 +459,15 @@ def ablation_table(results: Results, key: str) -> Table:
         t.rows.append(Row(labels, [results.cell(run, c) for c in nav_columns()]))
     # The teacher-forcing-only study (scripts/ablations.sh): each variant with dagger=false
     # against the full model with dagger=false. Shown when any of its variants has a run.
-    study = {v: results.latest(WSMGMAP, tv, "val_unseen") for v, tv in tf_only.items()} if key != "dagger" else {}
+    study_ref = _study_training(results)
+    study = ({v: results.latest(WSMGMAP, tv, "val_unseen", study_ref) for v, tv in tf_only.items()}
+             if key != "dagger" else {})
     if any(run is not None for v, run in study.items() if v != FULL_MODEL[key]):
         for variant, run in study.items():
             labels = rows[variant]
-            t.rows.append(Row(labels[:-1] + (labels[-1] + " (TF only)",),
+            trained = results.trained(run)
+            other = f" [trained {trained}]" if trained and study_ref and trained != study_ref else ""
+            t.rows.append(Row(labels[:-1] + (labels[-1] + " (TF only)" + other,),
                               [results.cell(run, c) for c in nav_columns()], compete=False))
         t.note += (f"; '(TF only)' rows: variants {key}=...,{TF_ONLY} against {TF_ONLY} (teacher forcing only, "
                    f"scripts/ablations.sh), not bolded")
@@ -463,8 +492,9 @@ def localisation_table(results: Results) -> Table:
     for variant, name in names.items():
         run = results.latest(WSMGMAP, variant, "val_unseen")
         t.rows.append(Row((name,), [results.cell(run, c) for c in cols]))
+    study_ref = _study_training(results)
     for variant, name in names.items():  # the teacher-forcing-only study, where it was run
-        run = results.latest(WSMGMAP, _study_variant(variant, True), "val_unseen")
+        run = results.latest(WSMGMAP, _study_variant(variant, True), "val_unseen", study_ref)
         if run is not None:
             t.rows.append(Row((name + " (TF only)",), [results.cell(run, c) for c in cols], compete=False))
     for variant, vals in paper.LOCALISATION.items():
@@ -551,14 +581,18 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     pairs = {k: list(zip(c, c[1:])) for k, c in ORDERINGS.items()}
     pairs["floor"] = [((f, DEFAULT_VARIANT), (a, DEFAULT_VARIANT)) for a in LEARNED_AGENTS for f in FLOOR_AGENTS]
     chains = [(k, False) for k in pairs] + [(k, True) for k in ORDERINGS if k not in (*methods, "dagger")]
+    # An ablation compares runs trained alike: the released model's training, or the TF-only study's.
+    reference = {False: results.trained(results.latest(WSMGMAP, DEFAULT_VARIANT, split)),
+                 True: _study_training(results, split)}
     for key, tf_only in chains:
+        ref = None if key in methods else reference[tf_only]
         for (a1, v1), (a2, v2) in pairs[key]:
             name = lambda a, v: AGENT_LABELS.get(a, a) if key in methods else v
             label = f"{name(a1, v1)} < {name(a2, v2)}"
             p1, p2 = _paper_sr(a1, v1), _paper_sr(a2, v2)
             paper_cell = Cell(None if p1 is None or p2 is None or not results.paper_track else p2 - p1)
-            r1 = results.latest(a1, _study_variant(v1, tf_only) if a1 == WSMGMAP else v1, split)
-            r2 = results.latest(a2, _study_variant(v2, tf_only) if a2 == WSMGMAP else v2, split)
+            r1 = results.latest(a1, _study_variant(v1, tf_only) if a1 == WSMGMAP else v1, split, ref)
+            r2 = results.latest(a2, _study_variant(v2, tf_only) if a2 == WSMGMAP else v2, split, ref)
             if r1 is None or r2 is None:
                 if tf_only:
                     continue  # the TF-only study lists only what was run

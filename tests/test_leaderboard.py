@@ -451,6 +451,28 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
     assert not any(c.startswith("**") for c in diag[1:])
 
 
+def test_each_ablation_compares_the_runs_trained_like_its_reference(store, tmp_path):
+    """Variant dagger=false exists twice: the released run's model after teacher forcing (VLN-CE
+    scale) and the TF-only study's base (r2r_mini, newer). The DAgger ablation pairs the released
+    model with the former; the study's orderings pair its variants with the latter."""
+    scale = {"dataset": "r2r_fulltrain", "schedule": "wsmgmap_vlnce_cpu", "seed": 0, "unet": "unet_v4_r2r_mini"}
+    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0, "unet": "unet_v4_r2r_mini"}
+    _add_run(store, "wsmgmap", "val_unseen", trained=scale, extra={"SR": 1.0})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=scale, extra={"SR": 0.0})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=mini, extra={"SR": 1.0})
+    for v in ("map=fine,dagger=false", "map=semantic,dagger=false"):
+        _add_run(store, "wsmgmap", "val_unseen", variant=v, trained=mini, extra={"SR": 0.0})
+    text = tables.run(_cfg(store, tmp_path, "tables=[ablation_dagger,ablation_map,orderings]", "ci=interval"))
+    assert _md_row(text, "Ablation: DAgger", "w/o DAgger Training")[4].startswith("0.0")   # SR: the twin's
+    part = text.split("## The paper's orderings", 1)[1]
+    rows = {(c[0], c[1]): c for c in ([x.strip() for x in line.strip().strip("|").split(" | ")]
+                                      for line in part.splitlines()) if len(c) > 2}
+    assert rows[("dagger=false < dagger=true", "released")][2] == "yes"
+    assert rows[("map=semantic < map=multi", "TF only")][2] == "yes"    # against the mini base, not the twin
+    assert rows[("map=fine < map=semantic", "TF only")][2] == "not resolved (equal)"
+    assert "[trained" not in text.split("## Ablation: map", 1)[1].split("\n## ", 1)[0]
+
+
 def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
     """The released full model trained at VLN-CE's scale and a DAgger-free variant trained on the
     mini schedule are two studies: the ablation row says so and is not ranked, and the ordering
