@@ -452,8 +452,8 @@ def ablation_table(results: Results, key: str) -> Table:
         labels = rows.get(variant, (variant,) + ("",) * (len(headers) - 1))
         run = _wsmgmap_run(results, variant, "val_unseen", FULL_MODEL[key], reference)
         trained = results.trained(run)
-        if trained and reference and trained != reference:   # another study's model: shown, not compared
-            t.rows.append(Row(labels[:-1] + (f"{labels[-1]} [trained {trained}]",),
+        if run is not None and trained != reference:   # another study's model: shown, not compared
+            t.rows.append(Row(labels[:-1] + (f"{labels[-1]} [trained {trained or 'not recorded'}]",),
                               [results.cell(run, c) for c in nav_columns()], compete=False))
             continue
         t.rows.append(Row(labels, [results.cell(run, c) for c in nav_columns()]))
@@ -466,7 +466,7 @@ def ablation_table(results: Results, key: str) -> Table:
         for variant, run in study.items():
             labels = rows[variant]
             trained = results.trained(run)
-            other = f" [trained {trained}]" if trained and study_ref and trained != study_ref else ""
+            other = f" [trained {trained or 'not recorded'}]" if run is not None and trained != study_ref else ""
             t.rows.append(Row(labels[:-1] + (labels[-1] + " (TF only)" + other,),
                               [results.cell(run, c) for c in nav_columns()], compete=False))
         t.note += (f"; '(TF only)' rows: variants {key}=...,{TF_ONLY} against {TF_ONLY} (teacher forcing only, "
@@ -512,8 +512,9 @@ def seeds_table(results: Results, split: str = "val_unseen") -> Table:
             Column("spread", "Spread", 1, None, False)]
     t = Table("seeds", f"Training seeds ({split.replace('_', '-')} SR, %)", ("Method", "Seeds: SR"), [("", cols)],
               note="Spread = max - min over seeds; a difference between two agents' means smaller than "
-                   "their spreads is a difference between seeds, not between agents")
-    by_model: dict[tuple[str, str], dict[int, float]] = {}
+                   "their spreads is a difference between seeds, not between agents; a seed trained otherwise "
+                   "than seed 0 (dataset, schedule or U-Net) is left out")
+    by_model: dict[tuple[str, str], dict[int, tuple[float, str | None]]] = {}
     for agent, variant, s in results.run_keys():
         base, seed = variant_seed(variant)
         run = results.latest(agent, variant, split) if s == split and agent in LEARNED_AGENTS else None
@@ -521,8 +522,11 @@ def seeds_table(results: Results, split: str = "val_unseen") -> Table:
             continue
         iv = results.interval(run, "SR")
         if iv is not None:
-            by_model.setdefault((agent, base), {})[seed] = 100.0 * iv.mean
-    for (agent, base), srs in sorted(by_model.items(), key=lambda kv: (_agent_rank(kv[0][0]), kv[0][1])):
+            by_model.setdefault((agent, base), {})[seed] = (100.0 * iv.mean, results.trained(run))
+    for (agent, base), found in sorted(by_model.items(), key=lambda kv: (_agent_rank(kv[0][0]), kv[0][1])):
+        # only seeds trained like seed 0 (dataset, schedule, U-Net): else the spread is a change of setup
+        ref = found[0][1] if 0 in found else None
+        srs = {k: sr for k, (sr, trained) in found.items() if 0 not in found or trained == ref}
         v = [srs[k] for k in sorted(srs)]
         listed = ", ".join(f"{k}: {srs[k]:.1f}" for k in sorted(srs))
         t.rows.append(Row((agent_label(agent, base), listed),
@@ -599,9 +603,10 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                 t.rows.append(Row((label, "released", "not run"), [paper_cell, Cell(), Cell()]))
                 continue
             t1, t2 = results.trained(r1), results.trained(r2)
-            if key not in methods and t1 and t2 and t1 != t2:   # an ablation compares one training setup
+            if key not in methods and t1 != t2:   # an ablation compares one training setup
                 t.rows.append(Row((label, "TF only" if tf_only else "released",
-                                   f"not comparable (trained {t1} vs {t2})"), [paper_cell, Cell(), Cell()]))
+                                   f"not comparable (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"),
+                                  [paper_cell, Cell(), Cell()]))
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
             iv = paired_difference(sr(r1), sr(r2), resamples=results.resamples, seed=results.seed, level=results.level)

@@ -33,7 +33,7 @@ release_and_evaluate() {
   python -m suite.train agent=wsmgmap schedule=wsmgmap_mini "$@" "${src[@]}" "run_dir=$RUNS/$name" progress=false
   cp "$RUNS/$name/wsmgmap_${name}_r2r_mini.pt" agents/checkpoints/
   echo "== ${name}: evaluate val_unseen"
-  python -m suite.run agent=wsmgmap split=val_unseen "$@"
+  python -m suite.run agent=wsmgmap split=val_unseen "$@" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/ablations/$name"
 }
 
 src=()

@@ -27,7 +27,12 @@ for step in "${steps[@]}"; do
   esac
   if ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
 sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
-    echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
+    if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
+      echo "== $step: $ck is written when that run ends teacher forcing; a run past it without one (or a lost"
+      echo "   file) needs its own training: python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu dataset=r2r_fulltrain wsmgmap.dagger=false"
+    else
+      echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
+    fi
     continue
   fi
   if [ "$step" = wsmgmap_tf_only ]; then   # an ablation row, not a release
@@ -47,7 +52,9 @@ sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
   echo "== $step: test (inference, then scored)"
   out=outputs/runs/r2r_mini/sliding/test/${agent}_$tag
   python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
-  if [ "$out/predictions.json" -nt "$out/scores.json" ]; then   # scored once: a re-run records no duplicate
+  # scored once: re-running records no second run of the same predictions
+  if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \
+sys.exit(s['sha256'] != hashlib.sha256(open(sys.argv[2], 'rb').read()).hexdigest())" "$out/scores.json" "$out/predictions.json" 2>/dev/null; then
     python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
       "variant='$variant'" "out=$out/scores.json"
   fi

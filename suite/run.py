@@ -300,7 +300,10 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     ordered = [rows[e.episode_id] for e in episodes if e.episode_id in rows]
     if mode == "inference":
         preds = {r["episode_id"]: r["predictions"] for r in ordered}
-        (out_dir / "predictions.json").write_text(json.dumps(preds) + "\n")
+        text = json.dumps(preds) + "\n"
+        pred_path = out_dir / "predictions.json"
+        if not pred_path.exists() or pred_path.read_text() != text:   # a finished run resumed leaves it be
+            atomic_write(pred_path, text)
         return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
     metrics = aggregate(ordered, getattr(find_agent(str(cfg.agent)), "diagnostics", ()))
     atomic_write(out_dir / "metrics.json", json.dumps(metrics, indent=1, sort_keys=True) + "\n")

@@ -426,9 +426,10 @@ def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle
 def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one(store, tmp_path):
     """A run of another training seed (variant "seed=N") is a row of the seeds table (mean and
     spread with the released seed 0), never a Table 1 entry; privileged diagnostics are left out."""
-    def run_with(agent: str, variant: str, successes: int) -> None:
+    def run_with(agent: str, variant: str, successes: int, trained: dict | None = None) -> None:
         run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
-                              checkpoint_hash=None, code_revision=None, seed=0, config={"agent": agent})
+                              checkpoint_hash=None, code_revision=None, seed=0,
+                              config={"agent": agent, "trained": trained})
         rows = _rows(agent, "val_unseen", 12, 0)
         for i, r in enumerate(rows):
             r["SR"] = float(i < successes)
@@ -439,7 +440,11 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
     run_with("cma", "seed=1", 6)
     run_with("wsmgmap", "default", 9)
     run_with("wsmgmap", "perception=gt_segmentation", 12)
+    # a seed trained otherwise than seed 0 (here on another dataset) is no seed of that model
+    run_with("law", "default", 3, {"dataset": "r2r_fulltrain", "schedule": "vlnce_cpu", "seed": 0, "unet": "u"})
+    run_with("law", "seed=1", 6, {"dataset": "r2r_mini", "schedule": "mini", "seed": 1, "unet": "u"})
     text = tables.run(_cfg(store, tmp_path, "tables=[seeds,table1]"))
+    assert _md_row(text, "Training seeds", "LAW")[1:3] == ["0: 25.0", "1"]
     assert _md_row(text, "Training seeds", "CMA")[1:] == ["0: 25.0, 1: 50.0", "2", "37.5", "25.0", "50.0", "25.0"]
     assert _md_row(text, "Training seeds", "WS-MGMap")[1:3] == ["0: 75.0", "1"]
     with pytest.raises(AssertionError, match="no row"):
@@ -471,6 +476,17 @@ def test_each_ablation_compares_the_runs_trained_like_its_reference(store, tmp_p
     assert rows[("map=semantic < map=multi", "TF only")][2] == "yes"    # against the mini base, not the twin
     assert rows[("map=fine < map=semantic", "TF only")][2] == "not resolved (equal)"
     assert "[trained" not in text.split("## Ablation: map", 1)[1].split("\n## ", 1)[0]
+
+
+def test_a_run_without_a_training_record_is_compared_with_none_that_has_one(store, tmp_path):
+    """An old released model (no training record) and a recorded study base are not one setup."""
+    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0, "unet": "unet_v4_r2r_mini"}
+    _add_run(store, "wsmgmap", "val_unseen", extra={"SR": 1.0})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=mini)
+    text = tables.run(_cfg(store, tmp_path, "tables=[ablation_dagger,orderings]"))
+    _md_row(text, "Ablation: DAgger", "w/o DAgger Training [trained r2r_mini/wsmgmap_mini/unet_v4_r2r_mini]")
+    assert _md_row(text, "The paper's orderings", "dagger=false < dagger=true")[2] == \
+        "not comparable (trained r2r_mini/wsmgmap_mini/unet_v4_r2r_mini vs not recorded)"
 
 
 def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
