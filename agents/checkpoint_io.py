@@ -8,12 +8,19 @@ with one line naming the file, not a deserialiser traceback.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import torch
 
-__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for", "checkpoint_training"]
+__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for", "checkpoint_training",
+           "checkpoint_words"]
+
+#: r2r_mini's word list before its train group took r2r_fulltrain's per-house counts (which added
+#: words and so moved the sorted ids): what checkpoints trained on r2r_mini before checkpoints
+#: carried their word list read. It leaves with the last such checkpoint.
+LEGACY_WORDS = Path(__file__).resolve().parent / "checkpoints" / "r2r_mini_legacy_words.json"
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -53,16 +60,27 @@ def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:
             "seed": int(config.get("seed", 0)), "unet": Path(unet).stem if unet else None}
 
 
+def checkpoint_words(config: dict[str, Any]) -> list[str] | None:
+    """The word list a checkpoint's instruction ids index: its own record (``config.vocab``),
+    r2r_mini's of that time for one trained on r2r_mini before checkpoints carried it
+    (:data:`LEGACY_WORDS`), else None (it reads the ids of the dataset it was trained on)."""
+    if config.get("vocab"):
+        return list(config["vocab"])
+    if config.get("dataset") == "r2r_mini":
+        return list(json.loads(LEGACY_WORDS.read_text())["words"])
+    return None
+
+
 def checkpoint_unfit_for(config: dict[str, Any], path: str | Path, dataset: str) -> str | None:
     """Why a learned agent's checkpoint cannot run on `dataset`, or None.
 
-    Instruction token ids index each dataset's own sorted word list. A checkpoint that carries
-    its word list (``config.vocab``) re-tokenises the instruction text and reads any dataset; one
-    without it (written before checkpoints carried it) reads the episode's ids, which mean the
-    same words only on the dataset it was trained on.
+    Instruction token ids index each dataset's own sorted word list. A checkpoint whose word list
+    is known (:func:`checkpoint_words`) re-tokenises the instruction text and reads any dataset;
+    one without it reads the episode's ids, which mean the same words only on the dataset it was
+    trained on.
     """
     trained_on = config.get("dataset")
-    if config.get("vocab") or trained_on in (None, dataset):
+    if checkpoint_words(config) is not None or trained_on in (None, dataset):
         return None
     return (f"{path} was trained on {trained_on} and carries no word list, so it reads {trained_on}'s "
             f"instruction token ids; evaluate it on dataset={trained_on}, or retrain it for {dataset}")

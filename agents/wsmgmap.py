@@ -36,7 +36,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, read_agent_checkpoint
+from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, checkpoint_words, read_agent_checkpoint
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
 from agents.learners import Learner, Step, expert_episode, pad_tokens, register_learner
@@ -255,7 +255,8 @@ class WSMGMapAgent(Agent):
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
-        self.vocab = Vocab(cfg["vocab"]) if cfg.get("vocab") else None  # see suite.episodes.instruction_tokens
+        words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
+        self.vocab = Vocab(words) if words is not None else None
         ctl = cfg["control"]
         self.control = ctl
         self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, read_agent_checkpoint
+from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, checkpoint_words, read_agent_checkpoint
 from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
 from agents.instruction_encoder import InstructionEncoder
 from agents.learners import register_learner
@@ -112,7 +112,8 @@ class LearnedAgent(Agent):
                              f"agent {self.name!r} needs a {self.arch!r} one")
         self.device = torch.device(device)
         self.config, self.metrics = cfg, ck.get("metrics", {})
-        self.vocab = Vocab(cfg["vocab"]) if cfg.get("vocab") else None  # see suite.episodes.instruction_tokens
+        words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
+        self.vocab = Vocab(words) if words is not None else None
         unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
         check_encoders(cfg["encoders"], path, unet, depth)
         self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)

@@ -122,3 +122,45 @@ def test_r2r_small_keeps_r2r_minis_unseen_task():
     assert train[:len(mini.houses.train)] == [int(s) for s in mini.houses.train] and len(train) == 24
     encoder_only = {int(s) for s in compose_config("pretrain", ["encoder=unet"]).encoder.extra_train_houses}
     assert not encoder_only & set(train)
+
+
+def test_r2r_fulltrain_holds_r2r_minis_train_and_val_seen_episodes():
+    """r2r_mini's train group has r2r_fulltrain's per-house counts, on a subset of its houses, and
+    every other shard input is the same: so on r2r_mini's train houses both datasets hold the same
+    train and val_seen episodes, and r2r_mini's val_seen shares no path with r2r_fulltrain's train
+    split (what a model trained at VLN-CE's scale is evaluated on by default)."""
+    from core.config import compose_config
+
+    mini = compose_config("build", ["dataset=r2r_mini"]).dataset
+    full = compose_config("build", ["dataset=r2r_fulltrain"]).dataset
+    for key in ("seed", "graph", "instructions_per_path"):
+        assert full[key] == mini[key], key
+    for split in ("train", "val_seen", "val_unseen", "rxr_val_unseen", "test"):
+        assert full.paths_per_house[split] == mini.paths_per_house[split], split
+    assert set(mini.houses.train) <= set(full.houses.train)
+    assert list(full.houses.val_unseen) == list(mini.houses.val_unseen) and list(full.houses.test) == list(mini.houses.test)
+
+
+def test_a_houses_train_and_val_seen_paths_do_not_depend_on_its_train_aug_count(tiny_dataset, tmp_path):
+    """train and val_seen are drawn before train_aug from the house's own stream, so datasets that
+    differ only in train_aug's count (r2r_mini and r2r_fulltrain) share those episodes exactly."""
+    from omegaconf import OmegaConf
+
+    from core.config import compose_config
+    from suite.build import GT_ALLOW_SLIDING, build_shard, shard_config
+    from suite.env import env_config
+    from suite.episodes import read_json_gz
+
+    cfg = compose_config("build", ["dataset=r2r_tiny", f"data_dir={tiny_dataset}"])
+    env = env_config(cfg)
+    env.allow_sliding = GT_ALLOW_SLIDING
+    scenes = tiny_dataset / "datasets" / "r2r_tiny" / "scenes"
+    shards = []
+    for aug in (3, 1):
+        out = tmp_path / f"aug{aug}.json.gz"
+        build_shard("house_0100", str(scenes), {"train": 3, "val_seen": 1, "train_aug": aug},
+                    {"train": 3, "val_seen": 3, "train_aug": 1}, int(cfg.dataset.seed),
+                    dict(shard_config(cfg)["dataset"]["graph"]), OmegaConf.to_yaml(env), str(out))
+        shards.append(read_json_gz(out)["splits"])
+    assert shards[0]["train"] == shards[1]["train"] and shards[0]["val_seen"] == shards[1]["val_seen"]
+    assert len(shards[0]["train_aug"]) > len(shards[1]["train_aug"])
