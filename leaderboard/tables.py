@@ -225,6 +225,7 @@ class Results:
             self._runs = self.store.runs(dataset=dataset, rule=rule)
         self._episodes: dict[int, pd.DataFrame] = {}
         self._latest: dict[tuple[str, str, str, str | None], int | None] = {}
+        self._also_shown: set[int] = set()   # runs picked by same_model (versions() lists what is shown)
 
     def run_keys(self) -> list[tuple[str, str, str]]:
         """(agent, variant, split) of every finished run, sorted."""
@@ -263,11 +264,33 @@ class Results:
         df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
         return int(df["run_id"].iloc[0])
 
+    def same_model(self, run_id: int, split: str) -> int | None:
+        """The latest full run on ``split`` of the model ``run_id`` evaluated (same agent, variant
+        and checkpoint hash), or None: a row must not put one model's val-seen beside another's
+        val-unseen (a released agent retrained, evaluated on one split so far)."""
+        if self.store is None:
+            return None
+        me = self._runs[self._runs["run_id"] == run_id].iloc[0]
+        df = self._runs
+        same = [(h == me["checkpoint_hash"]) or (pd.isna(h) and pd.isna(me["checkpoint_hash"]))
+                for h in df["checkpoint_hash"]]
+        df = df[(df["agent"] == me["agent"]) & (df["variant"] == me["variant"]) & (df["split"] == split)
+                & df["finished_at"].notna() & np.array(same, dtype=bool)]
+        if self.full_split_only:
+            df = df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
+                                  for c in df["config"]], dtype=bool)]
+        if df.empty:
+            return None
+        df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
+        run = int(df["run_id"].iloc[0])
+        self._also_shown.add(run)
+        return run
+
     def versions(self) -> list[str]:
         """The package versions recorded by the runs the tables show ('python 3.11.7, mujoco
         4.1.0, ...'), one line per distinct set, most runs first; runs from before versions were
         recorded are counted as such."""
-        used = {run for run in self._latest.values() if run is not None}
+        used = {run for run in self._latest.values() if run is not None} | self._also_shown
         counts: dict[str, int] = {}
         for run_id, config in zip(self._runs["run_id"], self._runs["config"]):
             if int(run_id) in used:
@@ -352,13 +375,16 @@ def _paper_row(labels: Sequence[str], values: Mapping[str, float] | None,
 # -- the tables --------------------------------------------------------------------------------
 
 def table1(results: Results) -> Table:
-    """Table 1: methods x (val-seen, val-unseen) with TL NE OS SR SPL."""
+    """Table 1: methods x (val-seen, val-unseen) with TL NE OS SR SPL; a row's val-seen run is
+    of the model its val-unseen run evaluated (blank until that model ran val-seen)."""
     splits = ("val_seen", "val_unseen")
     t = Table("table1", "Table 1: comparison on val-seen and val-unseen", ("Method",),
               [("Val-Seen", nav_columns()), ("Val-Unseen", nav_columns())])
     for e in method_entries(results, splits):
-        cells = [results.cell(results.latest(e.agent, e.variant, s), c)
-                 for s, (_, cols) in zip(splits, t.groups) for c in cols]
+        unseen = results.latest(e.agent, e.variant, "val_unseen")
+        runs = {s: results.latest(e.agent, e.variant, s) if unseen is None or s == "val_unseen"
+                else results.same_model(unseen, s) for s in splits}
+        cells = [results.cell(runs[s], c) for s, (_, cols) in zip(splits, t.groups) for c in cols]
         t.rows.append(Row((e.label,), cells, compete=not e.privileged))
     for name, by_split in paper.TABLE1.items():
         row = _paper_row((name,), None, [])

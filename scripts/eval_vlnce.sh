@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # After scripts/train_vlnce.sh: release each finished VLN-CE-scale model as its agent's checkpoint
 # (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset) and
-# evaluate it on r2r_mini's val_unseen (suite.run) and test (held-out goals: suite.run
+# evaluate it on r2r_mini's val_unseen and val_seen (suite.run) and test (held-out goals: suite.run
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
 # seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
 # and WS-MGMap's model after teacher forcing (tf_only_r2r_fulltrain.pt, variant dagger=false: the
@@ -49,6 +49,10 @@ sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
   fi
   echo "== $step: evaluate val_unseen"
   python -m suite.run agent=$agent split=val_unseen "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/${agent}_$tag"
+  if [ "$seed" = 0 ]; then   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split
+    echo "== $step: evaluate val_seen"
+    python -m suite.run agent=$agent split=val_seen "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_seen/${agent}_$tag"
+  fi
   echo "== $step: test (inference, then scored)"
   out=outputs/runs/r2r_mini/sliding/test/${agent}_$tag
   python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"

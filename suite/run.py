@@ -33,6 +33,7 @@ from core.rules import contact_rule
 from scenes.fileio import atomic_write
 from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
 from suite.datasets import load_split, split_by_house
+from suite.episodes import load
 from suite.errors import RunError
 from suite.rollout import run_episodes
 
@@ -130,15 +131,24 @@ def weights_hash(files: list[str]) -> str | None:
     return files_sha256(files) if files else None
 
 
+def episodes_digest(episodes: list[Any]) -> str:
+    """16 hex digits over what each episode asks (id, house, start, goal, instruction text): a
+    rebuilt split with other episodes under the same ids is another split. Token ids are left
+    out: they move with the vocabulary, and agents that know their word list re-tokenise."""
+    rows = [[e.episode_id, e.scene_id, e.start_position, e.start_yaw, e.goal, e.instruction_text] for e in episodes]
+    return hashlib.sha256(json.dumps(rows).encode()).hexdigest()[:16]
+
+
 def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash: str | None,
-                    env_yaml: str) -> dict[str, Any]:
+                    env_yaml: str, split_digest: str) -> dict[str, Any]:
     """What decides every episode's result: finished episodes of a run folder are reused only
-    when this matches (the episode count is not part of it: a prefix run's rows stay valid)."""
+    when this matches (the episode count is not part of it: a prefix run's rows stay valid, so
+    ``split_digest`` is the whole split's :func:`episodes_digest`)."""
     return {"agent": str(cfg.agent), "variant": str(cfg.variant),
             "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
             "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "split": str(cfg.split),
-            "seed": int(cfg.seed), "mode": str(cfg.mode), "rule": run_rule(cfg),
-            "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
+            "episodes": split_digest, "seed": int(cfg.seed), "mode": str(cfg.mode),
+            "rule": run_rule(cfg), "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
 
 
 def run_rule(cfg: DictConfig) -> str:
@@ -211,7 +221,7 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                              code_revision=_git_revision(),
                              seed=int(cfg.seed),
                              config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
-                                     "trained": training})
+                                     "trained": training, "episodes_digest": fingerprint["episodes"]})
     (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
                                                   "versions": versions}, indent=1) + "\n")
     return run_id
@@ -270,9 +280,10 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     from suite.store import ResultsStore
 
     env_yaml, checkpoint_hash, training, root, episodes, gt = _check_run(cfg)
+    split_digest = episodes_digest(load(root / f"{cfg.split}.json.gz")[0])   # the whole split, not a prefix
     mode = str(cfg.mode)
     agent_args = agent_arguments(cfg)
-    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml)
+    fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml, split_digest)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows_path = out_dir / "episodes.jsonl"
     done, previous = _resumable_rows(cfg, out_dir, fingerprint)

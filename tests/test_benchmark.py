@@ -127,6 +127,31 @@ def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
         assert resumed[k] == pytest.approx(full[k]), k
 
 
+def test_a_rebuilt_split_with_other_episodes_under_the_same_ids_is_another_run(tiny, tmp_path):
+    """The run folder records what its split's episodes ask (id, house, start, goal, text): after
+    a rebuild changed them, its rows are not resumed as if they were the new episodes'."""
+    import dataclasses
+
+    from suite.episodes import load, save
+    from suite.run import RunError, evaluate
+
+    data = tmp_path / "data"
+    root = data / "datasets" / "r2r_tiny"
+    root.mkdir(parents=True)
+    for f in (tiny / "datasets" / "r2r_tiny").iterdir():
+        (root / f.name).symlink_to(f)
+    out = tmp_path / "run"
+    cfg = lambda: compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=random", "split=val_seen",
+                                         "episodes=1", f"results_store={tmp_path / 'r.sqlite'}"])
+    evaluate(cfg(), out)
+    episodes, vocab = load(root / "val_seen.json.gz")[:2]
+    (root / "val_seen.json.gz").unlink()
+    save(root / "val_seen.json.gz", [dataclasses.replace(episodes[0], instruction_text="turn around and stop")]
+         + episodes[1:], vocab)
+    with pytest.raises(RunError, match=r"1 finished episodes of a different run \(episodes: [0-9a-f]{16} -> "):
+        evaluate(cfg(), out)
+
+
 def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tiny, tmp_path):
     from suite.run import RunError, evaluate, weights_hash
 

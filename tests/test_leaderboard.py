@@ -46,9 +46,9 @@ def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
 def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
              extra: dict | None = None, rule: str = "sliding", versions: dict | None = None,
-             trained: dict | None = None) -> int:
+             trained: dict | None = None, checkpoint_hash: str | None = None) -> int:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
-                          checkpoint_hash=None, code_revision=None, seed=seed,
+                          checkpoint_hash=checkpoint_hash, code_revision=None, seed=seed,
                           config={"agent": agent, "episodes": episodes_limit, "versions": versions,
                                   "trained": trained})
     rows = _rows(agent, split, n, seed)
@@ -476,6 +476,18 @@ def test_each_ablation_compares_the_runs_trained_like_its_reference(store, tmp_p
     assert rows[("map=semantic < map=multi", "TF only")][2] == "yes"    # against the mini base, not the twin
     assert rows[("map=fine < map=semantic", "TF only")][2] == "not resolved (equal)"
     assert "[trained" not in text.split("## Ablation: map", 1)[1].split("\n## ", 1)[0]
+
+
+def test_table1_never_puts_two_models_in_one_row(store, tmp_path):
+    """A retrained agent evaluated on val-unseen only: its row's val-seen stays blank rather than
+    showing the previous model's, until the new model runs val-seen."""
+    _add_run(store, "cma", "val_seen", checkpoint_hash="old", extra={"SR": 1.0})
+    _add_run(store, "cma", "val_unseen", checkpoint_hash="new")
+    row = _md_row(tables.run(_cfg(store, tmp_path, "tables=[table1]")), "Table 1", "CMA")
+    assert row[1:6] == [""] * 5 and row[6] != ""
+    _add_run(store, "cma", "val_seen", checkpoint_hash="new")
+    row = _md_row(tables.run(_cfg(store, tmp_path, "tables=[table1]")), "Table 1", "CMA")
+    assert row[4].startswith("0.0")   # SR of the new model's val-seen run (the old one: 100)
 
 
 def test_a_run_without_a_training_record_is_compared_with_none_that_has_one(store, tmp_path):
