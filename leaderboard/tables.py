@@ -639,8 +639,11 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             verdict = ("yes" if iv.lo is not None and iv.lo > 0 else
                        "reversed" if iv.hi is not None and iv.hi < 0 else
                        f"not resolved ({'higher' if iv.mean > 0 else 'lower' if iv.mean < 0 else 'equal'})")
-            t.rows.append(Row((label, "TF only" if tf_only else "released", verdict),
-                              [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(iv.n))]))
+            training = "TF only" if tf_only else "released"
+            if key in methods and a1 in LEARNED_AGENTS and a2 in LEARNED_AGENTS and t1 != t2:
+                # two released models trained differently (a retraining half done): say so beside the verdict
+                training += f" (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"
+            t.rows.append(Row((label, training, verdict), [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(iv.n))]))
     return t
 
 

@@ -495,8 +495,13 @@ def test_a_run_without_a_training_record_is_compared_with_none_that_has_one(stor
     mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0, "unet": "unet_v4_r2r_mini"}
     _add_run(store, "wsmgmap", "val_unseen", extra={"SR": 1.0})
     _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", trained=mini)
+    _add_run(store, "cma", "val_unseen", trained=mini)
     text = tables.run(_cfg(store, tmp_path, "tables=[ablation_dagger,orderings]"))
     _md_row(text, "Ablation: DAgger", "w/o DAgger Training [trained r2r_mini/wsmgmap_mini/unet_v4_r2r_mini]")
+    # two released methods are still compared, with how each was trained beside the verdict
+    row = _md_row(text, "The paper's orderings", "CMA < WS-MGMap")
+    assert row[1] == "released (trained r2r_mini/wsmgmap_mini/unet_v4_r2r_mini vs not recorded)"
+    assert row[2].startswith(("yes", "not resolved", "reversed"))
     assert _md_row(text, "The paper's orderings", "dagger=false < dagger=true")[2] == \
         "not comparable (trained r2r_mini/wsmgmap_mini/unet_v4_r2r_mini vs not recorded)"
 
