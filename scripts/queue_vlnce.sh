@@ -5,27 +5,35 @@
 # Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW.
 # Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
 # (copies WS-MGMap's teacher-forcing data), then the WS-MGMap ablation study (scripts/ablations.sh,
-# r2r_mini scale). Each model is evaluated (and released,
-# scripts/eval_vlnce.sh) as soon as it is trained. Every step resumes where it stopped and a
-# finished one only re-checks its outputs, so restarting a lane after an interruption continues
-# it; a failing step stops its lane with that step's message last in the log.
+# r2r_mini scale). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
+# trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
+# restarting a lane after an interruption continues it; a failing step stops its lane with that
+# step's message last in the log.
+# Disk: a trained run's trajectory cache is deleted once no later step copies from it (the
+# copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
+# them at once would not fit this machine's free disk. A freed run cannot take more DAgger
+# iterations without collecting again.
 # Expected from the measured rates (one lane per core on the 2-core machine): lane a ~28 h of
 # CPU, lane b ~27 h, so it spans several sessions.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
-  a) steps=(cma seq2seq cma_seed1 law) ;;
-  b) steps=(wsmgmap wsmgmap_seed1 ablations) ;;
+  a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
+            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu") ;;
+  b) steps=(wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
+            "free wsmgmap_wsmgmap_vlnce_cpu_seed1" ablations) ;;
   *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law), b (wsmgmap, wsmgmap_seed1, ablations)" >&2
      exit 2 ;;
 esac
 for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
-  if [ "$step" = ablations ]; then
-    bash scripts/ablations.sh
-  else
-    bash scripts/train_vlnce.sh "$step"
-    if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only; else bash scripts/eval_vlnce.sh "$step"; fi
-  fi
+  case $step in
+    ablations) bash scripts/ablations.sh ;;
+    "copy "*) bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0 ;;   # its teacher-forcing data only
+    "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
+    wsmgmap) bash scripts/train_vlnce.sh wsmgmap && bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only ;;
+    *) bash scripts/train_vlnce.sh "$step" && bash scripts/eval_vlnce.sh "$step" ;;
+  esac
 done
 echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"

@@ -7,12 +7,14 @@
 # teacher-forcing data (seq2seq and the second CMA seed copy CMA's).
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
-#   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1
+#   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1 [OVERRIDE ...]
+# e.g. `bash scripts/train_vlnce.sh seq2seq stop_after_epochs=0` only copies CMA's data.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
+shift
 runs=outputs/train/r2r_fulltrain
-common=(dataset=r2r_fulltrain progress=false)
+common=(dataset=r2r_fulltrain progress=false "$@")
 case "$step" in cma|seq2seq|law|cma_seed1|wsmgmap|wsmgmap_seed1) ;;
   *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac
