@@ -7,6 +7,7 @@ are the real ones.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -129,6 +130,17 @@ def test_seq2seq_copies_a_cma_runs_teacher_forcing_data_but_law_and_cma_do_not(s
     with pytest.raises(SystemExit, match=r"differs .* in rgb_map \(False there, True here\)"):
         train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cma2", "agent=cma", *same,
                         f"cache.tf_from={seq2seq_run[0].run_dir}"))
+    # scripts/queue_vlnce.sh's order: copy only (stop_after_epochs=0), free the source's cache, then
+    # train: the same model as copying and training in one go
+    queued = tmp_path / "s2s_queued"
+    stopped = train(train_cfg(tiny_data, tiny_encoders, queued, "agent=seq2seq", *same, f"cache.tf_from={cma_dir}",
+                              "stop_after_epochs=0"))
+    assert stopped["stopped"] and not stopped.get("history")
+    shutil.rmtree(cma_dir / "cache.lmdb")
+    train(train_cfg(tiny_data, tiny_encoders, queued, "agent=seq2seq", *same, f"cache.tf_from={cma_dir}"))
+    a = torch.load(tmp_path / "s2s" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
+    b = torch.load(queued / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
 class _TurnLeft(nn.Module):
