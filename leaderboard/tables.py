@@ -626,7 +626,8 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             if r1 is None or r2 is None:
                 if tf_only:
                     continue  # the TF-only study lists only what was run
-                t.rows.append(Row((label, "released", "not run"), [paper_cell, Cell(), Cell()]))
+                missing = "not run" if key in methods else "not run at the released model's training (see TF only)"
+                t.rows.append(Row((label, "released", missing), [paper_cell, Cell(), Cell()]))
                 continue
             t1, t2 = results.trained(r1), results.trained(r2)
             if key not in methods and t1 != t2:   # an ablation compares one training setup

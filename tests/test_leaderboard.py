@@ -523,7 +523,8 @@ def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
     assert _md_row(text, "Ablation: DAgger", "w/ DAgger Training")[1:] != [""] * 5
     assert _md_row(text, "The paper's orderings", "dagger=false < dagger=true")[2] == \
         "not comparable (trained r2r_mini/wsmgmap_mini/unet_r2r_mini vs r2r_fulltrain/wsmgmap_vlnce_cpu/unet_v4_r2r_mini)"
-    assert _md_row(text, "The paper's orderings", "map=fine < map=semantic")[2] == "not run"
+    assert _md_row(text, "The paper's orderings", "map=fine < map=semantic")[2] == \
+        "not run at the released model's training (see TF only)"
     for label in ("map=fine,seed=1", "dagger=false,perception=gt_segmentation"):
         for section in ("Ablation: map", "Ablation: DAgger"):
             with pytest.raises(AssertionError, match="no row"):
