@@ -94,9 +94,39 @@ def check_args(cfg: Any, rules: dict[str, Rule]) -> None:
             raise ArgumentError(key, value, rule.accepted)
 
 
+def override_error(config_name: str, args: list[str]) -> str | None:
+    """What Hydra would refuse in these command-line overrides (an unknown key, an unknown group
+    option), as one line, or None. Hydra itself prints several lines and a hint about stack
+    traces; the overrides of Hydra's own settings and flags are left to it."""
+    from hydra.errors import HydraException
+
+    mine = [a for a in args if "=" in a and not a.lstrip("+~").startswith("hydra")]
+    try:
+        compose_config(config_name, mine)
+    except HydraException as exc:
+        why = " ".join(str(exc).split("Config search path")[0].split())
+        if exc.__cause__ is not None:
+            why += f" ({' '.join(str(exc.__cause__).splitlines()[0].split())})"
+        return f"error: {why}"
+    return None
+
+
 def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
-    """`@hydra_main("generate")` wraps a function taking the composed config."""
-    return hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)
+    """`@hydra_main("generate")` wraps a function taking the composed config; an override Hydra
+    cannot apply ends the command with one line (:func:`override_error`), exit status 2."""
+    def wrap(fn: Callable[[Any], Any]) -> Callable[[], Any]:
+        run = hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)(fn)
+
+        def main() -> Any:
+            import sys
+
+            error = override_error(config_name, sys.argv[1:])
+            if error:
+                print(error, file=sys.stderr)
+                raise SystemExit(2)
+            return run()
+        return main
+    return wrap
 
 
 def compose_config(config_name: str, overrides: list[str] | tuple[str, ...] = ()) -> Any:

@@ -97,6 +97,10 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     ("scenes.batch", ["seeds=a-b"], "error: seeds: cannot parse 'a-b'; expected e.g. '0-19' or '1,4,9'"),
     ("suite.build", ["dataset.workers=0"], "error: dataset.workers=0: expected a whole number >= 1"),
     ("leaderboard.tables", ["bootstrap.level=2"], "error: bootstrap.level=2: expected a number in (0, 1)"),
+    ("suite.run", ["agent=random", "nosuchkey=1"],
+     "error: Could not override 'nosuchkey'. To append to your config use +nosuchkey=1 (Key 'nosuchkey' is not in struct)"),
+    ("suite.train", ["schedule=nope"], "error: In 'train': Could not find 'schedule/nope' Available options in "
+                                       "'schedule': mini paper vlnce_cpu wsmgmap_mini wsmgmap_paper wsmgmap_vlnce_cpu"),
 ])
 def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_path):
     r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
