@@ -2,10 +2,10 @@
 # The whole retraining queue in two lanes, one per core, so a session only has to (re)start them:
 #   nohup nice -n 5 bash scripts/queue_vlnce.sh a > logs/queue_a.log 2>&1 &
 #   nohup nice -n 5 bash scripts/queue_vlnce.sh b > logs/queue_b.log 2>&1 &
-# Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW.
+# Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW, then
+# the WS-MGMap ablation study (scripts/ablations.sh, r2r_mini scale).
 # Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
-# (copies WS-MGMap's teacher-forcing data), then the WS-MGMap ablation study (scripts/ablations.sh,
-# r2r_mini scale). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
+# (copies WS-MGMap's teacher-forcing data). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
 # trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
 # restarting a lane after an interruption continues it; a failing step stops its lane with that
 # step's message last in the log.
@@ -13,17 +13,17 @@
 # copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
 # them at once would not fit this machine's free disk. A freed run cannot take more DAgger
 # iterations without collecting again.
-# Expected from the measured rates (one lane per core on the 2-core machine): lane a ~28 h of
-# CPU, lane b ~27 h, so it spans several sessions.
+# Expected from the measured rates (one lane per core on the 2-core machine): ~30 h of CPU for
+# lane a, ~25 h for lane b (from 2026-12-18 18:20), so it spans several sessions.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
   a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
-            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu") ;;
+            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu" ablations) ;;
   b) steps=(wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
-            "free wsmgmap_wsmgmap_vlnce_cpu_seed1" ablations) ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law), b (wsmgmap, wsmgmap_seed1, ablations)" >&2
+            "free wsmgmap_wsmgmap_vlnce_cpu_seed1") ;;
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law, ablations), b (wsmgmap, wsmgmap_seed1)" >&2
      exit 2 ;;
 esac
 for step in "${steps[@]}"; do
@@ -32,8 +32,8 @@ for step in "${steps[@]}"; do
     ablations) bash scripts/ablations.sh ;;
     "copy "*) bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0 ;;   # its teacher-forcing data only
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
-    wsmgmap) bash scripts/train_vlnce.sh wsmgmap && bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only ;;
-    *) bash scripts/train_vlnce.sh "$step" && bash scripts/eval_vlnce.sh "$step" ;;
+    *) bash scripts/train_vlnce.sh "$step"
+       if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only; else bash scripts/eval_vlnce.sh "$step"; fi ;;
   esac
 done
 echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"

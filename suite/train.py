@@ -40,7 +40,7 @@ TRAIN_ARGS = {
     "schedule.collect_max_steps": at_least(1),
     "optim.lr": positive_number(), "optim.batch_size": at_least(1),
     "collect.backend": one_of("local", "ray"), "collect.workers": at_least(1),
-    "resume": BOOLEAN, "stop_after_epochs": at_least(1, null="no limit"), "progress": BOOLEAN,
+    "resume": BOOLEAN, "stop_after_epochs": at_least(0, null="no limit"), "progress": BOOLEAN,
     "checkpoint_every_s": Rule("a number of seconds >= 0", lambda v: isinstance(v, (int, float)) and v >= 0),
 }
 

@@ -132,9 +132,14 @@ def test_seq2seq_copies_a_cma_runs_teacher_forcing_data_but_law_and_cma_do_not(s
                         f"cache.tf_from={seq2seq_run[0].run_dir}"))
     # scripts/queue_vlnce.sh's order: copy only (stop_after_epochs=0), free the source's cache, then
     # train: the same model as copying and training in one go
+    from core.config import check_args
+    from suite.train import TRAIN_ARGS
+
     queued = tmp_path / "s2s_queued"
-    stopped = train(train_cfg(tiny_data, tiny_encoders, queued, "agent=seq2seq", *same, f"cache.tf_from={cma_dir}",
-                              "stop_after_epochs=0"))
+    copy_only = train_cfg(tiny_data, tiny_encoders, queued, "agent=seq2seq", *same, f"cache.tf_from={cma_dir}",
+                          "stop_after_epochs=0")
+    check_args(copy_only, TRAIN_ARGS)   # what `python -m suite.train` accepts
+    stopped = train(copy_only)
     assert stopped["stopped"] and not stopped.get("history")
     shutil.rmtree(cma_dir / "cache.lmdb")
     train(train_cfg(tiny_data, tiny_encoders, queued, "agent=seq2seq", *same, f"cache.tf_from={cma_dir}"))

@@ -49,7 +49,8 @@ out: ${run_dir}/${agent}${variant_tag:${agent}}_${dataset.name}.pt   # copy to a
 tf_only_out: ${run_dir}/tf_only_${dataset.name}.pt   # WS-MGMap with DAgger: also the model after teacher forcing,
                           # as variant dagger=false (the very weights that run would train); null: not written
 resume: true
-stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume)
+stop_after_epochs: null   # train at most N epochs in this invocation, then exit (re-run to resume); 0: only
+                          # collect (or copy, cache.tf_from) the current stage's trajectories
 checkpoint_every_s: 900   # also save the run inside an epoch at most this often (one process; a WS-MGMap epoch
                           # at VLN-CE's scale takes hours): a resumed run continues from the batch it reached
 progress: true
