@@ -146,6 +146,11 @@ def test_seq2seq_copies_a_cma_runs_teacher_forcing_data_but_law_and_cma_do_not(s
     a = torch.load(tmp_path / "s2s" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
     b = torch.load(queued / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    # a freed run re-invoked (a lane restarted) only re-checks: same checkpoint, nothing collected
+    before = (cma_dir / "cma_r2r_tiny.pt").read_bytes()
+    again = train(train_cfg(tiny_data, tiny_encoders, cma_dir, "agent=cma", *same))
+    assert not again["stopped"] and again["stages_done"] == again["stages"]
+    assert (cma_dir / "cma_r2r_tiny.pt").read_bytes() == before
 
 
 class _TurnLeft(nn.Module):
