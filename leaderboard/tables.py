@@ -253,9 +253,7 @@ class Results:
         df = self._runs
         df = df[(df["agent"] == agent) & (df["variant"] == variant) & (df["split"] == split)
                 & df["finished_at"].notna()]
-        if self.full_split_only:  # a run limited with episodes=N covers a prefix of the split: not comparable
-            df = df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
-                                  for c in df["config"]], dtype=bool)]
+        df = self._whole_split(df)
         if trained is not None:
             df = df.loc[np.array([_trained_text(c) == trained for c in df["config"]], dtype=bool)]
         if df.empty:
@@ -263,6 +261,14 @@ class Results:
         # the same order as ResultsStore.latest_run: newest start, then highest id
         df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
         return int(df["run_id"].iloc[0])
+
+    def _whole_split(self, df: pd.DataFrame) -> pd.DataFrame:
+        """With ``full_split_only``, drop runs limited with episodes=N: a prefix of the split is
+        not comparable."""
+        if not self.full_split_only:
+            return df
+        return df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
+                                for c in df["config"]], dtype=bool)]
 
     def same_model(self, run_id: int, split: str) -> int | None:
         """The latest full run on ``split`` of the model ``run_id`` evaluated (same agent, variant
@@ -276,9 +282,7 @@ class Results:
                 for h in df["checkpoint_hash"]]
         df = df[(df["agent"] == me["agent"]) & (df["variant"] == me["variant"]) & (df["split"] == split)
                 & df["finished_at"].notna() & np.array(same, dtype=bool)]
-        if self.full_split_only:
-            df = df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
-                                  for c in df["config"]], dtype=bool)]
+        df = self._whole_split(df)
         if df.empty:
             return None
         df = df.sort_values(["started_at", "run_id"], ascending=False, kind="mergesort")
