@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole retraining queue in two lanes, one per core, so a session only has to (re)start them:
-#   nohup nice -n 5 bash scripts/queue_vlnce.sh a > logs/queue_a.log 2>&1 &
-#   nohup nice -n 5 bash scripts/queue_vlnce.sh b > logs/queue_b.log 2>&1 &
+#   nohup nice -n 5 bash scripts/queue_vlnce.sh a & nohup nice -n 5 bash scripts/queue_vlnce.sh b &
+# Each lane logs to logs/queue_LANE.log. A new session lays the work tree anew, which would lose
+# outputs/ (caches, half-trained runs) and data/ with it: the lanes keep them in $VLNCE_STATE
+# (default ~/.local/state/vlnce-suite), outside the tree, behind symlinks of the same names.
 # Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW, then
 # the WS-MGMap ablation study (scripts/ablations.sh, r2r_mini scale).
 # Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
@@ -17,6 +19,10 @@
 # lane a, ~25 h for lane b (from 2026-12-18 18:20), so it spans several sessions.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
+for dir in outputs data logs; do
+  if [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
+done
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
   a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
@@ -26,6 +32,7 @@ case "${1:-}" in
   *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law, ablations), b (wsmgmap, wsmgmap_seed1)" >&2
      exit 2 ;;
 esac
+exec >> "logs/queue_$1.log" 2>&1
 for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
   case $step in
