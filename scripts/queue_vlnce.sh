@@ -9,7 +9,8 @@
 # Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
 # (copies WS-MGMap's teacher-forcing data). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
 # trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
-# restarting a lane after an interruption continues it; a failing step stops its lane with that
+# restarting a lane after an interruption continues it (`python scripts/queue_status.py` says where each
+# run stands); a failing step stops its lane with that
 # step's message last in the log.
 # Disk: a trained run's trajectory cache is deleted once no later step copies from it (the
 # copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of

@@ -1,0 +1,78 @@
+"""Where the training runs stand, one line each, read from their run folders alone (state.json,
+collect.json, log.csv), so a session can see what the background lanes have done without
+starting anything or reading their (long) logs.
+
+    python scripts/queue_status.py [RUNS_DIR ...]      default: outputs/train/r2r_fulltrain
+
+A line gives the run, its stage (teacher forcing, then DAgger iterations), what that stage is
+doing (collecting: episodes done of the stage's; training: epoch and the batch of the last
+mid-epoch save), the last epoch's loss and how long ago the run last wrote anything.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from suite.episodes import read_json_gz
+
+
+def _stages(cfg: dict[str, Any]) -> list[tuple[str, int | None, int]]:
+    """(kind, episodes or None for the whole split, epochs) per stage, as the trainer plans them."""
+    sched = cfg["schedule"]
+    stages: list[tuple[str, int | None, int]] = [("tf", sched["tf"]["episodes"], int(sched["tf"]["epochs"]))]
+    if cfg.get("model_options", {}).get("dagger", True):
+        stages += [("dagger", int(sched["dagger"]["episodes"]), int(sched["dagger"]["epochs"]))] * int(
+            sched["dagger"]["iterations"])
+    return stages
+
+
+def _split_size(dataset: str, split: str) -> int | None:
+    path = Path("data/datasets") / dataset / f"{split}.json.gz"
+    return len(read_json_gz(path)["episodes"]) if path.exists() else None
+
+
+def describe(run: Path) -> str | None:
+    """One status line for a run folder, or None if it holds no training run."""
+    files = [run / n for n in ("state.json", "collect.json", "log.csv")]
+    if not any(f.exists() for f in files[:2]):
+        return None
+    state = json.loads(files[0].read_text()) if files[0].exists() else {"stage": 0, "collected": False, "epoch": 0}
+    partial = json.loads(files[1].read_text()) if files[1].exists() else None
+    cfg = state.get("config") or (partial or {}).get("config") or {}
+    stages = _stages(cfg)
+    age = (time.time() - max(f.stat().st_mtime for f in files if f.exists())) / 60
+    si = int(state["stage"])
+    if si >= len(stages):
+        what = "finished"
+    else:
+        kind, n, epochs = stages[si]
+        if n is None:
+            n = _split_size(cfg["dataset"], cfg["schedule"]["tf"]["splits"][0])
+        head = f"stage {si + 1}/{len(stages)} {kind}"
+        if not state.get("collected"):
+            done = partial["done"] if partial and partial["stage"] == si else 0
+            what = f"{head}: collecting, {done}/{n} episodes"
+        else:
+            part = state.get("part") or {}
+            at = f", batch {part['batch']} saved" if part.get("epoch") == state["epoch"] else ""
+            what = f"{head}: training, epoch {int(state['epoch']) + 1}/{epochs}{at}"
+    rows = list(csv.DictReader(files[2].open())) if files[2].exists() else []
+    loss = f", last epoch loss {float(rows[-1]['loss']):.3f}" if rows else ""
+    return f"{run.name}: {what}{loss} (written {age:.0f} min ago)"
+
+
+def main(argv: list[str]) -> int:
+    roots = [Path(a) for a in argv] or [Path("outputs/train/r2r_fulltrain")]
+    lines = [line for root in roots if root.is_dir() for run in sorted(root.iterdir()) if run.is_dir()
+             if (line := describe(run))]
+    print("\n".join(lines) if lines else f"no training runs under {', '.join(map(str, roots))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
