@@ -20,10 +20,6 @@
 # lane a, ~25 h for lane b (from 2026-12-18 18:20), so it spans several sessions.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
-for dir in outputs data logs; do
-  if [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
-done
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
   a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
@@ -33,6 +29,10 @@ case "${1:-}" in
   *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law, ablations), b (wsmgmap, wsmgmap_seed1)" >&2
      exit 2 ;;
 esac
+state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
+for dir in outputs data logs; do
+  if [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
+done
 exec >> "logs/queue_$1.log" 2>&1
 for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"

@@ -39,6 +39,17 @@ def tiny_encoders(tmp_path_factory) -> tuple[Path, Path]:
             save_encoder(DepthEncoder(width=4, out_dim=16).eval(), d / "depth.pt"))
 
 
+def _script(name: str):
+    """scripts/NAME.py as a module (the scripts folder is not a package)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def train_cfg(data: Path, enc: tuple[Path, Path], run_dir: Path, *overrides: str):
     torch.set_num_threads(1)
     return compose_config("train", ["dataset=r2r_tiny", f"data_dir={data}", f"encoders.unet={enc[0]}",
@@ -567,11 +578,16 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
     with pytest.raises(KeyboardInterrupt):
         trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
     assert (tmp_path / "cut" / "collect.json").exists()
+    stage, done = (1, kill_at) if kill_at < 2 else (2, kill_at - 2)   # teacher forcing collects 2 episodes
+    status = _script("queue_status")
+    assert f"stage {stage}/2 {'tf' if stage == 1 else 'dagger'}: collecting, {done}/2 episodes" in \
+        status.describe(tmp_path / "cut")
     before = list(calls)
     monkeypatch.setattr(imitation, "collect_episode", dies_after(10 ** 6))
     resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
     assert len(calls) - len(before) == 4 - kill_at      # nothing collected twice
     assert not (tmp_path / "cut" / "collect.json").exists()
+    assert status.describe(tmp_path / "cut").startswith("cut: finished, last epoch loss ")
     assert resumed["trajectories"] == full["trajectories"] == 4
     assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
     w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
@@ -582,9 +598,6 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
 def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_encoders, tmp_path):
     """A policy fitted to its two teacher-forcing trajectories follows them closed loop: the
     script picks exactly the taught episodes, and features, controller and policy agree."""
-    import importlib.util
-
-    from agents.features import REPO_ROOT
     from agents.trainer import train
 
     over = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=200", "schedule.dagger.iterations=0",
@@ -592,9 +605,7 @@ def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_
     cfg = train_cfg(tiny_data, tiny_encoders, tmp_path, *over)
     m = train(cfg)
     assert m["history"][-1]["accuracy"] == 1.0
-    spec = importlib.util.spec_from_file_location("eval_tf", REPO_ROOT / "scripts" / "eval_tf_episodes.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _script("eval_tf_episodes")
     means, rows = mod.main(["dataset=r2r_tiny", f"data_dir={tiny_data}", f"encoders.unet={tiny_encoders[0]}",
                             f"encoders.depth={tiny_encoders[1]}", *TINY_MODEL, *over, "n=2", f"checkpoint={cfg.out}"])
     from agents.cache import TrajectoryCache
