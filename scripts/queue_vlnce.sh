@@ -17,7 +17,7 @@
 # them at once would not fit this machine's free disk. A freed run cannot take more DAgger
 # iterations without collecting again.
 # Expected from the measured rates (one lane per core on the 2-core machine): ~30 h of CPU for
-# lane a, ~25 h for lane b (from 2026-12-18 18:20), so it spans several sessions.
+# lane a, ~25 h for lane b, so it spans several sessions (restarted from nothing on 2026-12-21).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
