@@ -190,7 +190,13 @@ def is_ablation_variant(variant: str) -> bool:
     return any(variant.startswith(f"{k}=") for k in ABLATION_KEYS)
 
 
-def _trained_text(config: Any) -> str | None:
+def limited(config: Any) -> bool:
+    """Whether a run config evaluated only a prefix of its split (``episodes=N``): a smoke test,
+    never a leaderboard entry."""
+    return isinstance(config, dict) and config.get("episodes") is not None
+
+
+def trained_text(config: Any) -> str | None:
     """A run config's record of how its model was trained, as 'DATASET/SCHEDULE/UNET'."""
     t = config.get("trained") if isinstance(config, dict) else None
     if not isinstance(t, dict):
@@ -255,7 +261,7 @@ class Results:
                 & df["finished_at"].notna()]
         df = self._whole_split(df)
         if trained is not None:
-            df = df.loc[np.array([_trained_text(c) == trained for c in df["config"]], dtype=bool)]
+            df = df.loc[np.array([trained_text(c) == trained for c in df["config"]], dtype=bool)]
         if df.empty:
             return None
         # the same order as ResultsStore.latest_run: newest start, then highest id
@@ -267,8 +273,7 @@ class Results:
         not comparable."""
         if not self.full_split_only:
             return df
-        return df.loc[np.array([not (isinstance(c, dict) and c.get("episodes") is not None)
-                                for c in df["config"]], dtype=bool)]
+        return df.loc[np.array([not limited(c) for c in df["config"]], dtype=bool)]
 
     def same_model(self, run_id: int, split: str) -> int | None:
         """The latest full run on ``split`` of the model ``run_id`` evaluated (same agent, variant
@@ -309,7 +314,7 @@ class Results:
         if run_id is None:
             return None
         rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
-        return _trained_text(rows.iloc[0]) if len(rows) else None
+        return trained_text(rows.iloc[0]) if len(rows) else None
 
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:

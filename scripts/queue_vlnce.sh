@@ -45,3 +45,4 @@ for step in "${steps[@]}"; do
   esac
 done
 echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"
+echo "   and ship the runs (commit): python -m leaderboard.archive action=export"

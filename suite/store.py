@@ -277,6 +277,53 @@ class ResultsStore:
 
         self._retry(update, write=True)
 
+    def import_run(self, record: dict) -> int | None:
+        """Insert a finished run exported by :meth:`export_run` from another store, with its
+        start and finish times, so "latest" picks the same run in both stores. Returns its new
+        id, or None when this store already holds it (same key, checkpoint and start time):
+        importing a file twice adds nothing. A malformed record raises ValueError naming the key.
+        """
+        for key, typ in (*((c, str) for c in ("agent", "variant", "dataset", "split", "rule", "started_at",
+                                               "finished_at")), ("seed", int), ("config", dict), ("metrics", dict),
+                         ("episodes", list)):
+            if not isinstance(record.get(key), typ) or isinstance(record.get(key), bool):
+                raise ValueError(f"key {key!r}: expected {typ.__name__}, got {record.get(key)!r:.60}")
+        if record["rule"] not in RULES:
+            raise ValueError(f"key 'rule': one of {', '.join(RULES)}, got {record['rule']!r}")
+        for key in ("checkpoint_hash", "code_revision"):
+            if record.get(key) is not None and not isinstance(record[key], str):
+                raise ValueError(f"key {key!r}: expected a string or null, got {record[key]!r:.60}")
+        episodes = []
+        for i, ep in enumerate(record["episodes"]):
+            if not (isinstance(ep, dict) and isinstance(ep.get("episode_id"), str)
+                    and isinstance(ep.get("metrics"), dict)):
+                raise ValueError(f"key 'episodes', item {i}: expected {{episode_id: str, metrics: {{...}}, "
+                                 f"annotations}}")
+            episodes.append((ep["episode_id"], _dumps(ep["metrics"], f"episode {ep['episode_id']!r}"),
+                             None if ep.get("annotations") is None else _dumps(ep["annotations"], "annotations")))
+        key = tuple(record[c] for c in ("agent", "variant", "dataset", "split", "rule", "started_at"))
+
+        def insert(conn: sqlite3.Connection) -> int | None:
+            if conn.execute("SELECT 1 FROM runs WHERE agent = ? AND variant = ? AND dataset = ? AND split = ? "
+                            "AND rule = ? AND started_at = ? AND checkpoint_hash IS ?",
+                            (*key, record.get("checkpoint_hash"))).fetchone():
+                return None
+            cur = conn.execute(
+                "INSERT INTO runs (agent, variant, dataset, split, rule, checkpoint_hash, code_revision, seed, "
+                "config, started_at, finished_at, metrics) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (*key[:5], record.get("checkpoint_hash"), record.get("code_revision"), record["seed"],
+                 _dumps(record["config"], "config"), record["started_at"], record["finished_at"],
+                 _dumps(record["metrics"], "metrics")))
+            run_id = int(cur.lastrowid)
+            conn.executemany("INSERT INTO episodes (run_id, episode_id, metrics, annotations) VALUES (?, ?, ?, ?)",
+                             [(run_id, *e) for e in episodes])
+            return run_id
+
+        try:
+            return self._retry(insert, write=True)
+        except sqlite3.IntegrityError as e:   # an episode listed twice
+            raise ValueError(f"key 'episodes': {e}") from None
+
     def _require_run(self, conn: sqlite3.Connection, run_id: int) -> None:
         if conn.execute("SELECT 1 FROM runs WHERE run_id = ?", (int(run_id),)).fetchone() is None:
             raise KeyError(f"results store {self.path}: no run with id {run_id}")
@@ -348,6 +395,26 @@ class ResultsStore:
             df = pd.DataFrame(columns=["episode_id", "annotations"])
         cols = ["episode_id"] + [c for c in df.columns if c not in ("episode_id", "annotations")]
         return df[cols + ["annotations"]]
+
+    def export_run(self, run_id: int) -> dict:
+        """A finished run as plain JSON data (its record, config, metrics and episode rows in
+        stored order), what :meth:`import_run` takes back."""
+        def read(conn: sqlite3.Connection) -> tuple[dict, list[tuple]]:
+            conn.row_factory = sqlite3.Row
+            self._require_run(conn, run_id)
+            run = dict(conn.execute("SELECT * FROM runs WHERE run_id = ?", (int(run_id),)).fetchone())
+            rows = conn.execute("SELECT episode_id, metrics, annotations FROM episodes WHERE run_id = ? "
+                                "ORDER BY rowid", (int(run_id),)).fetchall()
+            return run, [tuple(r) for r in rows]
+
+        run, rows = self._retry(read, write=False)
+        if run["finished_at"] is None:
+            raise ValueError(f"results store {self.path}: run {run_id} has not finished")
+        record = {c: run[c] for c in (*_RUN_COLUMNS, "started_at", "finished_at")}
+        record["config"], record["metrics"] = json.loads(run["config"]), json.loads(run["metrics"])
+        record["episodes"] = [{"episode_id": e, "metrics": json.loads(m),
+                               "annotations": None if a is None else json.loads(a)} for e, m, a in rows]
+        return record
 
     def latest_run(self, agent: str, variant: str, dataset: str, split: str, rule: str, *,
                    finished_only: bool = True) -> int | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -529,3 +530,63 @@ def test_ablations_never_compare_models_of_two_training_setups(store, tmp_path):
         for section in ("Ablation: map", "Ablation: DAgger"):
             with pytest.raises(AssertionError, match="no row"):
                 _md_row(text, section, label)
+
+
+def _learned_runs(store: ResultsStore) -> None:
+    """CMA at two checkpoints (the older one superseded on val_unseen, still the only one on
+    val_seen), a WS-MGMap variant at two training scales, a smoke test and a crashed run."""
+    mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "unet": "v4"}
+    full = {"dataset": "r2r_fulltrain", "schedule": "wsmgmap_vlnce_cpu", "unet": "v4"}
+    _add_run(store, "cma", "val_seen", seed=10, checkpoint_hash="old")
+    _add_run(store, "cma", "val_unseen", seed=11, checkpoint_hash="old")
+    _add_run(store, "cma", "val_unseen", seed=12, checkpoint_hash="old")   # supersedes seed 11
+    _add_run(store, "cma", "val_unseen", seed=13, checkpoint_hash="new")
+    _add_run(store, "wsmgmap", "val_unseen", seed=14, checkpoint_hash="ws", trained=full)
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=15, checkpoint_hash="a", trained=full)
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=16, checkpoint_hash="b", trained=mini)
+    _add_run(store, "cma", "val_unseen", seed=17, checkpoint_hash="new", episodes_limit=2, n=2)
+    _add_run(store, "cma", "val_unseen", seed=18, checkpoint_hash="new", finish=False)
+    _add_run(store, "random", "val_unseen", seed=19, rule="no_sliding")
+
+
+def test_released_runs_load_into_an_empty_store_and_give_the_same_tables(store, tmp_path):
+    from leaderboard import archive
+
+    _learned_runs(store)
+    path = tmp_path / "runs.jsonl"
+    archive.write_archive(archive.export_runs(store, DATASET), path)
+    exported = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [r["seed"] for r in exported if r["agent"] == "cma"] == [10, 12, 13]   # none superseded, limited or crashed
+    assert len(exported) == 6 + 7     # the fixture's six runs and seven of the ten above
+    fresh = ResultsStore(tmp_path / "fresh.sqlite")
+    assert archive.load_archive(path, fresh) == (13, 0)
+    assert archive.load_archive(path, fresh) == (0, 13)                           # nothing twice
+    for rule in ("sliding", "no_sliding"):
+        shown = [tables.run(_cfg(s, tmp_path, "ci=interval", f"rule={rule}")) for s in (store, fresh)]
+        assert shown[0] == shown[1] and "Seq2Seq" in shown[0]
+    again = tmp_path / "again.jsonl"
+    archive.write_archive(archive.export_runs(fresh, DATASET), again)
+    assert again.read_bytes() == path.read_bytes()
+    one = exported[0]
+    assert fresh.episodes(fresh.runs(seed=one["seed"], agent=one["agent"])["run_id"].iloc[0])[
+        "SR"].tolist() == [e["metrics"]["SR"] for e in one["episodes"]]
+
+
+@pytest.mark.parametrize("line, says", [
+    ('{"agent": "cma"', "line 2: Expecting"),
+    ('[1, 2]', "line 2: expected one JSON object per line"),
+    ('{"variant": "default"}', "line 2: key 'agent': expected str"),
+])
+def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tmp_path, line, says):
+    from leaderboard import archive
+
+    path = tmp_path / "runs.jsonl"
+    archive.write_archive(archive.export_runs(store, DATASET)[:1], path)
+    path.write_text(path.read_text() + line + "\n")
+    r = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}", f"file={path}",
+                        f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and f"{path}, {says}" in r.stderr
+    missing = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}",
+                              f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
+    assert missing.returncode != 0 and "no such archive" in missing.stderr and "Traceback" not in missing.stderr

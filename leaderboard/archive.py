@@ -1,0 +1,103 @@
+"""`python -m leaderboard.archive action=load|export [dataset=NAME] [file=PATH]`
+
+The released agents' evaluation runs travel with the suite as text (one JSON line per run: its
+record, config, aggregate metrics and every episode's row), in
+``leaderboard/released_runs/DATASET.jsonl``. Loading them into a results store lets
+``leaderboard.tables`` rank a new agent against ours, with paired intervals over the same
+episodes, without hours of re-evaluating ours; it also keeps the evaluations that a session
+measured when the machine that ran them is gone. Config: core/conf/archive.yaml.
+
+Runs keep their start and finish times, so the tables pick the same runs from an imported store
+as from the one exported; loading twice adds nothing. Export keeps, of each model (agent,
+variant, split, rule, checkpoint, training), the latest finished run over the whole split, the
+only one any table can show.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from core.rules import RULES
+from leaderboard.tables import limited, trained_text
+from scenes.fileio import atomic_write
+from suite.store import ResultsStore
+
+#: The runs shipped with the suite, one file per dataset.
+RELEASED_DIR = Path(__file__).resolve().parent / "released_runs"
+
+
+def archive_path(cfg: Any) -> Path:
+    return Path(str(cfg.file)) if cfg.file is not None else RELEASED_DIR / f"{cfg.dataset.name}.jsonl"
+
+
+def export_runs(store: ResultsStore, dataset: str) -> list[dict]:
+    """The records of the dataset's runs that a table can show, in a fixed order."""
+    keep: dict[tuple, tuple[str, int]] = {}
+    for rule in RULES:
+        df = store.runs(dataset=dataset, rule=rule)
+        for run_id, agent, variant, split, ck, config, started, finished in zip(
+                df["run_id"], df["agent"], df["variant"], df["split"], df["checkpoint_hash"], df["config"],
+                df["started_at"], df["finished_at"]):
+            if finished is None or limited(config):
+                continue
+            key = (rule, split, agent, variant, ck, trained_text(config))
+            keep[key] = max(keep.get(key, ("", -1)), (str(started), int(run_id)))
+    order = sorted((key[:4], started, run_id) for key, (started, run_id) in keep.items())   # oldest first per row
+    return [store.export_run(run_id) for *_, run_id in order]
+
+
+def write_archive(records: list[dict], path: Path) -> None:
+    text = "".join(json.dumps(r, sort_keys=True, separators=(",", ":")) + "\n" for r in records)
+    atomic_write(path, text.encode("utf-8"))
+
+
+def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
+    """Import every run of the file; (runs added, runs the store already held). A bad line is
+    one error naming the file, the line and the key."""
+    if not path.is_file():
+        shipped = sorted(p.stem for p in RELEASED_DIR.glob("*.jsonl"))
+        raise ValueError(f"file={path}: no such archive (shipped with the suite: {', '.join(shipped) or 'none'})")
+    added = held = 0
+    with path.open(encoding="utf-8") as f:
+        for n, line in enumerate(f, 1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+                if not isinstance(record, dict):
+                    raise ValueError("expected one JSON object per line")
+                run = store.import_run(record)
+            except ValueError as e:   # json.JSONDecodeError is one
+                raise ValueError(f"{path}, line {n}: {e}") from None
+            added, held = (added + 1, held) if run is not None else (added, held + 1)
+    return added, held
+
+
+def main() -> None:
+    from core.config import check_args, hydra_main, one_of
+
+    @hydra_main("archive")
+    def _main(cfg: Any) -> None:
+        check_args(cfg, {"action": one_of("load", "export")})
+        path = archive_path(cfg)
+        try:
+            if cfg.action == "export" and not Path(str(cfg.results_store)).is_file():
+                raise ValueError(f"results_store={cfg.results_store}: no such results store to export")
+            store = ResultsStore(Path(str(cfg.results_store)))
+            if cfg.action == "export":
+                records = export_runs(store, str(cfg.dataset.name))
+                write_archive(records, path)
+                print(f"wrote {len(records)} runs of {cfg.dataset.name} to {path}")
+            else:
+                added, held = load_archive(path, store)
+                print(f"loaded {added} runs from {path} into {store.path} ({held} already there)")
+        except (ValueError, OSError) as e:
+            raise SystemExit(f"error: {e}") from None
+
+    _main()
+
+
+if __name__ == "__main__":
+    main()
