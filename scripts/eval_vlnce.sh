@@ -10,6 +10,7 @@
 # so re-running resumes it. A model whose training has not finished every stage is skipped.
 #   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
+# Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
@@ -63,3 +64,6 @@ sys.exit(s['sha256'] != hashlib.sha256(open(sys.argv[2], 'rb').read()).hexdigest
       "variant='$variant'" "out=$out/scores.json"
   fi
 done
+# The store's runs as text (leaderboard/released_runs/r2r_mini.jsonl): commit it with the releases,
+# so the tables are rebuilt from a clone (python -m leaderboard.archive) without re-evaluating.
+if [ -f "${SUITE_DATA_DIR:-data}/results.sqlite" ]; then python -m leaderboard.archive action=export; fi
