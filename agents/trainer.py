@@ -535,8 +535,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             return
         _save_atomic({"policy": policy.state_dict(), "optim": optim.state_dict(), "state": json.dumps(state)},
                      state_path)
-        (run_dir / "state.json").write_text(json.dumps({k: v for k, v in state.items() if k != "history"},
-                                                       indent=1) + "\n")
+        _write_atomic(run_dir / "state.json", json.dumps({k: v for k, v in state.items() if k != "history"},
+                                                         indent=1) + "\n")
 
     fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", *learner.log_fields,
               "steps", "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]

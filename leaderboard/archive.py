@@ -16,6 +16,7 @@ only one any table can show.
 from __future__ import annotations
 
 import json
+import sqlite3
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +45,8 @@ def export_runs(store: ResultsStore, dataset: str) -> list[dict]:
                 continue
             key = (rule, split, agent, variant, ck, trained_text(config))
             keep[key] = max(keep.get(key, ("", -1)), (str(started), int(run_id)))
-    order = sorted((key[:4], started, run_id) for key, (started, run_id) in keep.items())   # oldest first per row
-    return [store.export_run(run_id) for *_, run_id in order]
+    # in start order, so that loading into an empty store gives the runs their ids in that order too
+    return [store.export_run(run_id) for _, run_id in sorted(keep.values())]
 
 
 def write_archive(records: list[dict], path: Path) -> None:
@@ -69,7 +70,7 @@ def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
                 if not isinstance(record, dict):
                     raise ValueError("expected one JSON object per line")
                 run = store.import_run(record)
-            except ValueError as e:   # json.JSONDecodeError is one
+            except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
                 raise ValueError(f"{path}, line {n}: {e}") from None
             added, held = (added + 1, held) if run is not None else (added, held + 1)
     return added, held
@@ -93,7 +94,7 @@ def main() -> None:
             else:
                 added, held = load_archive(path, store)
                 print(f"loaded {added} runs from {path} into {store.path} ({held} already there)")
-        except (ValueError, OSError) as e:
+        except (ValueError, OSError, sqlite3.Error) as e:
             raise SystemExit(f"error: {e}") from None
 
     _main()

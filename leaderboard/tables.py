@@ -234,8 +234,8 @@ class Results:
         self._also_shown: set[int] = set()   # runs picked by same_model (versions() lists what is shown)
 
     def run_keys(self) -> list[tuple[str, str, str]]:
-        """(agent, variant, split) of every finished run, sorted."""
-        df = self._runs[self._runs["finished_at"].notna()]
+        """(agent, variant, split) of every finished run a table may show (see ``full_split_only``), sorted."""
+        df = self._whole_split(self._runs[self._runs["finished_at"].notna()])
         return sorted({(str(a), str(v), str(s)) for a, v, s in
                        zip(df["agent"], df["variant"], df["split"])})
 
@@ -298,7 +298,7 @@ class Results:
     def versions(self) -> list[str]:
         """The package versions recorded by the runs the tables show ('python 3.11.7, mujoco
         4.1.0, ...'), one line per distinct set, most runs first; runs from before versions were
-        recorded are counted as such."""
+        recorded are counted as such. Ties go in text order, not in the order the runs were stored."""
         used = {run for run in self._latest.values() if run is not None} | self._also_shown
         counts: dict[str, int] = {}
         for run_id, config in zip(self._runs["run_id"], self._runs["config"]):
@@ -306,7 +306,7 @@ class Results:
                 v = config.get("versions") if isinstance(config, dict) else None
                 key = ", ".join(f"{k} {x}" for k, x in v.items()) if v else "not recorded (older runs)"
                 counts[key] = counts.get(key, 0) + 1
-        return [f"{k} ({n} run{'s' if n != 1 else ''})" for k, n in sorted(counts.items(), key=lambda kv: -kv[1])]
+        return [f"{k} ({n} run{'s' if n != 1 else ''})" for k, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))]
 
     def trained(self, run_id: int | None) -> str | None:
         """'DATASET/SCHEDULE/UNET' the run's model was trained with (recorded by suite.run), or None
@@ -315,6 +315,12 @@ class Results:
             return None
         rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
         return trained_text(rows.iloc[0]) if len(rows) else None
+
+    def started(self, run_id: int) -> tuple[str, int]:
+        """A run's place in time, (start time, id): what "latest" orders by, also in a store that
+        loaded runs made elsewhere (``leaderboard.archive``), whose ids are not in start order."""
+        rows = self._runs.loc[self._runs["run_id"] == run_id, "started_at"]
+        return str(rows.iloc[0]), int(run_id)
 
     def episodes(self, run_id: int) -> pd.DataFrame:
         if run_id not in self._episodes:
@@ -468,7 +474,7 @@ def _study_training(results: Results, split: str = "val_unseen") -> str | None:
             if a == WSMGMAP and s == split and v.endswith("," + TF_ONLY) and variant_seed(v)[1] == 0
             and not Entry(a, v, "").privileged]
     runs = [r for r in runs if r is not None]
-    return results.trained(max(runs)) if runs else None
+    return results.trained(max(runs, key=results.started)) if runs else None
 
 
 def ablation_table(results: Results, key: str) -> Table:

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 
 def atomic_write(path: str | Path, data: bytes | str) -> None:
-    """Write to a sibling temp file, then rename it over `path` (creating parent folders)."""
+    """Write to a sibling temp file, then rename it over `path` (creating parent folders). The
+    temp file is the writer's own (named by its process id), so two processes writing the same
+    file at once each rename a whole file and the last one wins."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     if isinstance(data, str):
         tmp.write_text(data)
     else:

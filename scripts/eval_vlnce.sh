@@ -65,5 +65,10 @@ sys.exit(s['sha256'] != hashlib.sha256(open(sys.argv[2], 'rb').read()).hexdigest
   fi
 done
 # The store's runs as text (leaderboard/released_runs/r2r_mini.jsonl): commit it with the releases,
-# so the tables are rebuilt from a clone (python -m leaderboard.archive) without re-evaluating.
-if [ -f "${SUITE_DATA_DIR:-data}/results.sqlite" ]; then python -m leaderboard.archive action=export; fi
+# so the tables are rebuilt from a clone (python -m leaderboard.archive) without re-evaluating. The
+# shipped runs are loaded first (a second load adds nothing), so a new machine's store extends the
+# file rather than replacing it; a failed export is reported and does not stop a lane.
+if [ -f "${SUITE_DATA_DIR:-data}/results.sqlite" ]; then
+  if [ -f leaderboard/released_runs/r2r_mini.jsonl ]; then python -m leaderboard.archive || true; fi
+  python -m leaderboard.archive action=export || echo "warning: the export failed; run it again: python -m leaderboard.archive action=export" >&2
+fi

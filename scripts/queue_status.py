@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -24,24 +25,37 @@ from suite.episodes import read_json_gz
 def _stages(cfg: dict[str, Any]) -> list[tuple[str, int | None, int]]:
     """(kind, episodes or None for the whole split, epochs) per stage, as the trainer plans them."""
     sched = cfg["schedule"]
-    stages: list[tuple[str, int | None, int]] = [("tf", sched["tf"]["episodes"], int(sched["tf"]["epochs"]))]
+    stages: list[tuple[str, int | None, int]] = []
+    if int(sched["tf"]["epochs"]) > 0 or int(sched["tf"]["episodes"] or 0) != 0:   # as agents.trainer.plan_stages
+        stages.append(("tf", sched["tf"]["episodes"], int(sched["tf"]["epochs"])))
     if cfg.get("model_options", {}).get("dagger", True):
         stages += [("dagger", int(sched["dagger"]["episodes"]), int(sched["dagger"]["epochs"]))] * int(
             sched["dagger"]["iterations"])
     return stages
 
 
-def _split_size(dataset: str, split: str) -> int | None:
-    path = Path("data/datasets") / dataset / f"{split}.json.gz"
-    return len(read_json_gz(path)["episodes"]) if path.exists() else None
+def _pool_size(cfg: dict[str, Any]) -> int | None:
+    """Episodes in the run's teacher-forcing splits (its collection pool), if the dataset is built."""
+    root = Path(os.environ.get("SUITE_DATA_DIR", "data")) / "datasets" / cfg["dataset"]
+    paths = [root / f"{split}.json.gz" for split in cfg["schedule"]["tf"]["splits"]]
+    return sum(len(read_json_gz(p)["episodes"]) for p in paths) if all(p.exists() for p in paths) else None
 
 
 def describe(run: Path) -> str | None:
     """One status line for a run folder, or None if it holds no training run."""
     files = [run / n for n in ("state.json", "collect.json", "log.csv")]
     if not any(f.exists() for f in files[:2]):
-        return None
-    state = json.loads(files[0].read_text()) if files[0].exists() else {"stage": 0, "collected": False, "epoch": 0}
+        started = (run / "train.lock").exists() or (run / "cache.lmdb").exists()
+        return f"{run.name}: starting (no stage position written yet)" if started else None
+    try:
+        return _describe(run, files)
+    except (OSError, ValueError, KeyError, TypeError) as e:   # e.g. read while the trainer replaced a file
+        return f"{run.name}: unreadable ({type(e).__name__}: {e}); try again"
+
+
+def _describe(run: Path, files: list[Path]) -> str:
+    state = json.loads(files[0].read_text()) if files[0].exists() else {"stage": 0, "collected": False, "epoch": 0,
+                                                                         "cache_count": 0}
     partial = json.loads(files[1].read_text()) if files[1].exists() else None
     cfg = state.get("config") or (partial or {}).get("config") or {}
     stages = _stages(cfg)
@@ -51,12 +65,13 @@ def describe(run: Path) -> str | None:
         what = "finished"
     else:
         kind, n, epochs = stages[si]
-        if n is None:
-            n = _split_size(cfg["dataset"], cfg["schedule"]["tf"]["splits"][0])
+        pool = _pool_size(cfg)
+        n = pool if n is None or n < 0 else (min(n, pool) if pool is not None else n)
         head = f"stage {si + 1}/{len(stages)} {kind}"
         if not state.get("collected"):
-            done = partial["done"] if partial and partial["stage"] == si else 0
-            what = f"{head}: collecting, {done}/{n} episodes"
+            # the trainer's own test of whether collect.json belongs to this stage's collection
+            mine = partial and partial["stage"] == si and partial["start"] == state.get("cache_count", 0)
+            what = f"{head}: collecting, {partial['done'] if mine else 0}/{n} episodes"
         else:
             part = state.get("part") or {}
             at = f", batch {part['batch']} saved" if part.get("epoch") == state["epoch"] else ""

@@ -31,7 +31,8 @@ case "${1:-}" in
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
 for dir in outputs data logs; do
-  if [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
+  if [ -L "$dir" ]; then mkdir -p "$(readlink "$dir")"      # a link whose target has gone: an empty one again
+  elif [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
 done
 exec >> "logs/queue_$1.log" 2>&1
 for step in "${steps[@]}"; do

@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from core.rules import RULES
+from suite.metrics import METRIC_NAMES
 
 __all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION", "RULES"]
 
@@ -110,6 +111,47 @@ def _dumps(value: Any, what: str) -> str:
 def _is_busy(exc: sqlite3.OperationalError) -> bool:
     msg = str(exc).lower()
     return "locked" in msg or "busy" in msg
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_record(record: dict) -> None:
+    """What :meth:`ResultsStore.import_run` requires of a run record: the fields of a finished
+    run, numeric metrics (the run's and each episode's, the same names in every episode), and
+    start and finish times that are ISO times in order and not in the future."""
+    for key, typ in (*((c, str) for c in ("agent", "variant", "dataset", "split", "rule", "started_at",
+                                           "finished_at")), ("seed", int), ("config", dict), ("metrics", dict),
+                     ("episodes", list)):
+        if not isinstance(record.get(key), typ) or isinstance(record.get(key), bool) or record.get(key) == "":
+            raise ValueError(f"key {key!r}: expected a non-empty {typ.__name__}, got {record.get(key)!r:.60}")
+    if record["rule"] not in RULES:
+        raise ValueError(f"key 'rule': one of {', '.join(RULES)}, got {record['rule']!r}")
+    for key in ("checkpoint_hash", "code_revision"):
+        if record.get(key) is not None and not isinstance(record[key], str):
+            raise ValueError(f"key {key!r}: expected a string or null, got {record[key]!r:.60}")
+    try:
+        times = [datetime.fromisoformat(record[k]) for k in ("started_at", "finished_at")]
+        ordered = times[0] <= times[1] <= datetime.now(timezone.utc)
+    except (ValueError, TypeError):   # not ISO, or without a time zone
+        ordered = False
+    if not ordered:
+        raise ValueError(f"keys 'started_at', 'finished_at': ISO times with a time zone, in order and not in the "
+                         f"future; got {record['started_at']!r}, {record['finished_at']!r}")
+    bad = [k for k, v in record["metrics"].items() if not _number(v)]
+    if bad or "SR" not in record["metrics"]:
+        raise ValueError(f"key 'metrics': numbers, SR among them (not numbers: {', '.join(bad) or '-'})")
+    if not record["episodes"]:
+        raise ValueError("key 'episodes': a finished run has at least one episode")
+    names = None
+    for i, ep in enumerate(record["episodes"]):
+        ok = isinstance(ep, dict) and isinstance(ep.get("episode_id"), str) and isinstance(ep.get("metrics"), dict)
+        mine = {k for k in METRIC_NAMES if k in ep["metrics"]} if ok else set()
+        if not ok or "SR" not in mine or not all(_number(ep["metrics"][k]) for k in mine) or names not in (None, mine):
+            raise ValueError(f"key 'episodes', item {i}: expected {{episode_id: str, metrics: {{SR: number, ...}}, "
+                             f"annotations}} with the same metrics as every other episode")
+        names = mine
 
 
 class ResultsStore:
@@ -280,40 +322,26 @@ class ResultsStore:
     def import_run(self, record: dict) -> int | None:
         """Insert a finished run exported by :meth:`export_run` from another store, with its
         start and finish times, so "latest" picks the same run in both stores. Returns its new
-        id, or None when this store already holds it (same key, checkpoint and start time):
-        importing a file twice adds nothing. A malformed record raises ValueError naming the key.
+        id, or None when this store already holds it (the same record: key, checkpoint, times
+        and config), so importing a file twice adds nothing. A record the tables could not read
+        raises ValueError naming the key.
         """
-        for key, typ in (*((c, str) for c in ("agent", "variant", "dataset", "split", "rule", "started_at",
-                                               "finished_at")), ("seed", int), ("config", dict), ("metrics", dict),
-                         ("episodes", list)):
-            if not isinstance(record.get(key), typ) or isinstance(record.get(key), bool):
-                raise ValueError(f"key {key!r}: expected {typ.__name__}, got {record.get(key)!r:.60}")
-        if record["rule"] not in RULES:
-            raise ValueError(f"key 'rule': one of {', '.join(RULES)}, got {record['rule']!r}")
-        for key in ("checkpoint_hash", "code_revision"):
-            if record.get(key) is not None and not isinstance(record[key], str):
-                raise ValueError(f"key {key!r}: expected a string or null, got {record[key]!r:.60}")
-        episodes = []
-        for i, ep in enumerate(record["episodes"]):
-            if not (isinstance(ep, dict) and isinstance(ep.get("episode_id"), str)
-                    and isinstance(ep.get("metrics"), dict)):
-                raise ValueError(f"key 'episodes', item {i}: expected {{episode_id: str, metrics: {{...}}, "
-                                 f"annotations}}")
-            episodes.append((ep["episode_id"], _dumps(ep["metrics"], f"episode {ep['episode_id']!r}"),
-                             None if ep.get("annotations") is None else _dumps(ep["annotations"], "annotations")))
-        key = tuple(record[c] for c in ("agent", "variant", "dataset", "split", "rule", "started_at"))
+        _check_record(record)
+        episodes = [(ep["episode_id"], _dumps(ep["metrics"], f"episode {ep['episode_id']!r}"),
+                     None if ep.get("annotations") is None else _dumps(ep["annotations"], "annotations"))
+                    for ep in record["episodes"]]
+        row = (*(record[c] for c in ("agent", "variant", "dataset", "split", "rule")), record.get("checkpoint_hash"),
+               record.get("code_revision"), record["seed"], _dumps(record["config"], "config"), record["started_at"],
+               record["finished_at"], _dumps(record["metrics"], "metrics"))
 
         def insert(conn: sqlite3.Connection) -> int | None:
             if conn.execute("SELECT 1 FROM runs WHERE agent = ? AND variant = ? AND dataset = ? AND split = ? "
-                            "AND rule = ? AND started_at = ? AND checkpoint_hash IS ?",
-                            (*key, record.get("checkpoint_hash"))).fetchone():
+                            "AND rule = ? AND checkpoint_hash IS ? AND config = ? AND started_at = ? "
+                            "AND finished_at = ?", (*row[:6], row[8], row[9], row[10])).fetchone():
                 return None
             cur = conn.execute(
                 "INSERT INTO runs (agent, variant, dataset, split, rule, checkpoint_hash, code_revision, seed, "
-                "config, started_at, finished_at, metrics) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (*key[:5], record.get("checkpoint_hash"), record.get("code_revision"), record["seed"],
-                 _dumps(record["config"], "config"), record["started_at"], record["finished_at"],
-                 _dumps(record["metrics"], "metrics")))
+                "config, started_at, finished_at, metrics) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
             run_id = int(cur.lastrowid)
             conn.executemany("INSERT INTO episodes (run_id, episode_id, metrics, annotations) VALUES (?, ?, ?, ?)",
                              [(run_id, *e) for e in episodes])

@@ -544,6 +544,10 @@ def _learned_runs(store: ResultsStore) -> None:
     _add_run(store, "wsmgmap", "val_unseen", seed=14, checkpoint_hash="ws", trained=full)
     _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=15, checkpoint_hash="a", trained=full)
     _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=16, checkpoint_hash="b", trained=mini)
+    _add_run(store, "wsmgmap", "val_unseen", variant="map=fine,dagger=false", seed=20, checkpoint_hash="c",
+             trained=full)
+    _add_run(store, "wsmgmap", "val_unseen", variant="map=none,dagger=false", seed=21, checkpoint_hash="d",
+             trained=mini)   # the study's newest run: its training decides the study's rows
     _add_run(store, "cma", "val_unseen", seed=17, checkpoint_hash="new", episodes_limit=2, n=2)
     _add_run(store, "cma", "val_unseen", seed=18, checkpoint_hash="new", finish=False)
     _add_run(store, "random", "val_unseen", seed=19, rule="no_sliding")
@@ -557,10 +561,13 @@ def test_released_runs_load_into_an_empty_store_and_give_the_same_tables(store, 
     archive.write_archive(archive.export_runs(store, DATASET), path)
     exported = [json.loads(line) for line in path.read_text().splitlines()]
     assert [r["seed"] for r in exported if r["agent"] == "cma"] == [10, 12, 13]   # none superseded, limited or crashed
-    assert len(exported) == 6 + 7     # the fixture's six runs and seven of the ten above
+    assert len(exported) == 6 + 9     # the fixture's six runs and nine of the twelve above
     fresh = ResultsStore(tmp_path / "fresh.sqlite")
-    assert archive.load_archive(path, fresh) == (13, 0)
-    assert archive.load_archive(path, fresh) == (0, 13)                           # nothing twice
+    fresh.finish_run(fresh.start_run(agent="cma", variant="default", dataset="other", split="val_unseen",
+                                     rule="sliding", checkpoint_hash=None, code_revision=None, seed=0, config={}),
+                     {"SR": 0.0})   # another dataset's run first: the loaded runs' ids differ from the exported
+    assert archive.load_archive(path, fresh) == (15, 0)
+    assert archive.load_archive(path, fresh) == (0, 15)                           # nothing twice
     for rule in ("sliding", "no_sliding"):
         shown = [tables.run(_cfg(s, tmp_path, "ci=interval", f"rule={rule}")) for s in (store, fresh)]
         assert shown[0] == shown[1] and "Seq2Seq" in shown[0]
@@ -575,13 +582,26 @@ def test_released_runs_load_into_an_empty_store_and_give_the_same_tables(store, 
 @pytest.mark.parametrize("line, says", [
     ('{"agent": "cma"', "line 2: Expecting"),
     ('[1, 2]', "line 2: expected one JSON object per line"),
-    ('{"variant": "default"}', "line 2: key 'agent': expected str"),
+    ('{"variant": "default"}', "line 2: key 'agent': expected a non-empty str"),
+    ("RUN:metrics.SR=\"high\"", "line 2: key 'metrics': numbers, SR among them (not numbers: SR)"),
+    ("RUN:episodes=[]", "line 2: key 'episodes': a finished run has at least one episode"),
+    ("RUN:started_at=\"9999-01-01T00:00:00+00:00\"", "line 2: keys 'started_at', 'finished_at': ISO times"),
 ])
 def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tmp_path, line, says):
     from leaderboard import archive
 
     path = tmp_path / "runs.jsonl"
-    archive.write_archive(archive.export_runs(store, DATASET)[:1], path)
+    first = archive.export_runs(store, DATASET)[0]
+    archive.write_archive([first], path)
+    if line.startswith("RUN:"):    # the first run with one field changed
+        key, value = line[4:].split("=", 1)
+        record = json.loads(json.dumps(first))
+        *parents, last = key.split(".")
+        target = record
+        for k in parents:
+            target = target[k]
+        target[last] = json.loads(value)
+        line = json.dumps(record)
     path.write_text(path.read_text() + line + "\n")
     r = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}", f"file={path}",
                         f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
