@@ -54,12 +54,16 @@ def write_archive(records: list[dict], path: Path) -> None:
     atomic_write(path, text.encode("utf-8"))
 
 
-def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
-    """Import every run of the file; (runs added, runs the store already held). A bad line is
-    one error naming the file, the line and the key."""
+def check_archive(path: Path) -> None:
     if not path.is_file():
         shipped = sorted(p.stem for p in RELEASED_DIR.glob("*.jsonl"))
         raise ValueError(f"file={path}: no such archive (shipped with the suite: {', '.join(shipped) or 'none'})")
+
+
+def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
+    """Import every run of the file; (runs added, runs the store already held). A bad line is
+    one error naming the file, the line and the key."""
+    check_archive(path)
     added = held = 0
     with path.open(encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
@@ -86,9 +90,14 @@ def main() -> None:
         try:
             if cfg.action == "export" and not Path(str(cfg.results_store)).is_file():
                 raise ValueError(f"results_store={cfg.results_store}: no such results store to export")
+            if cfg.action == "load":
+                check_archive(path)   # before the store is created
             store = ResultsStore(Path(str(cfg.results_store)))
             if cfg.action == "export":
                 records = export_runs(store, str(cfg.dataset.name))
+                if not records:   # never replace a file with nothing
+                    raise ValueError(f"results_store={store.path}: no finished whole-split run of "
+                                     f"{cfg.dataset.name}; nothing written to {path}")
                 write_archive(records, path)
                 print(f"wrote {len(records)} runs of {cfg.dataset.name} to {path}")
             else:

@@ -608,5 +608,11 @@ def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tm
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [r.stderr.strip()] and f"{path}, {says}" in r.stderr
     missing = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}",
-                              f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
+                              f"results_store={tmp_path / 'unmade.sqlite'}"], capture_output=True, text=True)
     assert missing.returncode != 0 and "no such archive" in missing.stderr and "Traceback" not in missing.stderr
+    assert not (tmp_path / "unmade.sqlite").exists()    # a load of no file creates no store
+    ResultsStore(tmp_path / "empty.sqlite")
+    empty = subprocess.run([sys.executable, "-m", "leaderboard.archive", "action=export", f"dataset={DATASET}",
+                            f"file={tmp_path / 'none.jsonl'}", f"results_store={tmp_path / 'empty.sqlite'}"],
+                           capture_output=True, text=True)
+    assert empty.returncode != 0 and "nothing written" in empty.stderr and not (tmp_path / "none.jsonl").exists()
