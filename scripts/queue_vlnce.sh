@@ -32,7 +32,12 @@ esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
 for dir in outputs data logs; do
   if [ -L "$dir" ]; then mkdir -p "$(readlink "$dir")"      # a link whose target has gone: an empty one again
-  elif [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"; fi
+  elif [ ! -e "$dir" ]; then mkdir -p "$state/$dir" && ln -s "$state/$dir" "$dir"
+  elif [ -n "$(ls -A "$state/$dir" 2>/dev/null)" ]; then   # e.g. a command wrote it before the lanes restarted
+    echo "error: $dir/ is a folder of this work tree, but $state/$dir holds the lanes' earlier work;" \
+         "move $dir/ aside (mv $dir $dir.local) and start the lane again" >&2
+    exit 2
+  fi
 done
 exec >> "logs/queue_$1.log" 2>&1
 for step in "${steps[@]}"; do
