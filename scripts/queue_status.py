@@ -19,19 +19,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from omegaconf import OmegaConf
+
+from agents.trainer import plan_stages
 from suite.episodes import read_json_gz
-
-
-def _stages(cfg: dict[str, Any]) -> list[tuple[str, int | None, int]]:
-    """(kind, episodes or None for the whole split, epochs) per stage, as the trainer plans them."""
-    sched = cfg["schedule"]
-    stages: list[tuple[str, int | None, int]] = []
-    if int(sched["tf"]["epochs"]) > 0 or int(sched["tf"]["episodes"] or 0) != 0:   # as agents.trainer.plan_stages
-        stages.append(("tf", sched["tf"]["episodes"], int(sched["tf"]["epochs"])))
-    if cfg.get("model_options", {}).get("dagger", True):
-        stages += [("dagger", int(sched["dagger"]["episodes"]), int(sched["dagger"]["epochs"]))] * int(
-            sched["dagger"]["iterations"])
-    return stages
 
 
 def _pool_size(cfg: dict[str, Any]) -> int | None:
@@ -58,7 +49,9 @@ def _describe(run: Path, files: list[Path]) -> str:
                                                                          "cache_count": 0}
     partial = json.loads(files[1].read_text()) if files[1].exists() else None
     cfg = state.get("config") or (partial or {}).get("config") or {}
-    stages = _stages(cfg)
+    # the trainer's own plan (the expert probability does not matter here)
+    stages = [(st["kind"], st["episodes"], st["epochs"]) for st in plan_stages(
+        OmegaConf.create(cfg["schedule"]), dagger=cfg.get("model_options", {}).get("dagger", True))]
     age = (time.time() - max(f.stat().st_mtime for f in files if f.exists())) / 60
     si = int(state["stage"])
     if si >= len(stages):
