@@ -50,6 +50,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from agents.learners import Learner, make_learner, path_key
 from core.rules import RULES, contact_rule
+from suite.agents import register_trainer
 
 __all__ = ["train_epoch", "train", "Stage", "plan_stages", "release", "teacher_data", "reuse_teacher_data"]
 
@@ -483,8 +484,10 @@ def _lock_run_dir(run_dir: Path) -> Any:
     return f
 
 
+@register_trainer("imitation")
 def train(cfg: DictConfig) -> dict[str, Any]:
-    """Run (or resume) the whole schedule; returns the final metrics."""
+    """Run (or resume) the whole schedule; returns the final metrics. Registered as
+    ``trainer=imitation``, the default of ``python -m suite.train``."""
     from tqdm import tqdm
 
     from agents.cache import TrajectoryCache

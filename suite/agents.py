@@ -17,6 +17,11 @@ Agents are found by name in :data:`AGENTS`:
       [project.entry-points."suite.agents"]
       myagent = "mypkg.agents:MyAgent"
 
+Trainers are found by name the same way, in :data:`TRAINERS` (``python -m suite.train
+trainer=NAME``, VLN-CE's ``TRAINER_NAME``): :func:`register_trainer` in a module of those
+packages, or the ``suite.trainers`` entry-point group. The suite never imports a learner; it
+only looks one up.
+
 Unknown and duplicate names are errors that list the registered names.
 """
 
@@ -33,7 +38,7 @@ from core.registry import Registry, UnknownName
 
 __all__ = [
     "Agent", "AGENTS", "register_agent", "make_agent", "find_agent", "agent_names", "load_builtin_agents", "EpisodeLike",
-    "variant_seed", "seed_variant",
+    "variant_seed", "seed_variant", "TRAINERS", "register_trainer", "find_trainer",
 ]
 
 #: Packages whose top-level modules may register built-in agents.
@@ -203,6 +208,28 @@ def find_agent(name: str) -> Callable[..., Agent]:
     """The class (or factory) registered as ``name``, built-in agents loaded first."""
     load_builtin_agents()
     return AGENTS.get(name)
+
+
+#: Training procedures by name: ``fn(cfg) -> metrics`` for the composed ``suite.train`` config.
+TRAINERS: Registry[Callable[[Any], dict]] = Registry("trainer", entry_point_group="suite.trainers")
+
+
+def register_trainer(name: str) -> Callable[[Any], Any]:
+    """Function decorator: ``python -m suite.train trainer=name`` calls it with the config."""
+    return TRAINERS.register(name)
+
+
+def find_trainer(name: str) -> Callable[[Any], dict]:
+    """The trainer registered as ``name``, built-in modules loaded first (as for agents, a
+    module that failed to import is named when the trainer is then not found)."""
+    load_builtin_agents()
+    try:
+        return TRAINERS.get(name)
+    except UnknownName as exc:
+        if _builtin_failures:
+            failed = "; ".join(f"{m} ({e})" for m, e in sorted(_builtin_failures.items()))
+            raise UnknownName(f"{exc}. Modules that failed to import: {failed}") from None
+        raise
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:

@@ -1,7 +1,8 @@
-"""`python -m suite.train agent=seq2seq|cma|law|wsmgmap [schedule=...] [device=cpu|cuda]`
+"""`python -m suite.train agent=seq2seq|cma|law|wsmgmap [schedule=...] [device=cpu|cuda] [trainer=imitation]`
 
-Trains a learned baseline by imitation (teacher forcing, then DAgger) with the shared trainer
-in agents/trainer.py; config in core/conf/train.yaml. Re-running the same command resumes an
+Trains a learned agent with the trainer registered under ``trainer`` (suite.agents.TRAINERS):
+by default ``imitation``, the shared teacher-forcing + DAgger trainer of agents/trainer.py;
+config in core/conf/train.yaml. The suite looks the trainer up by name and never imports it. Re-running the same command resumes an
 interrupted run from its run_dir (checkpoint, LMDB trajectory cache, state.json).
 """
 
@@ -47,10 +48,14 @@ TRAIN_ARGS = {
 
 @hydra_main("train")
 def main(cfg: Any) -> None:
-    from agents.trainer import train
+    from core.registry import UnknownName
+    from suite.agents import find_trainer
 
     check_args(cfg, TRAIN_ARGS)
-
+    try:
+        train = find_trainer(str(cfg.trainer))
+    except UnknownName as exc:
+        raise SystemExit(f"error: trainer={cfg.trainer}: {exc}") from None
     m = train(cfg)
     if m.get("stopped"):
         return

@@ -92,6 +92,7 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     ("suite.train", ["agent=cma", "schedule.tf.episodes=-5"],
      "error: schedule.tf.episodes=-5: expected a whole number >= 1, or null (the whole pool)"),
     ("suite.train", ["agent=cma", "seed=abc"], "error: seed='abc': expected an integer"),
+    ("suite.train", ["agent=cma", "trainer=nope"], "error: trainer=nope: unknown trainer 'nope'; registered: imitation"),
     ("agents.pretrain", ["encoder=unet", "encoder.epochs=-1"], "error: encoder.epochs=-1: expected a whole number >= 0"),
     ("scenes.generate", ["seed=abc"], "error: seed='abc': expected a whole number >= 0"),
     ("scenes.batch", ["seeds=a-b"], "error: seeds: cannot parse 'a-b'; expected e.g. '0-19' or '1,4,9'"),

@@ -70,8 +70,9 @@ def test_the_graph_is_this_checkout_and_sees_imports_inside_functions(graph):
     import suite
 
     assert Path(suite.__file__).resolve().parents[1] == REPO_ROOT
-    # suite.train imports the trainer inside main() only
-    assert graph.direct_import_exists(importer="suite.train", imported="agents.trainer")
+    # suite.train imports the agent registry inside main() only; it finds the trainer by name
+    assert graph.direct_import_exists(importer="suite.train", imported="suite.agents")
+    assert not graph.direct_import_exists(importer="suite.train", imported="agents.trainer")
 
 
 def test_no_import_circle(graph):

@@ -50,3 +50,38 @@ def test_a_learner_from_outside_the_package_trains_through_its_entry_point(tiny_
     assert metrics["history"][0]["loss"] > 0
     released = torch.load(out, weights_only=True)
     assert released["config"]["agent"] == "toy" and set(released["state_dict"]) == {"weight", "bias"}
+
+
+def test_suite_train_finds_its_default_trainer_by_name():
+    from agents.trainer import train
+    from suite.agents import find_trainer
+
+    assert find_trainer(str(compose_config("train").trainer)) is train
+
+
+def test_a_trainer_from_an_installed_package_runs_through_suite_train(tmp_path):
+    """A third-party trainer advertised in the ``suite.trainers`` entry-point group of a real
+    (if minimal) installed distribution: ``python -m suite.train trainer=NAME`` runs it, and the
+    suite's own modules never name it."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    (tmp_path / "toy_trainer.py").write_text(
+        "from pathlib import Path\n"
+        "def train(cfg):\n"
+        "    Path(cfg.out).write_text(f'{cfg.agent} {cfg.schedule.name}')\n"
+        "    return {'stopped': True}\n")
+    info = tmp_path / "toy_trainer-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: toy-trainer\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[suite.trainers]\ntoy = toy_trainer:train\n")
+    out = tmp_path / "out.txt"
+    repo = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(repo)]), "MUJOCO_GL": "egl"}
+    r = subprocess.run([sys.executable, "-m", "suite.train", "trainer=toy", "agent=cma", f"out={out}",
+                        f"run_dir={tmp_path / 'run'}"], cwd=tmp_path, env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert out.read_text() == "cma mini"

@@ -16,6 +16,7 @@ defaults:
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 
+trainer: imitation        # found by name (suite.agents.TRAINERS): teacher forcing + DAgger, agents/trainer.py
 agent: seq2seq            # seq2seq | cma | law (= cma trained with the path-aligned expert) | wsmgmap
 expert: auto              # auto: shortest_path for seq2seq/cma, path_aligned for law
 device: cpu               # cpu | cuda | auto
