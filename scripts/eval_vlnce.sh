@@ -5,28 +5,32 @@
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
 # seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
 # and WS-MGMap's model after teacher forcing (tf_only_r2r_fulltrain.pt, variant dagger=false: the
-# DAgger ablation at this scale) on val_unseen only.
+# DAgger ablation at this scale) on val_unseen only. The agents without weights (random,
+# hand-crafted, the privileged oracle: not on test, whose goals it would need) are evaluated the
+# same way, so the tables pair every learned agent with them on the same episodes.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
 # so re-running resumes it. A model whose training has not finished every stage is skipped.
-#   bash scripts/eval_vlnce.sh [seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
+#   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=(seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
+[ ${#steps[@]} -gt 0 ] || steps=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
 for step in "${steps[@]}"; do
   case $step in
+    random|handcrafted|oracle) agent=$step ck= seed=0 ;;
     seq2seq|cma|law) agent=$step ck=$runs/${step}_vlnce_cpu/${step}_r2r_fulltrain.pt seed=0 ;;
     wsmgmap) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/wsmgmap_r2r_fulltrain.pt seed=0 ;;
     wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
     cma_seed1) agent=cma ck=$runs/cma_vlnce_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
     wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
-    *) echo "error: unknown step '$step'; steps: seq2seq, cma, law, wsmgmap, wsmgmap_tf_only, cma_seed1, wsmgmap_seed1" >&2
+    *) echo "error: unknown step '$step'; steps: random, handcrafted, oracle, seq2seq, cma, law, wsmgmap, wsmgmap_tf_only," \
+            "cma_seed1, wsmgmap_seed1" >&2
        exit 2 ;;
   esac
-  if ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
+  if [ -n "$ck" ] && ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
 sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
     if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
       echo "== $step: $ck is written when that run ends teacher forcing; a run past it without one (or a lost"
@@ -42,20 +46,23 @@ sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
       "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"
     continue
   fi
-  if [ "$seed" = 0 ]; then
+  if [ -z "$ck" ]; then   # nothing trained: the agent's own run folders
+    model=() tag= variant=default
+  elif [ "$seed" = 0 ]; then
     cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
-    model=() tag=vlnce variant=default
+    model=() tag=_vlnce variant=default
   else
-    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=vlnce_seed$seed variant=seed=$seed
+    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_vlnce_seed$seed variant=seed=$seed
   fi
   echo "== $step: evaluate val_unseen"
-  python -m suite.run agent=$agent split=val_unseen "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/${agent}_$tag"
+  python -m suite.run agent=$agent split=val_unseen "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/$agent$tag"
   if [ "$seed" = 0 ]; then   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split
     echo "== $step: evaluate val_seen"
-    python -m suite.run agent=$agent split=val_seen "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_seen/${agent}_$tag"
+    python -m suite.run agent=$agent split=val_seen "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_seen/$agent$tag"
   fi
+  if [ "$step" = oracle ]; then continue; fi   # privileged: it needs the goals test holds out
   echo "== $step: test (inference, then scored)"
-  out=outputs/runs/r2r_mini/sliding/test/${agent}_$tag
+  out=outputs/runs/r2r_mini/sliding/test/$agent$tag
   python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
   # scored once: re-running records no second run of the same predictions
   if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \

@@ -5,7 +5,8 @@
 # outputs/ (caches, half-trained runs) and data/ with it: the lanes keep them in $VLNCE_STATE
 # (default ~/.local/state/vlnce-suite), outside the tree, behind symlinks of the same names.
 # Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW.
-# Lane b: WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
+# Lane b: the agents without weights evaluated (random, hand-crafted, oracle: what every learned
+# agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
 # (copies WS-MGMap's teacher-forcing data), then the WS-MGMap ablation study (scripts/ablations.sh,
 # r2r_mini scale; in this lane because lane a is the longer one). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
 # trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
@@ -24,9 +25,9 @@ runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
   a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
             cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu") ;;
-  b) steps=(wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
+  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
             "free wsmgmap_wsmgmap_vlnce_cpu_seed1" ablations) ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law), b (wsmgmap, wsmgmap_seed1, ablations)" >&2
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
@@ -44,6 +45,7 @@ for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
   case $step in
     ablations) bash scripts/ablations.sh ;;
+    "eval "*) bash scripts/eval_vlnce.sh ${step#eval } ;;   # the agents without weights
     "copy "*) bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0 ;;   # its teacher-forcing data only
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
     *) bash scripts/train_vlnce.sh "$step"

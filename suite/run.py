@@ -182,6 +182,9 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, dict[str, Any] | None,
     if str(cfg.mode) == "eval" and episodes and episodes[0].goal is None:
         raise RunError(f"split {cfg.split!r} has no goals (held-out): use mode=inference and score the "
                        f"predictions with python -m leaderboard.evaluate")
+    if getattr(agent, "privileged", False) and episodes and episodes[0].goal is None:
+        raise RunError(f"agent={cfg.agent} is privileged: it follows the goal, which split {cfg.split!r} holds "
+                       f"out; evaluate it on a split with goals (val_seen, val_unseen)")
     missing = sorted({e.scene_id for e in episodes if not (root / "scenes" / e.scene_id / "scene.xml").exists()})
     if missing:
         raise RunError(f"house(s) {', '.join(missing)} missing under {root / 'scenes'}; "

@@ -254,3 +254,14 @@ def test_missing_file_and_unknown_split(tiny_lb, tmp_path):
         ev.run(_cfg(tiny_lb, f, "split=val_unknown"))
     with pytest.raises(ev.DatasetError, match="rule must be .* one of sliding, no_sliding; got 'slide'"):
         ev.run(_cfg(tiny_lb, f, "rule=slide"))
+
+
+def test_the_oracle_on_a_held_out_split_is_one_line_before_any_episode(tiny_lb, tmp_path):
+    from suite.errors import RunError
+    from suite.run import evaluate
+
+    cfg = compose_config("run", [f"dataset={DATASET}", f"data_dir={tiny_lb}", f"results_store={tmp_path}/r.sqlite",
+                                 "agent=oracle", "split=test", "mode=inference"])
+    with pytest.raises(RunError, match=r"agent=oracle is privileged: it follows the goal, which split 'test' holds out"):
+        evaluate(cfg, tmp_path / "run")
+    assert not (tmp_path / "run" / "episodes.jsonl").exists()
