@@ -16,8 +16,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
+known=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
+[ ${#steps[@]} -gt 0 ] || steps=("${known[@]}")
+for step in "${steps[@]}"; do   # every step checked before any evaluation starts
+  if [[ " ${known[*]} " != *" $step "* ]]; then
+    echo "error: unknown step '$step'; steps: ${known[*]}" >&2
+    exit 2
+  fi
+done
 for step in "${steps[@]}"; do
   case $step in
     random|handcrafted|oracle) agent=$step ck= seed=0 ;;
@@ -26,9 +33,6 @@ for step in "${steps[@]}"; do
     wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
     cma_seed1) agent=cma ck=$runs/cma_vlnce_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
     wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
-    *) echo "error: unknown step '$step'; steps: random, handcrafted, oracle, seq2seq, cma, law, wsmgmap, wsmgmap_tf_only," \
-            "cma_seed1, wsmgmap_seed1" >&2
-       exit 2 ;;
   esac
   if [ -n "$ck" ] && ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
 sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then

@@ -137,3 +137,13 @@ def test_queue_scripts_refuse_an_unknown_step_before_running_anything(script):
     assert r.returncode == 2
     assert r.stderr.strip().startswith("error: unknown") and len(r.stderr.strip().splitlines()) == 1
     assert r.stdout == ""
+
+
+def test_eval_vlnce_checks_every_step_before_the_first_runs(tmp_path):
+    """`eval_vlnce.sh cma bogus` must not evaluate cma first and fail an hour later."""
+    repo = Path(__file__).resolve().parents[1]
+    r = subprocess.run(["bash", str(repo / "scripts" / "eval_vlnce.sh"), "cma", "bogus"],
+                       capture_output=True, text=True, timeout=60, cwd=repo)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == ("error: unknown step 'bogus'; steps: random handcrafted oracle seq2seq cma law "
+                                "wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1")
