@@ -139,7 +139,7 @@ def test_queue_scripts_refuse_an_unknown_step_before_running_anything(script):
     assert r.stdout == ""
 
 
-def test_eval_vlnce_checks_every_step_before_the_first_runs(tmp_path):
+def test_eval_vlnce_checks_every_step_before_the_first_runs():
     """`eval_vlnce.sh cma bogus` must not evaluate cma first and fail an hour later."""
     repo = Path(__file__).resolve().parents[1]
     r = subprocess.run(["bash", str(repo / "scripts" / "eval_vlnce.sh"), "cma", "bogus"],
