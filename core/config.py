@@ -9,6 +9,7 @@ agents (``variant_tag``, ``variant_name``) are registered by suite.cli.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -111,16 +112,43 @@ def override_error(config_name: str, args: list[str]) -> str | None:
     return None
 
 
+def file_error(exc: OSError) -> str:
+    """One line for a file-system error: the path it names, then why (no traceback)."""
+    why = exc.strerror or str(exc)
+    return f"error: {exc.filename}: {why}" if exc.filename is not None else f"error: {why}"
+
+
+def _run_dir_error(args: list[str]) -> str | None:
+    """Hydra makes ``hydra.run.dir`` before the command starts and answers a path that is a
+    file with a traceback; this line says so first."""
+    for arg in args:
+        if arg.startswith("hydra.run.dir="):
+            path = Path(arg.split("=", 1)[1])
+            if path.exists() and not path.is_dir():
+                return f"error: hydra.run.dir={path}: a file; expected a folder (or a path that does not exist yet)"
+    return None
+
+
 def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
     """`@hydra_main("generate")` wraps a function taking the composed config; an override Hydra
-    cannot apply ends the command with one line (:func:`override_error`), exit status 2."""
+    cannot apply ends the command with one line (:func:`override_error`), exit status 2. A
+    file-system error (a path that is missing, a file where a folder belongs, no permission)
+    ends it with one line naming the path (:func:`file_error`), exit status 1: these come from
+    the paths a user passes, so a traceback would only hide which one."""
     def wrap(fn: Callable[[Any], Any]) -> Callable[[], Any]:
-        run = hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)(fn)
+        @functools.wraps(fn)
+        def guarded(cfg: Any) -> Any:
+            try:
+                return fn(cfg)
+            except OSError as exc:
+                raise SystemExit(file_error(exc)) from None
+
+        run = hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)(guarded)
 
         def main() -> Any:
             import sys
 
-            error = override_error(config_name, sys.argv[1:])
+            error = override_error(config_name, sys.argv[1:]) or _run_dir_error(sys.argv[1:])
             if error:
                 print(error, file=sys.stderr)
                 raise SystemExit(2)

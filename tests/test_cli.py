@@ -147,3 +147,18 @@ def test_eval_vlnce_checks_every_step_before_the_first_runs():
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.strip() == ("error: unknown step 'bogus'; steps: random handcrafted oracle seq2seq cma law "
                                 "wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1")
+
+
+@pytest.mark.parametrize("module, args, line", [
+    ("suite.run", ["agent=random", "hydra.run.dir=afile"],
+     "error: hydra.run.dir=afile: a file; expected a folder (or a path that does not exist yet)"),
+    ("scenes.preview", ["scene=afile"], "error: afile/preview: Not a directory"),
+])
+def test_a_path_that_cannot_be_used_is_one_line_naming_it(module, args, line, tmp_path):
+    """Every CLI turns a file-system error on a path it was given into one line (core.config.hydra_main)."""
+    (tmp_path / "afile").write_text("not a folder")
+    r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "MUJOCO_GL": "egl", "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert (tmp_path / "afile").read_text() == "not a folder"
