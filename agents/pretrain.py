@@ -30,14 +30,20 @@ import torch
 import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
-from agents.encoders import (DepthEncoder, Encoder, SemanticUNet, load_encoder, normalise_depth, normalise_rgb,
-                             save_encoder)
+from agents.checkpoint_io import read_checkpoint
+from agents.encoders import DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb, save_encoder
 from agents.frames import concat_frames, houses_frames, split_frames
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 from scenes.categories import CLASS_COLOURS, CLASSES, NUM_CLASSES
 
+ENCODERS = ("unet", "depth")
 LARGE_OBJECTS = ("bed", "sofa", "table", "counter", "cabinet", "chest_of_drawers", "appliances")
 REPORT_CLASSES = ("structure", "free_space", "door", *LARGE_OBJECTS)
+
+
+class SettingError(ValueError):
+    """A setting or an input file (``init``, a resumed ``state.pt``) a pretraining cannot use; its
+    message names the key or the file. Raised before any house is generated or frame rendered."""
 
 
 def pick_device(name: str) -> torch.device:
@@ -52,7 +58,7 @@ def build_model(cfg: DictConfig) -> Encoder:
         return SemanticUNet(width=e.width, dec_out=e.dec_out, num_classes=NUM_CLASSES, blocks=list(e.blocks))
     if e.name == "depth":
         return DepthEncoder(width=e.width, out_dim=e.out_dim, ego_cells=e.ego_cells, blocks=list(e.blocks))
-    raise ValueError(f"encoder.name must be unet or depth, not {e.name!r}")
+    raise SettingError(f"encoder.name must be one of {', '.join(ENCODERS)}, not {e.name!r}")
 
 
 def _frame_settings(cfg: DictConfig) -> tuple[int, int, int, float]:
@@ -78,8 +84,8 @@ def extra_train_seeds(cfg: DictConfig) -> list[int]:
     taken = {int(s): g for g in ("train", "val_unseen", "test") for s in cfg.dataset.houses[g]}
     clash = sorted(s for s in seeds if s in taken)
     if clash:
-        raise ValueError(f"encoder.extra_train_houses: seeds {clash} are already dataset {cfg.dataset.name}'s "
-                         f"houses.{taken[clash[0]]}; pick seeds in none of its house groups")
+        raise SettingError(f"encoder.extra_train_houses: seeds {clash} are already dataset {cfg.dataset.name}'s "
+                           f"houses.{taken[clash[0]]}; pick seeds in none of its house groups")
     return sorted(set(seeds))
 
 
@@ -100,6 +106,40 @@ def load_train(cfg: DictConfig) -> dict[str, np.ndarray]:
     extra = houses_frames([house_dir(out, s) for s in seeds], cache, n, *_frame_settings(cfg),
                           desc="frames extra", progress=cfg.progress)
     return concat_frames([train, extra])
+
+
+def init_weights(path: str, model: Encoder, name: str) -> dict[str, torch.Tensor]:
+    """The weights of ``init``, a released checkpoint of the very encoder being trained (fine-tuning);
+    a file that is not one is a SettingError naming it."""
+    try:
+        ck = read_checkpoint(path)
+    except ValueError as exc:
+        raise SettingError(f"init={exc}") from None
+    if ck["config"].get("kind") not in ENCODERS:
+        raise SettingError(f"init={path}: not an encoder checkpoint (its config's kind is none of "
+                           f"{', '.join(ENCODERS)}; an agent checkpoint?)")
+    if ck["config"] != model.config():
+        raise SettingError(f"init={path}: its encoder {ck['config']} is not encoder={name}'s {model.config()}")
+    return {k: (v.float() if v.is_floating_point() else v) for k, v in ck["state_dict"].items()}
+
+
+STATE_KEYS = ("model", "opt", "sched", "epoch", "epochs", "n_train", "config", "history", "train_seconds")
+
+
+def read_state(path: Path, model: Encoder, epochs: int, device: torch.device) -> dict[str, Any]:
+    """The resumable state an earlier run of this setting left in ``path``; a file that is not
+    one (truncated, another file, another model or epoch count) is a SettingError naming it."""
+    fix = "delete it or pass resume=false"
+    try:
+        st = torch.load(path, map_location=device, weights_only=True)
+    except Exception as exc:  # noqa: BLE001 -- any deserialiser failure means "not a state file"
+        raise SettingError(f"{path}: not a pretraining state (torch.load cannot read it: {type(exc).__name__}); "
+                           f"{fix}") from None
+    if not isinstance(st, dict) or not all(k in st for k in STATE_KEYS):
+        raise SettingError(f"{path}: not a pretraining state (expected {', '.join(STATE_KEYS)}); {fix}")
+    if st["config"] != model.config() or st["epochs"] != epochs:
+        raise SettingError(f"{path}: saved run has a different model / epochs / data; {fix}")
+    return st
 
 
 def class_weights(seg: np.ndarray, power: float) -> torch.Tensor:
@@ -223,21 +263,22 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     torch.manual_seed(int(cfg.seed))
     device = pick_device(cfg.device)
     run_dir = Path(cfg.run_dir)
+
+    # 1. Model, and the files and settings it starts from, checked before any frame is rendered.
+    model = build_model(cfg).to(device)
+    if cfg.get("init"):  # fine-tune: start from a released encoder of the same architecture
+        model.load_state_dict(init_weights(cfg.init, model, e.name))
+    extra_train_seeds(cfg)
+    state_path = run_dir / "state.pt"
+    st = read_state(state_path, model, int(e.epochs), device) if cfg.resume and state_path.exists() else None
     run_dir.mkdir(parents=True, exist_ok=True)
 
-    # 1. Frames (rendered once, cached under <data_dir>/frames/<dataset>/).
+    # 2. Frames (rendered once, cached under <data_dir>/frames/<dataset>/).
     train = load_train(cfg)
     val = load_frames(cfg, cfg.val_split, int(e.val_frames_per_house), None)
     n_train = len(train["poses"])
 
-    # 2. Model, loss, optimizer, schedule.
-    model = build_model(cfg).to(device)
-    if cfg.get("init"):  # fine-tune: start from a released encoder of the same architecture
-        start = load_encoder(cfg.init, frozen=False)
-        if start.config() != model.config():
-            raise ValueError(f"init={cfg.init}: its encoder {start.config()} is not encoder={e.name}'s "
-                             f"{model.config()}")
-        model.load_state_dict(start.state_dict())
+    # 3. Loss, optimizer, schedule.
     if e.name == "unet":
         weights = class_weights(train["seg"], float(e.class_weight_power)).to(device)
     else:  # balance free / not-free cells
@@ -248,21 +289,19 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=float(e.lr), total_steps=int(e.epochs) * steps_per_epoch,
                                                 pct_start=0.15)
 
-    # 3. Resume at an epoch boundary.
-    state_path = run_dir / "state.pt"
+    # 4. Resume at an epoch boundary.
     start_epoch, history, train_seconds = 0, [], 0.0
-    if cfg.resume and state_path.exists():
-        st = torch.load(state_path, map_location=device, weights_only=True)
-        if st["config"] != model.config() or st["epochs"] != int(e.epochs) or st["n_train"] != n_train:
-            raise ValueError(f"{state_path}: saved run has a different model / epochs / data; "
-                             f"delete it or pass resume=false")
+    if st is not None:
+        if st["n_train"] != n_train:
+            raise SettingError(f"{state_path}: saved run has a different model / epochs / data; "
+                               f"delete it or pass resume=false")
         model.load_state_dict(st["model"])
         opt.load_state_dict(st["opt"])
         sched.load_state_dict(st["sched"])
         start_epoch, history, train_seconds = int(st["epoch"]), list(st["history"]), float(st["train_seconds"])
         print(f"resuming {state_path} after epoch {start_epoch}")
 
-    # 4. Train.
+    # 5. Train.
     from tqdm import tqdm
     stop = int(e.epochs) if cfg.stop_after_epochs is None else min(int(e.epochs), start_epoch + int(cfg.stop_after_epochs))
     for epoch in range(start_epoch, stop):
@@ -297,7 +336,7 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
         print(f"stopped after epoch {stop}/{e.epochs}; state in {state_path}")
         return {"stopped_at_epoch": stop, "loss_history": history, "start_epoch": start_epoch}
 
-    # 5. Evaluate on val_unseen-house frames, save the release checkpoint (+ preview).
+    # 6. Evaluate on val_unseen-house frames, save the release checkpoint (+ preview).
     metrics, pred = evaluate(model, val, e.name, device)
     metrics.update({"loss_history": [round(h, 5) for h in history], "train_seconds": round(train_seconds, 1),
                     "epochs": int(e.epochs), "start_epoch": start_epoch, "train_frames": n_train,
@@ -317,17 +356,23 @@ PRETRAIN_ARGS = {
     "seed": INTEGER, "threads": at_least(1), "device": one_of("auto", "cpu", "cuda"), "frame_size": at_least(16),
     "max_train_houses": at_least(1, null="every train house"), "workers": at_least(1), "resume": BOOLEAN,
     "stop_after_epochs": at_least(1, null="no limit"), "progress": BOOLEAN, "preview_rows": at_least(0),
-    "encoder.epochs": at_least(0), "encoder.batch_size": at_least(1), "encoder.lr": positive_number(),
-    "val_split": one_of("val_seen", "val_unseen", "test"),
+    "encoder.name": one_of(*ENCODERS), "encoder.epochs": at_least(0), "encoder.batch_size": at_least(1),
+    "encoder.lr": positive_number(), "val_split": one_of("val_unseen", "test"),   # house groups no encoder trains on
     "init": Rule("null or an existing encoder checkpoint", lambda v: v is None or Path(str(v)).is_file()),
 }
 
 
 @hydra_main("pretrain")
 def main(cfg: DictConfig) -> None:
+    from scenes.generate import check_settings
+
     check_args(cfg, PRETRAIN_ARGS)
+    check_settings(cfg)   # the generator's, for encoder.extra_train_houses
     print(OmegaConf.to_yaml(cfg.encoder))
-    m = pretrain(cfg)
+    try:
+        m = pretrain(cfg)
+    except SettingError as exc:
+        raise SystemExit(f"error: {exc}") from None
     shown = {k: v for k, v in m.items() if k not in ("val_pixel_share",)}
     print(json.dumps(shown, indent=1))
 

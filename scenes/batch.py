@@ -26,24 +26,30 @@ log = logging.getLogger(__name__)
 
 
 def parse_seeds(spec: Any) -> list[int]:
-    """'0-19', '3,5,8', 7 or a list -> sorted unique seeds."""
+    """'0-19', '3,5,8', 7 or a list -> sorted unique seeds. A ValueError names what is wrong: a
+    part that is not a number or range, an empty range ('5-2'), a negative seed (the generator
+    takes whole numbers >= 0, as scenes.generate's seed=), or no seeds at all."""
     if isinstance(spec, int):
-        return [spec]
-    if not isinstance(spec, str):
-        return sorted({int(s) for s in spec})
-    out: set[int] = set()
-    for part in spec.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        try:
-            if "-" in part:
-                a, b = part.split("-", 1)
-                out.update(range(int(a), int(b) + 1))
-            else:
-                out.add(int(part))
-        except ValueError:
-            raise ValueError(f"seeds: cannot parse {part!r}; expected e.g. '0-19' or '1,4,9'") from None
+        out = {spec}
+    elif not isinstance(spec, str):
+        out = {int(s) for s in spec}
+    else:
+        out = set()
+        for part in spec.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            try:
+                lo, hi = (int(x) for x in part.split("-", 1)) if "-" in part else (int(part), int(part))
+            except ValueError:
+                raise ValueError(f"seeds: cannot parse {part!r}; expected e.g. '0-19' or '1,4,9'") from None
+            if lo > hi:
+                raise ValueError(f"seeds: {part!r} is an empty range; expected low-high with low <= high, e.g. '0-19'")
+            out.update(range(lo, hi + 1))
+    if not out:
+        raise ValueError(f"seeds: {spec!r} names no seed; expected e.g. '0-19' or '1,4,9'")
+    if min(out) < 0:
+        raise ValueError(f"seeds: {min(out)}: expected a whole number >= 0 for each seed, e.g. '0-19' or '1,4,9'")
     return sorted(out)
 
 
@@ -119,15 +125,18 @@ def build_many(seeds: list[int], out: Path, cfg: DictConfig, workers: int = 2, p
 
 
 if __name__ == "__main__":
-    from core.config import Rule, at_least, check_args, hydra_main
+    from core.config import at_least, check_args, hydra_main
+    from scenes.convert import OUTPUT_FOLDER
+    from scenes.generate import check_settings
 
     @hydra_main("batch")
     def _main(cfg: Any) -> None:
-        check_args(cfg, {"workers": at_least(1), "out": Rule("an output folder", lambda v: bool(v))})
+        check_args(cfg, {"workers": at_least(1), "out": OUTPUT_FOLDER})
         try:
             seeds = parse_seeds(cfg.seeds)
         except ValueError as e:
             raise SystemExit(f"error: {e}") from None
+        check_settings(cfg)
         infos = build_many(seeds, Path(cfg.out), cfg, int(cfg.workers))
         area = [i["navigable_m2"] for i in infos]
         print(f"{len(infos)} houses in {cfg.out}: navigable {min(area):.0f}-{max(area):.0f} m2, "

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from core.config import Rule, one_of, positive_number
 from core.io import file_sha256
 from scenes import convex, mjcf, navgrid
 from scenes.categories import CLASS_ID, CLASSES, class_id
@@ -35,6 +36,21 @@ MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
 
 class ConversionError(ValueError):
     """Bad input to the converter; the message names the file and the problem."""
+
+
+#: A folder a command writes into: one that exists, or a path that does not exist yet (a file
+#: there would only fail when the results are written, after the expensive part).
+OUTPUT_FOLDER = Rule("a folder (or a path that does not exist yet), not a file",
+                     lambda v: bool(v) and (Path(str(v)).is_dir() or not Path(str(v)).exists()))
+
+#: What the conversion settings accept, checked by every command that converts a mesh before it
+#: starts (a bad value otherwise stops it after the collision decomposition, with a traceback).
+CONVERT_ARGS = {
+    "convert.up": one_of("auto", "y", "z"),
+    "convert.nav.robot_radius": Rule("a number of metres >= 0",
+                                     lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0),
+    "convert.nav.resolution": positive_number(),
+}
 
 
 @dataclass
@@ -173,6 +189,8 @@ def load_mesh(path: Path, up: str = "auto") -> SceneMesh:
     path = Path(path)
     if not path.exists():
         raise ConversionError(f"{path}: mesh file does not exist")
+    if path.is_dir():
+        raise ConversionError(f"{path}: a folder; expected a mesh file ({', '.join(MESH_SUFFIXES)})")
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise ConversionError(f"{path}: unsupported mesh type {path.suffix!r}; expected one of {', '.join(MESH_SUFFIXES)}")
     if up == "auto":
@@ -399,12 +417,13 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
 
 
 if __name__ == "__main__":
-    from core.config import hydra_main
+    from core.config import check_args, hydra_main
 
     @hydra_main("convert")
     def _main(cfg: Any) -> None:
         if not cfg.get("mesh") or not cfg.get("out"):
             raise SystemExit("usage: python -m scenes.convert mesh=PATH out=DIR [annotation=PATH]")
+        check_args(cfg, {"out": OUTPUT_FOLDER, **CONVERT_ARGS})
         try:
             s = convert(Path(cfg.mesh), Path(cfg.out), Path(cfg.annotation) if cfg.get("annotation") else None, cfg.convert)
         except ConversionError as e:

@@ -16,6 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from core.config import Rule, at_least, check_args
 from scenes import materials, placement, shell
 from scenes.categories import CLASS_ID, COLOURS, MATERIAL_WORDS
 from scenes.house import Door, House, HouseObject, Material, Room, write_json
@@ -113,6 +114,26 @@ def _word(kind: str) -> str | None:
     return MATERIAL_WORDS.get(kind)
 
 
+#: What the house generator's settings accept (scenes.generate, scenes.batch, suite.build, agents.pretrain).
+HOUSE_ARGS = {
+    "house.min_rooms": at_least(4), "house.max_rooms": at_least(4),
+    "house.pair_prob": Rule("a probability in [0, 1]",
+                            lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1),
+    "house.texture_size": at_least(materials._MIN_SIZE),
+}
+
+
+def check_settings(cfg: Any) -> None:
+    """Check the house and convert settings a command builds houses with, before the first house:
+    a bad one would otherwise stop it minutes in (or in a worker process) with a traceback."""
+    from scenes.convert import CONVERT_ARGS
+
+    check_args(cfg, {**HOUSE_ARGS, **CONVERT_ARGS})
+    lo, hi = cfg.house.min_rooms, cfg.house.max_rooms
+    if lo > hi:
+        raise SystemExit(f"error: house.min_rooms={lo}, house.max_rooms={hi}: need 4 <= min_rooms <= max_rooms")
+
+
 def build_house(seed: int, cfg: Any) -> House:
     """Sample a complete house (geometry kept on the objects) from a seed."""
     rng = np.random.default_rng(seed)
@@ -192,11 +213,13 @@ def generate(seed: int, out: Path, cfg: Any) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    from core.config import Rule, at_least, check_args, hydra_main
+    from core.config import hydra_main
+    from scenes.convert import OUTPUT_FOLDER
 
     @hydra_main("generate")
     def _main(cfg: Any) -> None:
-        check_args(cfg, {"seed": at_least(0), "out": Rule("an output folder", lambda v: bool(v))})
+        check_args(cfg, {"seed": at_least(0), "out": OUTPUT_FOLDER})
+        check_settings(cfg)
         info = generate(int(cfg.seed), Path(cfg.out), cfg)
         print(f"house seed={cfg.seed}: {info['objects']} objects, {info['rooms']} rooms, "
               f"{info['visual_geoms']} visual + {info['collision_geoms']} collision geoms, "

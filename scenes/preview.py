@@ -9,8 +9,10 @@ checks before trusting a scene.
 from __future__ import annotations
 
 import json
+import zipfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import cv2
 import numpy as np
@@ -18,12 +20,38 @@ import numpy as np
 from scenes.categories import CLASS_COLOURS, CLASSES
 from scenes.navgrid import NavGrid
 
+#: The files of a scene folder a preview reads (scenes.generate and scenes.convert write them).
+SCENE_FILES = ("scene.json", "scene.xml", "navgrid.npz", "semantic.npz")
+
+
+def missing_file(scene_dir: Path) -> str | None:
+    """What keeps ``scene_dir`` from being previewed, as one line, or None: checked before any
+    picture is drawn, so a wrong folder is named, not a traceback from deep in the loaders."""
+    make = "make one with python -m scenes.generate or python -m scenes.convert"
+    if not scene_dir.is_dir():
+        return f"scene={scene_dir}: not a folder; expected a scene folder ({make})"
+    for name in SCENE_FILES:
+        if not (scene_dir / name).is_file():
+            return f"{scene_dir / name}: missing; scene= expects a scene folder ({make})"
+    return None
+
+
+@contextmanager
+def reading(path: Path) -> Iterator[None]:
+    """A file that cannot be parsed (a MuJoCo XML error, a corrupt npz or JSON, a key it lacks)
+    becomes one ValueError naming it; the parsers' own messages do not say which file."""
+    try:
+        yield
+    except (ValueError, KeyError, EOFError, OSError, zipfile.BadZipFile) as exc:
+        why = " ".join(str(exc).split())
+        raise ValueError(why if str(path) in why else f"{path}: cannot read it ({type(exc).__name__}: {why})") from None
+
 
 def topdown(scene_dir: Path, scale: int = 4) -> np.ndarray:
     """RGB image of the semantic map at the nav-grid resolution, labelled."""
     scene_dir = Path(scene_dir)
     ng = NavGrid.load(scene_dir / "navgrid.npz")
-    with np.load(scene_dir / "semantic.npz") as z:
+    with reading(scene_dir / "semantic.npz"), np.load(scene_dir / "semantic.npz") as z:
         tag = f"{int(round(ng.resolution * 100)):03d}"
         classes = z[f"classes_{tag}"]
     img = np.array(CLASS_COLOURS, np.uint8)[classes]
@@ -39,11 +67,13 @@ def topdown(scene_dir: Path, scale: int = 4) -> np.ndarray:
         i = (y - ng.origin[1]) / ng.resolution
         return int(j * s), int((free.shape[0] - i) * s)
 
-    meta = json.loads((scene_dir / "scene.json").read_text())
+    with reading(scene_dir / "scene.json"):
+        meta = json.loads((scene_dir / "scene.json").read_text())
     ann_name = meta.get("annotation")
     font = cv2.FONT_HERSHEY_SIMPLEX
     if ann_name and (scene_dir / ann_name).exists():
-        ann = json.loads((scene_dir / ann_name).read_text())
+        with reading(scene_dir / ann_name):
+            ann = json.loads((scene_dir / ann_name).read_text())
         for o in ann["objects"]:
             if o["category"] in ("structure", "free_space") and o.get("landmark") is None:
                 continue
@@ -78,7 +108,8 @@ def frames(scene_dir: Path, n: int = 4, seed: int = 0, size: int = 224, height: 
 
     from scenes.render import FrameRenderer, load_scene
 
-    model, meta = load_scene(scene_dir)
+    with reading(Path(scene_dir) / "scene.xml"):
+        model, meta = load_scene(scene_dir)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     ng = NavGrid.load(Path(scene_dir) / "navgrid.npz")
@@ -96,12 +127,14 @@ def frames(scene_dir: Path, n: int = 4, seed: int = 0, size: int = 224, height: 
 
 
 def preview(scene_dir: Path, out: Path | None = None, n_frames: int = 4, seed: int = 0) -> list[Path]:
+    """Draw both pictures, then write them: a scene that cannot be read leaves no output folder."""
     scene_dir = Path(scene_dir)
     out = Path(out) if out else scene_dir / "preview"
+    images = [topdown(scene_dir), frames(scene_dir, n_frames, seed)]
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "topdown.png", out / "frames.png"]
-    cv2.imwrite(str(paths[0]), cv2.cvtColor(topdown(scene_dir), cv2.COLOR_RGB2BGR))
-    cv2.imwrite(str(paths[1]), cv2.cvtColor(frames(scene_dir, n_frames, seed), cv2.COLOR_RGB2BGR))
+    for path, img in zip(paths, images):
+        cv2.imwrite(str(path), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
     return paths
 
 
@@ -113,7 +146,14 @@ if __name__ == "__main__":
         if not cfg.get("scene"):
             raise SystemExit("usage: python -m scenes.preview scene=DIR [out=DIR] [frames=N]")
         check_args(cfg, {"scene": existing_path("house folder"), "frames": at_least(1), "seed": INTEGER})
-        for p in preview(Path(cfg.scene), Path(cfg.out) if cfg.get("out") else None, int(cfg.frames), int(cfg.seed)):
+        problem = missing_file(Path(cfg.scene))
+        if problem:
+            raise SystemExit(f"error: {problem}")
+        try:
+            paths = preview(Path(cfg.scene), Path(cfg.out) if cfg.get("out") else None, int(cfg.frames), int(cfg.seed))
+        except ValueError as e:
+            raise SystemExit(f"error: {e}") from None
+        for p in paths:
             print(p)
 
     _main()

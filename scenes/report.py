@@ -49,10 +49,28 @@ def attribute_pairs(ann: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+#: What a house annotation (house.json) must hold for its statistics.
+HOUSE_KEYS = ("rooms", "objects", "doors", "attribute_pairs")
+
+
+def read_house(scene_dir: Path) -> tuple[dict[str, Any], NavGrid]:
+    """A built house's annotation and nav grid; a ValueError naming the file when one is missing
+    or unreadable (a half-copied or hand-made folder), so the report says which house is broken."""
+    path, grid = scene_dir / "house.json", scene_dir / "navgrid.npz"
+    try:
+        ann = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(ann, dict) or not all(k in ann for k in HOUSE_KEYS):
+        raise ValueError(f"{path}: not a house annotation (expected an object with {', '.join(HOUSE_KEYS)})")
+    if not grid.is_file():
+        raise ValueError(f"{grid}: missing; build the house with python -m scenes.generate or python -m scenes.batch")
+    return ann, NavGrid.load(grid)
+
+
 def house_stats(scene_dir: Path) -> dict[str, Any]:
     scene_dir = Path(scene_dir)
-    ann = json.loads((scene_dir / "house.json").read_text())
-    ng = NavGrid.load(scene_dir / "navgrid.npz")
+    ann, ng = read_house(scene_dir)
     furniture = [o for o in ann["objects"] if o["kind"] not in SHELL_KINDS]
     reach = room_reachability(ann, ng)
     pairs = attribute_pairs(ann)
@@ -96,8 +114,11 @@ if __name__ == "__main__":
         root = Path(cfg.scenes)
         dirs = sorted(p.parent for p in root.glob("*/house.json") if not p.parent.name.endswith(".partial"))
         if not dirs:
-            raise SystemExit(f"no built houses (*/house.json) under {root}")
-        df, summary = report(dirs)
+            raise SystemExit(f"error: {root}: no built houses (*/house.json) under it")
+        try:
+            df, summary = report(dirs)
+        except ValueError as e:
+            raise SystemExit(f"error: {e}") from None
         with pd.option_context("display.width", 200, "display.max_colwidth", 90):
             print(df.drop(columns=["categories", "landmarks"]).to_string(index=False))
         for k, v in summary.items():

@@ -238,12 +238,24 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
     atomic_write(root / "dataset.json", json.dumps(meta, indent=1, sort_keys=True) + "\n")
 
 
+def count_args(cfg: DictConfig) -> dict[str, Any]:
+    """Rules for the per-split counts the dataset config sets (a split it leaves out is not
+    checked here): paths per house and instructions per path are whole numbers >= 1, since a
+    count of 0 or less would quietly build an empty split."""
+    from core.config import at_least
+
+    return {f"dataset.{group}.{split}": at_least(1) for group in ("paths_per_house", "instructions_per_path")
+            for split in cfg.dataset.get(group) or {}}
+
+
 if __name__ == "__main__":
     from core.config import INTEGER, at_least, check_args, hydra_main
+    from scenes.generate import check_settings
 
     @hydra_main("build")
     def _main(cfg: Any) -> None:
-        check_args(cfg, {"dataset.workers": at_least(1), "dataset.seed": INTEGER})
+        check_args(cfg, {"dataset.workers": at_least(1), "dataset.seed": INTEGER, **count_args(cfg)})
+        check_settings(cfg)
         root = build(cfg)
         meta = json.loads((root / "dataset.json").read_text())
         counts = {s: len(read_json_gz(root / f"{s}.json.gz")["episodes"]) for s in SPLITS}

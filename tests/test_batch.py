@@ -17,6 +17,13 @@ def test_parse_seeds():
     assert parse_seeds([3, 1, 3]) == [1, 3]
     with pytest.raises(ValueError, match="cannot parse 'x'"):
         parse_seeds("1,x")
+    with pytest.raises(ValueError, match="'5-2' is an empty range"):
+        parse_seeds("5-2")
+    for negative in (-3, [2, -1]):
+        with pytest.raises(ValueError, match="expected a whole number >= 0"):
+            parse_seeds(negative)
+    with pytest.raises(ValueError, match="names no seed"):
+        parse_seeds("")
 
 
 def test_interrupted_batch_resumes(tmp_path, coacd_cache):

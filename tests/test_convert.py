@@ -153,6 +153,9 @@ def test_unreadable_mesh(tmp_path):
     (tmp_path / "x.stl").write_text("solid x")
     with pytest.raises(ConversionError, match="unsupported mesh type"):
         load_mesh(tmp_path / "x.stl")
+    (tmp_path / "scan.glb").mkdir()
+    with pytest.raises(ConversionError, match=r"scan.glb: a folder; expected a mesh file \(.glb, .gltf, .obj, .ply\)"):
+        load_mesh(tmp_path / "scan.glb")
 
 
 def _edited_annotation(house: Path, tmp_path: Path, edit) -> Path:
@@ -205,6 +208,15 @@ def test_cli_reports_bad_input_in_one_line(tmp_path):
     assert "Traceback" not in r.stderr
     lines = [x for x in r.stderr.strip().splitlines() if x.strip() and "OpenGL_accelerate" not in x]
     assert len(lines) == 1 and "broken.obj" in lines[0], r.stderr
+
+
+def test_cli_names_a_folder_given_as_the_mesh(tmp_path):
+    (tmp_path / "scan").mkdir()
+    r = subprocess.run([sys.executable, "-m", "scenes.convert", "mesh=scan", "out=o"], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == "error: scan: a folder; expected a mesh file (.glb, .gltf, .obj, .ply)"
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".gltf"])

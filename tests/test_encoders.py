@@ -181,3 +181,34 @@ def test_init_fine_tunes_a_released_encoder_and_refuses_another_architecture(tin
     assert tuned["loss_history"][0] < scratch["loss_history"][0] and tuned["init"] == f"{tmp_path}/a/depth.pt"
     with pytest.raises(ValueError, match=r"init=.*depth\.pt.*not encoder=depth"):
         pretrain(_cfg(tiny_data, tmp_path / "c", "depth", "encoder.width=4", f"init={tmp_path}/a/depth.pt"))
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("setup, args, line", [
+    ("bad.pt", ["init=bad.pt"],
+     "error: init=bad.pt: not a checkpoint (torch.load(weights_only=True) cannot read it: UnpicklingError)"),
+    (None, [f"init={REPO}/agents/checkpoints/cma_r2r_mini.pt"],
+     f"error: init={REPO}/agents/checkpoints/cma_r2r_mini.pt: not an encoder checkpoint (its config's kind is "
+     f"none of unet, depth; an agent checkpoint?)"),
+    (None, ["encoder=depth", f"init={REPO}/agents/checkpoints/unet_r2r_mini.pt", "encoder.width=8"],
+     f"error: init={REPO}/agents/checkpoints/unet_r2r_mini.pt: its encoder {{'kind': 'unet', 'width': 32, "
+     f"'dec_out': 64, 'num_classes': 27, 'blocks': [2, 2, 2, 2]}} is not encoder=depth's {{'kind': 'depth', "
+     f"'width': 8, 'out_dim': 128, 'ego_cells': 32, 'blocks': [1, 1, 1, 1]}}"),
+    ("run/state.pt", ["run_dir=run"], "error: run/state.pt: not a pretraining state (torch.load cannot read it: "
+                                      "UnpicklingError); delete it or pass resume=false"),
+])
+def test_pretrain_refuses_an_unusable_init_or_state_before_rendering(setup, args, line, tmp_path: Path) -> None:
+    """A file it cannot start from is one line naming it, before any house is built or frame rendered."""
+    import subprocess
+    import sys
+
+    if setup:
+        (tmp_path / setup).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / setup).write_text("not a checkpoint\n")
+    r = subprocess.run([sys.executable, "-m", "agents.pretrain", *args], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert not (tmp_path / "data").exists() and not (tmp_path / "outputs").exists()

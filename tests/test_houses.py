@@ -2,10 +2,14 @@
 
 import filecmp
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
+import pytest
 
 from scenes.categories import CLASSES, LANDMARKS, OBJECT_CLASSES
 from scenes.generate import generate
@@ -89,3 +93,26 @@ def test_scene_loads_and_is_cheap_to_draw(house):
 def test_house_stats_fields(house):
     s = house_stats(house)
     assert s["rooms"] >= 4 and s["rooms_reachable"]
+
+
+@pytest.mark.parametrize("house_json, navgrid, line", [
+    ("{not json", False,
+     "error: s/h/house.json: not valid JSON (Expecting property name enclosed in double quotes: line 1 column 2 (char 1))"),
+    ("[]", False, "error: s/h/house.json: not a house annotation (expected an object with rooms, objects, doors, "
+                  "attribute_pairs)"),
+    ('{"rooms": [], "objects": [], "doors": [], "attribute_pairs": []}', False,
+     "error: s/h/navgrid.npz: missing; build the house with python -m scenes.generate or python -m scenes.batch"),
+    ('{"rooms": [], "objects": [], "doors": [], "attribute_pairs": []}', True,
+     "error: s/h/navgrid.npz: not a readable navgrid file (File is not a zip file)"),
+])
+def test_report_names_the_broken_house_file_in_one_line(house_json, navgrid, line, tmp_path):
+    h = tmp_path / "s" / "h"
+    h.mkdir(parents=True)
+    (h / "house.json").write_text(house_json)
+    if navgrid:
+        (h / "navgrid.npz").write_bytes(b"PK\x03\x04 garbage")
+    r = subprocess.run([sys.executable, "-m", "scenes.report", "scenes=s"], capture_output=True, text=True,
+                       timeout=120, env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert r.stdout == ""
