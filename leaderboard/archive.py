@@ -55,9 +55,15 @@ def write_archive(records: list[dict], path: Path) -> None:
 
 
 def check_archive(path: Path) -> None:
-    if not path.is_file():
-        shipped = sorted(p.stem for p in RELEASED_DIR.glob("*.jsonl"))
-        raise ValueError(f"file={path}: no such archive (shipped with the suite: {', '.join(shipped) or 'none'})")
+    """A file to load must be there. The shipped file of a dataset may not exist yet (its runs are
+    shipped once the released agents are evaluated): say so, rather than "no such file"."""
+    if path.is_file():
+        return
+    shipped = ", ".join(sorted(p.stem for p in RELEASED_DIR.glob("*.jsonl"))) or "none yet"
+    if path.parent == RELEASED_DIR:
+        raise ValueError(f"no released runs are shipped for dataset {path.stem} yet (no {path}; datasets "
+                         f"shipped: {shipped}); load a file exported with action=export by passing file=PATH")
+    raise ValueError(f"file={path}: no such archive (shipped with the suite: {shipped})")
 
 
 def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:

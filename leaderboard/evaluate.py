@@ -357,9 +357,14 @@ def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
 def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
     from omegaconf import OmegaConf
 
+    from suite.errors import RunError
     from suite.store import ResultsStore
 
-    store = ResultsStore(Path(cfg.results_store))
+    try:
+        store = ResultsStore(Path(cfg.results_store))
+    except (OSError, ValueError) as e:   # not the submission's fault: name the key to change
+        raise RunError(f"results_store={cfg.results_store}: cannot record there "
+                       f"({e.strerror if isinstance(e, OSError) else e})") from None
     config = OmegaConf.to_container(cfg, resolve=True)
     config["predictions_sha256"] = digest
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant),
@@ -402,17 +407,33 @@ def run(cfg: Any) -> dict:
     if cfg.record:
         result["run_id"] = _record(cfg, digest, metrics, rows)
     if cfg.out is not None:
-        from scenes.fileio import atomic_write
+        from leaderboard.tables import write_output
 
-        atomic_write(Path(str(cfg.out)), json.dumps(result, indent=1, sort_keys=True) + "\n")
+        write_output("out", cfg.out, json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
 
 
 def main() -> None:
-    from core.config import hydra_main
+    from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, positive_number
+    from leaderboard.tables import check_output
+    from suite.errors import RunError
+    from suite.run import RUN_ARGS
+
+    positive = positive_number()
+    non_negative = Rule("a number >= 0", lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0)
+    positive_or_null = Rule(f"{positive.accepted}, or null (unchecked)", lambda v: v is None or positive.test(v))
 
     @hydra_main("evaluate")
     def _main(cfg: Any) -> None:
+        # Before the file is read: Hydra hands `max_bytes=abc` over as a string, `max_bytes=-1` as a
+        # limit that refuses every file and `episodes=-1` as a slice that drops the last episode.
+        if cfg.predictions is None:
+            raise RunError("predictions=PATH is required: the VLN-CE style JSON file to score")
+        check_args(cfg, {"episodes": RUN_ARGS["episodes"], "seed": INTEGER, "record": BOOLEAN,
+                         "max_bytes": at_least(1), "max_entries": at_least(1), "bounds_margin": non_negative,
+                         "z_margin": non_negative, "start_tolerance": positive_or_null,
+                         "max_step_m": positive_or_null, "env.success_distance": positive})
+        check_output("out", cfg.out)
         try:
             result = run(cfg)
         except SubmissionError as e:

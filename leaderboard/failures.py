@@ -70,6 +70,49 @@ def stuck_runs(rows: list[dict[str, Any]], navgrids: Any, min_steps: int = 50,
     return out
 
 
+#: What leaderboard.failures reads of a run folder's episodes.jsonl.
+ROW = ("one JSON object per line, as python -m suite.run writes them in mode=eval: episode_id, scene_id, "
+       "steps and trajectory ([[x, y, z], ...])")
+
+
+def _row_problem(row: Any) -> str | None:
+    """What keeps one episodes.jsonl row from being analysed (the key at fault), or None."""
+    if not isinstance(row, dict):
+        return "not a JSON object"
+    if not isinstance(row.get("episode_id"), (str, int)) or isinstance(row.get("episode_id"), bool):
+        return "key 'episode_id' missing or not a string"
+    if not isinstance(row.get("scene_id"), str) or not row["scene_id"]:
+        return "key 'scene_id' missing or not a house name"
+    if not isinstance(row.get("steps"), (int, float)) or isinstance(row.get("steps"), bool):
+        return "key 'steps' missing or not a number"
+    try:
+        xyz = np.asarray(row.get("trajectory"), float)
+    except (TypeError, ValueError):
+        xyz = np.empty((0, 0))
+    if xyz.ndim != 2 or len(xyz) == 0 or xyz.shape[1] != 3 or not np.isfinite(xyz).all():
+        return "key 'trajectory' missing or not a list of finite [x, y, z]"
+    return None
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """The rows of a run's episodes.jsonl. A line that is not such a row (garbage, a row without
+    its trajectory, an inference run's rows, which carry no steps) is one ValueError naming the
+    file, the line and the key: a traceback from deep inside the analysis would name none."""
+    rows = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
+            raise ValueError(f"{path}, line {n}: not JSON ({e}); expected {ROW}") from None
+        problem = _row_problem(row)
+        if problem:
+            raise ValueError(f"{path}, line {n}: {problem}; expected {ROW}")
+        rows.append(row)
+    return rows
+
+
 def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, under_m: float) -> dict[str, Any]:
     under = [s for s in runs if s.depth_off_grid > under_m]
     steps = [int(r["steps"]) for r in rows]
@@ -80,30 +123,47 @@ def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, 
 
 
 def main() -> None:
-    from core.config import at_least, check_args, hydra_main, positive_number
+    from collections.abc import Sequence
+
+    from core.config import Rule, at_least, check_args, hydra_main, positive_number
+    from suite.errors import RunError
+
+    # one folder, `runs=PATH`, is taken as a list of one (iterating the string would read its characters)
+    folders = Rule('run folders of python -m suite.run: "runs=[PATH,...]" (or runs=PATH for one)',
+                   lambda v: isinstance(v, str) or (isinstance(v, Sequence) and all(isinstance(x, str) for x in v)))
 
     @hydra_main("failures")
     def _main(cfg: Any) -> None:
         from scenes.navgrid import NavGrid
 
-        check_args(cfg, {"min_steps": at_least(1), "radius": positive_number(), "under_m": positive_number(),
-                         "max_steps": at_least(1)})
+        check_args(cfg, {"runs": folders, "min_steps": at_least(1), "radius": positive_number(),
+                         "under_m": positive_number(), "max_steps": at_least(1)})
         if not cfg.runs:
             raise SystemExit('error: runs is empty; pass run folders: "runs=[outputs/runs/r2r_mini/sliding/val_unseen/cma]"')
         grids: dict[str, Any] = {}
         scenes = Path(cfg.data_dir) / "datasets" / str(cfg.dataset.name) / "scenes"
-
-        def navgrid(scene_id: str) -> Any:
-            if scene_id not in grids:
-                grids[scene_id] = NavGrid.load(scenes / scene_id / "navgrid.npz")
-            return grids[scene_id]
-
-        for run in cfg.runs:
+        # every run read and its houses' nav grids loaded before the first is printed
+        runs: list[tuple[str, list[dict[str, Any]]]] = []
+        for run in [cfg.runs] if isinstance(cfg.runs, str) else cfg.runs:
             f = Path(run) / "episodes.jsonl"
             if not f.exists():
                 raise SystemExit(f"error: {f} does not exist (a run folder of `python -m suite.run`)")
-            rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
-            s = summarise(rows, stuck_runs(rows, navgrid, int(cfg.min_steps), float(cfg.radius)),
+            try:
+                rows = read_rows(f)
+            except ValueError as e:
+                raise RunError(str(e)) from None
+            houses = sorted({r["scene_id"] for r in rows} - set(grids))
+            missing = [h for h in houses if not (scenes / h / "navgrid.npz").is_file()]
+            if missing:
+                raise RunError(f"{run}: house(s) {', '.join(missing)} not in dataset {cfg.dataset.name} (no nav grid "
+                               f"under {scenes}); pass the dataset the run evaluated: dataset=NAME (and data_dir=)")
+            try:
+                grids.update({h: NavGrid.load(scenes / h / "navgrid.npz") for h in houses})
+            except ValueError as e:   # a nav grid NavGrid.load cannot read (its message names the file)
+                raise RunError(str(e)) from None
+            runs.append((run, rows))
+        for run, rows in runs:
+            s = summarise(rows, stuck_runs(rows, grids.__getitem__, int(cfg.min_steps), float(cfg.radius)),
                           int(cfg.max_steps), float(cfg.under_m))
             print(f"{run}: {s['episodes']} episodes, {s['step_limit']} at the step limit, {s['with_stuck_run']} with a "
                   f"stuck run (>= {cfg.min_steps} steps within {cfg.radius} m); {s['stuck_runs']} stuck runs, "

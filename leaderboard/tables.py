@@ -44,6 +44,7 @@ from core.rules import RULES
 from leaderboard import paper, plots
 from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
 from suite.agents import variant_seed
+from suite.errors import RunError
 from scenes.fileio import atomic_write
 
 __all__ = [
@@ -54,8 +55,11 @@ __all__ = [
     "Row",
     "Table",
     "build_tables",
+    "check_output",
+    "check_store",
     "main",
     "render",
+    "write_output",
 ]
 
 FORMATS = ("md", "latex", "csv", "html")
@@ -207,7 +211,8 @@ def trained_text(config: Any) -> str | None:
 class Results:
     """Read-only view of the store for one dataset: latest runs, their metrics and episodes.
 
-    A store file that does not exist is an empty store (rendering must not create files).
+    A store file that does not exist, or is empty (0 bytes), is an empty store: rendering never
+    creates or writes a file, and opening an empty file as a store would write its schema.
     With ``full_split_only`` (the default) the latest finished run *over the whole split* is
     used: a run limited with ``episodes=N`` is a smoke test, not a leaderboard entry.
     """
@@ -224,7 +229,7 @@ class Results:
         self.store = None
         self._runs = pd.DataFrame(columns=["run_id", "agent", "variant", "split", "config",
                                            "started_at", "finished_at"])
-        if store_path is not None and Path(store_path).exists():
+        if store_path is not None and Path(store_path).exists() and Path(store_path).stat().st_size > 0:
             from suite.store import ResultsStore
 
             self.store = ResultsStore(store_path)
@@ -859,10 +864,10 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
     out = [f"# Results: dataset {report.dataset}, {_track(report)}", "",
            (f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
             f"{_describe(report)}. Bold: best of our rows (privileged rows excluded). "
-            + (f"Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
-               f"(Matterport3D), for reference only." if report.rule == RULES[0] else
-               f"The WS-MGMap paper's numbers were measured under the sliding rule and are shown "
-               f"in that track only.")), ""]
+            + ("Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
+               "(Matterport3D), for reference only." if report.rule == RULES[0] else
+               "The WS-MGMap paper's numbers were measured under the sliding rule and are shown "
+               "in that track only.")), ""]
     for t in report.tables:
         out += [f"## {t.title}", ""]
         if t.note:
@@ -1069,17 +1074,43 @@ def make_report(cfg: Any) -> Report:
                   float(cfg.bootstrap.level), results.versions())
 
 
+def check_output(key: str, value: Any, *, folder: bool = False) -> None:
+    """Refuse an output path of the wrong kind (a folder where a file goes, a file where a folder
+    goes) before anything is computed or written, in one line naming the key: the OS error would
+    name only the path, or a file inside it, and come after other outputs were written."""
+    if value is None:
+        return
+    path = Path(str(value))
+    if folder and path.exists() and not path.is_dir():
+        raise RunError(f"{key}={path}: not a folder; expected a folder (or a path that does not exist yet)")
+    if not folder and path.is_dir():
+        raise RunError(f"{key}={path}: a folder; expected a file path")
+
+
+def write_output(key: str, value: Any, data: bytes | str, name: str | None = None) -> None:
+    """Write the file given as ``key`` (or ``name`` in the folder given as ``key``); a failure is
+    one line naming the key, so that the user knows which argument to change."""
+    path = Path(str(value)) / name if name else Path(str(value))
+    try:
+        atomic_write(path, data)
+    except OSError as e:
+        raise RunError(f"{key}={value}: cannot write {name + ' there' if name else 'there'} "
+                       f"({e.strerror or e})") from None
+
+
 def run(cfg: Any) -> str:
     """Render per ``cfg``; writes ``out`` and PNGs when asked; returns the text."""
     fmt = str(cfg.format)
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; choose one of: {', '.join(FORMATS)}")
+    check_output("out", cfg.out)
+    check_output("plots_dir", cfg.plots_dir, folder=True)
     report = make_report(cfg)
     figure_src = None
     if cfg.plots_dir is not None:
         pdir = Path(str(cfg.plots_dir))
         for name, png in report.figures.items():
-            atomic_write(pdir / name, png)
+            write_output("plots_dir", cfg.plots_dir, png, name)
         if cfg.out is not None:
             base = Path(str(cfg.out)).resolve().parent
             figure_src = {n: Path(os.path.relpath((pdir / n).resolve(), base)).as_posix()
@@ -1088,19 +1119,53 @@ def run(cfg: Any) -> str:
         report.figures = {}
     text = render(report, fmt, figure_src)
     if cfg.out is not None:
-        atomic_write(Path(str(cfg.out)), text.encode("utf-8"))
+        write_output("out", cfg.out, text.encode("utf-8"))
     return text
+
+
+def check_store(key: str, value: Any) -> None:
+    """A command that reads the store refuses one that is not there (or is an empty file) in one
+    line saying how to fill it: empty tables would look like results, and opening an empty file
+    as a store would write into it."""
+    path = Path(str(value))
+    if path.is_dir():
+        raise RunError(f"{key}={path}: a folder; expected a results store file (SQLite)")
+    if not path.is_file() or path.stat().st_size == 0:
+        raise RunError(f"{key}={path}: {'an empty file' if path.exists() else 'no such file'}; a results store is "
+                       f"filled by python -m suite.run agent=NAME split=SPLIT {key}={path}, or by "
+                       f"python -m leaderboard.archive {key}={path} (the released runs)")
+
+
+def _names_in(v: Any, names: Sequence[str]) -> bool:
+    """A list (not one string) whose items are all among ``names``."""
+    return isinstance(v, Sequence) and not isinstance(v, str) and all(x in names for x in v)
+
+
+def _increasing_numbers(v: Any) -> bool:
+    """A list of finite numbers, each above the one before (length_bins' inner edges)."""
+    if isinstance(v, str) or not isinstance(v, Sequence):
+        return False
+    xs = list(v)
+    return (all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in xs)
+            and all(a < b for a, b in zip(xs, xs[1:])))
 
 
 def main() -> None:
     from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
+    from suite.build import SPLITS
 
     @hydra_main("tables")
     def _main(cfg: Any) -> None:
         check_args(cfg, {"rule": one_of(*RULES), "format": one_of(*FORMATS), "ci": one_of("pm", "interval", "none"),
                          "bootstrap.resamples": at_least(1), "bootstrap.seed": INTEGER,
                          "bootstrap.level": Rule("a number in (0, 1)", lambda v: isinstance(v, float) and 0 < v < 1),
-                         "full_split_only": BOOLEAN})
+                         "full_split_only": BOOLEAN,
+                         "breakdown_splits": Rule(f"a list of splits among {', '.join(SPLITS)}",
+                                                  lambda v: _names_in(v, SPLITS)),
+                         "length_bins": Rule("a list of increasing numbers (inner bin edges in metres), "
+                                             "e.g. [5,10,15,20]", _increasing_numbers),
+                         "length_key": one_of("geodesic_distance", "path_length")})
+        check_store("results_store", cfg.results_store)
         try:
             text = run(cfg)
         except (ValueError, KeyError, OSError) as e:

@@ -117,10 +117,32 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+#: SQLite's INTEGER column holds 64-bit signed values; a larger seed cannot be stored.
+_INT64 = (-(2 ** 63), 2 ** 63 - 1)
+
+#: The one metric that may be infinite: NE of a final position the goal cannot be reached from.
+_MAY_BE_INFINITE = ("NE",)
+
+
+def _metric(name: str, v: Any) -> bool:
+    """A metric value the tables can average: a number, finite except an unreachable goal's NE
+    (``inf``); never NaN, and never an integer too large for a float."""
+    if not _number(v):
+        return False
+    try:
+        return math.isfinite(v) or (name in _MAY_BE_INFINITE and v == math.inf)
+    except OverflowError:
+        return False
+
+
 def _check_record(record: dict) -> None:
     """What :meth:`ResultsStore.import_run` requires of a run record: the fields of a finished
-    run, numeric metrics (the run's and each episode's, the same names in every episode), and
-    start and finish times that are ISO times in order and not in the future."""
+    run, a split the suite knows, a seed SQLite can store, a config holding what the tables read
+    of it, metrics the tables can average (the run's and each episode's, the same names in every
+    episode), and start and finish times that are ISO times in order and not in the future. A
+    record comes from a file (``leaderboard.archive``), so each check names the key at fault."""
+    from suite.build import SPLITS
+
     for key, typ in (*((c, str) for c in ("agent", "variant", "dataset", "split", "rule", "started_at",
                                            "finished_at")), ("seed", int), ("config", dict), ("metrics", dict),
                      ("episodes", list)):
@@ -128,6 +150,19 @@ def _check_record(record: dict) -> None:
             raise ValueError(f"key {key!r}: expected a non-empty {typ.__name__}, got {record.get(key)!r:.60}")
     if record["rule"] not in RULES:
         raise ValueError(f"key 'rule': one of {', '.join(RULES)}, got {record['rule']!r}")
+    if record["split"] not in SPLITS:
+        raise ValueError(f"key 'split': one of {', '.join(SPLITS)}, got {record['split']!r:.60}")
+    if not _INT64[0] <= record["seed"] <= _INT64[1]:
+        raise ValueError(f"key 'seed': an integer from -2**63 to 2**63-1 (SQLite INTEGER), got {record['seed']!r:.60}")
+    # the tables read these of a run's config: a limited run (episodes=N) is never ranked, and
+    # a config without `episodes` would pass for a whole-split run
+    config = record["config"]
+    episodes = config.get("episodes", "missing")
+    if episodes is not None and (not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1):
+        raise ValueError(f"key 'config.episodes': null (the whole split) or a whole number >= 1, got {episodes!r:.60}")
+    for key in ("trained", "versions"):
+        if config.get(key) is not None and not isinstance(config[key], dict):
+            raise ValueError(f"key 'config.{key}': an object or null, got {config[key]!r:.60}")
     for key in ("checkpoint_hash", "code_revision"):
         if record.get(key) is not None and not isinstance(record[key], str):
             raise ValueError(f"key {key!r}: expected a string or null, got {record[key]!r:.60}")
@@ -139,18 +174,20 @@ def _check_record(record: dict) -> None:
     if not ordered:
         raise ValueError(f"keys 'started_at', 'finished_at': ISO times with a time zone, in order and not in the "
                          f"future; got {record['started_at']!r}, {record['finished_at']!r}")
-    bad = [k for k, v in record["metrics"].items() if not _number(v)]
+    bad = [k for k, v in record["metrics"].items() if not _metric(k, v)]
     if bad or "SR" not in record["metrics"]:
-        raise ValueError(f"key 'metrics': numbers, SR among them (not numbers: {', '.join(bad) or '-'})")
+        raise ValueError(f"key 'metrics': finite numbers (NE may be Infinity), SR among them "
+                         f"(not such numbers: {', '.join(bad) or '-'})")
     if not record["episodes"]:
         raise ValueError("key 'episodes': a finished run has at least one episode")
     names = None
     for i, ep in enumerate(record["episodes"]):
         ok = isinstance(ep, dict) and isinstance(ep.get("episode_id"), str) and isinstance(ep.get("metrics"), dict)
         mine = {k for k in METRIC_NAMES if k in ep["metrics"]} if ok else set()
-        if not ok or "SR" not in mine or not all(_number(ep["metrics"][k]) for k in mine) or names not in (None, mine):
+        if not ok or "SR" not in mine or not all(_metric(k, ep["metrics"][k]) for k in mine) or names not in (None, mine):
             raise ValueError(f"key 'episodes', item {i}: expected {{episode_id: str, metrics: {{SR: number, ...}}, "
-                             f"annotations}} with the same metrics as every other episode")
+                             f"annotations}} with finite metrics (NE may be Infinity), the same as every other "
+                             f"episode's")
         names = mine
 
 
@@ -413,10 +450,10 @@ class ResultsStore:
 
         rows = self._retry(read, write=False)
         records = []
-        for episode_id, metrics, annotations in rows:
+        for episode_id, metrics, notes in rows:
             rec = {"episode_id": episode_id}
             rec.update(json.loads(metrics))
-            rec["annotations"] = None if annotations is None else json.loads(annotations)
+            rec["annotations"] = None if notes is None else json.loads(notes)
             records.append(rec)
         df = pd.DataFrame(records)
         if df.empty:

@@ -265,3 +265,32 @@ def test_the_oracle_on_a_held_out_split_is_one_line_before_any_episode(tiny_lb, 
     with pytest.raises(RunError, match=r"agent=oracle is privileged: it follows the goal, which split 'test' holds out"):
         evaluate(cfg, tmp_path / "run")
     assert not (tmp_path / "run" / "episodes.jsonl").exists()
+
+
+@pytest.mark.parametrize("args, line", [
+    (["predictions=null"], "error: predictions=PATH is required: the VLN-CE style JSON file to score"),
+    (["max_bytes=abc"], "error: max_bytes='abc': expected a whole number >= 1"),
+    (["max_bytes=-1"], "error: max_bytes=-1: expected a whole number >= 1"),
+    (["max_entries=0"], "error: max_entries=0: expected a whole number >= 1"),
+    (["start_tolerance=abc"], "error: start_tolerance='abc': expected a number > 0, or null (unchecked)"),
+    (["max_step_m=-1"], "error: max_step_m=-1: expected a number > 0, or null (unchecked)"),
+    (["bounds_margin=abc"], "error: bounds_margin='abc': expected a number >= 0"),
+    (["episodes=abc"], "error: episodes='abc': expected a whole number >= 1, or null (the whole split)"),
+    (["episodes=-1"], "error: episodes=-1: expected a whole number >= 1, or null (the whole split)"),
+    (["episodes=0"], "error: episodes=0: expected a whole number >= 1, or null (the whole split)"),
+    (["seed=abc"], "error: seed='abc': expected an integer"),
+    (["env.success_distance=abc"], "error: env.success_distance='abc': expected a number > 0"),
+    (["record=yes", "agent=me"], "error: record='yes': expected true or false"),
+    (["out=afolder"], "error: out=afolder: a folder; expected a file path"),
+    (["out=/proc/x"], "error: out=/proc/x: cannot write there (No such file or directory)"),
+])
+def test_cli_refuses_a_bad_argument_in_one_line_naming_it(tiny_lb, tmp_path, args, line):
+    """A bad value is the key and what it accepts, before the file is read; nothing is recorded or written."""
+    good = tiny_lb / "runs" / "random_test" / "predictions.json"
+    (tmp_path / "afolder").mkdir()
+    r = subprocess.run([sys.executable, "-m", "leaderboard.evaluate", f"dataset={DATASET}", f"data_dir={tiny_lb}",
+                        f"predictions={good}", f"episodes={N}", f"results_store={tmp_path / 'lb.sqlite'}", *args],
+                       check=False, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert [p.name for p in tmp_path.rglob("*")] == ["afolder"]

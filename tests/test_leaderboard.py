@@ -232,6 +232,9 @@ def test_missing_store_gives_empty_cells_and_creates_nothing(tmp_path):
     for fmt in ("latex", "csv", "html"):
         assert tables.run(compose_config("tables", [f"dataset={DATASET}", f"results_store={path}",
                                                     f"data_dir={tmp_path}", f"format={fmt}"]))
+    path.write_bytes(b"")   # an empty file too: opening it as a store would write a schema into it
+    assert _md_row(tables.run(cfg), "Table 1", "WS-MGMap")[1:] == [""] * 10
+    assert path.stat().st_size == 0 and [p.name for p in tmp_path.iterdir()] == [path.name]
 
 
 def test_latest_finished_full_split_run_is_used(store, tmp_path):
@@ -387,6 +390,89 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1] == "error: format='docx': expected one of md, latex, csv, html"
+
+
+def _files(root: Path) -> dict[str, tuple[int, int]]:
+    """Every file under root with its size and modification time: what a read-only command leaves alone."""
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*") if p.is_file()}
+
+
+_STORE_HINT = "a results store is filled by python -m suite.run agent=NAME split=SPLIT results_store={0}, or by " \
+              "python -m leaderboard.archive results_store={0} (the released runs)"
+
+
+@pytest.mark.parametrize("args, line", [
+    (["results_store=absent.sqlite"], "error: results_store=absent.sqlite: no such file; "
+                                      + _STORE_HINT.format("absent.sqlite")),
+    (["results_store=empty.sqlite"], "error: results_store=empty.sqlite: an empty file; "
+                                     + _STORE_HINT.format("empty.sqlite")),
+    (["length_key=nope"], "error: length_key='nope': expected one of geodesic_distance, path_length"),
+    (["breakdown_splits=[nope]"], "error: breakdown_splits=['nope']: expected a list of splits among train, "
+                                  "val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
+    (["length_bins=abc"], "error: length_bins='abc': expected a list of increasing numbers (inner bin edges in "
+                          "metres), e.g. [5,10,15,20]"),
+    (["out=afolder"], "error: out=afolder: a folder; expected a file path"),
+    (["out=/proc/x"], "error: out=/proc/x: cannot write there (No such file or directory)"),
+    (["plots_dir=afile"], "error: plots_dir=afile: not a folder; expected a folder (or a path that does not exist yet)"),
+    (["plots_dir=/proc/x"], "error: plots_dir=/proc/x: cannot write ambiguity.png there (No such file or directory)"),
+])
+def test_tables_cli_refuses_bad_input_in_one_line_and_writes_nothing(store, tmp_path, args, line):
+    """A store that is not there (or an empty file) is not an empty leaderboard, and an output
+    path is named by its key; the command reads the store and writes nothing else."""
+    (tmp_path / "afolder").mkdir()
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "empty.sqlite").write_bytes(b"")
+    before = _files(tmp_path)
+    r = subprocess.run([sys.executable, "-m", "leaderboard.tables", f"dataset={DATASET}", "tables=table1",
+                        f"data_dir={tmp_path / 'nodata'}", f"results_store={store.path}", *args],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert _files(tmp_path) == before and r.stdout == ""
+
+
+def _failures_cli(data: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "leaderboard.failures", f"dataset={DATASET}", f"data_dir={data}",
+                           *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+@pytest.mark.parametrize("lines, says", [
+    (["GOOD", "garbage{"], "{f}, line 2: not JSON (Expecting value: line 1 column 1 (char 0)); expected {row}"),
+    (['{"episode_id": "1", "scene_id": "house_0100", "steps": 3}'],
+     "{f}, line 1: key 'trajectory' missing or not a list of finite [x, y, z]; expected {row}"),
+    (['{"episode_id": "1", "scene_id": "house_0100", "trajectory": [[0, 0, 0]]}'],   # an inference run's row
+     "{f}, line 1: key 'steps' missing or not a number; expected {row}"),
+    (["GOOD", '{"episode_id": "2", "scene_id": "house_9999", "steps": 1, "trajectory": [[0, 0, 0]]}'],
+     "{run}: house(s) house_9999 not in dataset r2r_tiny (no nav grid under {scenes}); pass the dataset the run "
+     "evaluated: dataset=NAME (and data_dir=)"),
+])
+def test_failures_cli_refuses_a_bad_run_folder_in_one_line(tiny_dataset, tmp_path, lines, says):
+    from leaderboard.failures import ROW
+
+    good = json.dumps({"episode_id": "1", "scene_id": "house_0100", "steps": 2,
+                       "trajectory": [[1.0, 1.0, 0.0], [1.25, 1.0, 0.0], [1.5, 1.0, 0.0]]})
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "episodes.jsonl").write_text("".join((good if x == "GOOD" else x) + "\n" for x in lines))
+    r = _failures_cli(tiny_dataset, tmp_path, f"runs=[{run}]")
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    scenes = tiny_dataset / "datasets" / DATASET / "scenes"
+    assert r.stderr.strip().splitlines() == [
+        "error: " + says.format(f=run / "episodes.jsonl", row=ROW, run=run, scenes=scenes)]
+
+
+def test_failures_cli_takes_one_run_folder_as_a_list_of_one(tiny_dataset, tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "episodes.jsonl").write_text(json.dumps({"episode_id": "1", "scene_id": "house_0100", "steps": 2,
+                                                    "trajectory": [[1.0, 1.0, 0.0], [1.25, 1.0, 0.0]]}) + "\n")
+    r = _failures_cli(tiny_dataset, tmp_path, f"runs={run}")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"{run}: 1 episodes, 0 at the step limit") and len(r.stdout.splitlines()) == 1
+    bad = _failures_cli(tiny_dataset, tmp_path, "runs=5")
+    assert bad.returncode != 0 and "Traceback" not in bad.stderr
+    assert bad.stderr.strip().splitlines()[-1] == \
+        'error: runs=5: expected run folders of python -m suite.run: "runs=[PATH,...]" (or runs=PATH for one)'
 
 
 def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle(house):
@@ -579,13 +665,40 @@ def test_released_runs_load_into_an_empty_store_and_give_the_same_tables(store, 
         "SR"].tolist() == [e["metrics"]["SR"] for e in one["episodes"]]
 
 
+def test_an_unreachable_goals_infinite_ne_loads_from_an_archive(store, tmp_path):
+    """NE is infinite where the final position cannot reach the goal (suite.metrics): a real
+    outcome, so a released run with one loads; other non-finite metrics are refused (below)."""
+    from leaderboard import archive
+
+    record = archive.export_runs(store, DATASET)[0]
+    record["metrics"]["NE"] = record["episodes"][0]["metrics"]["NE"] = float("inf")
+    path = tmp_path / "runs.jsonl"
+    archive.write_archive([record], path)
+    fresh = ResultsStore(tmp_path / "fresh.sqlite")
+    assert archive.load_archive(path, fresh) == (1, 0)
+    assert fresh.episodes(int(fresh.runs()["run_id"].iloc[0]))["NE"].iloc[0] == float("inf")
+
+
 @pytest.mark.parametrize("line, says", [
     ('{"agent": "cma"', "line 2: Expecting"),
     ('[1, 2]', "line 2: expected one JSON object per line"),
     ('{"variant": "default"}', "line 2: key 'agent': expected a non-empty str"),
-    ("RUN:metrics.SR=\"high\"", "line 2: key 'metrics': numbers, SR among them (not numbers: SR)"),
+    ("RUN:metrics.SR=\"high\"", "line 2: key 'metrics': finite numbers (NE may be Infinity), SR among them "
+                                "(not such numbers: SR)"),
+    ("RUN:metrics.SR=Infinity", "line 2: key 'metrics': finite numbers (NE may be Infinity), SR among them "
+                                "(not such numbers: SR)"),
+    ("RUN:metrics.NE=NaN", "line 2: key 'metrics': finite numbers (NE may be Infinity), SR among them "
+                           "(not such numbers: NE)"),
+    ("RUN:episodes.0.metrics.SR=NaN", "line 2: key 'episodes', item 0: expected {episode_id: str, metrics: "
+                                      "{SR: number, ...}, annotations} with finite metrics"),
     ("RUN:episodes=[]", "line 2: key 'episodes': a finished run has at least one episode"),
     ("RUN:started_at=\"9999-01-01T00:00:00+00:00\"", "line 2: keys 'started_at', 'finished_at': ISO times"),
+    ("RUN:seed=1180591620717411303424", "line 2: key 'seed': an integer from -2**63 to 2**63-1 (SQLite INTEGER), "
+                                        "got 1180591620717411303424"),
+    ("RUN:config={}", "line 2: key 'config.episodes': null (the whole split) or a whole number >= 1, got 'missing'"),
+    ("RUN:config.versions=\"x\"", "line 2: key 'config.versions': an object or null, got 'x'"),
+    ("RUN:split=\"nope\"", "line 2: key 'split': one of train, val_seen, val_unseen, test, train_aug, "
+                           "rxr_val_unseen, got 'nope'"),
 ])
 def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tmp_path, line, says):
     from leaderboard import archive
@@ -599,17 +712,26 @@ def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tm
         *parents, last = key.split(".")
         target = record
         for k in parents:
-            target = target[k]
+            target = target[int(k)] if isinstance(target, list) else target[k]
         target[last] = json.loads(value)
         line = json.dumps(record)
     path.write_text(path.read_text() + line + "\n")
     r = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}", f"file={path}",
                         f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and f"{path}, {says}" in r.stderr
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and r.stderr.startswith(f"error: {path}, {says}")
+
+
+def test_an_archive_that_is_not_there_or_a_store_without_runs_is_one_line(store, tmp_path):
+    from leaderboard import archive
+
     missing = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}",
                               f"results_store={tmp_path / 'unmade.sqlite'}"], capture_output=True, text=True)
-    assert missing.returncode != 0 and "no such archive" in missing.stderr and "Traceback" not in missing.stderr
+    shipped = ", ".join(sorted(p.stem for p in archive.RELEASED_DIR.glob("*.jsonl"))) or "none yet"
+    assert missing.returncode != 0 and "Traceback" not in missing.stderr
+    assert missing.stderr.strip() == (   # a dataset's runs are shipped once its released agents are evaluated
+        f"error: no released runs are shipped for dataset {DATASET} yet (no {archive.RELEASED_DIR / DATASET}.jsonl; "
+        f"datasets shipped: {shipped}); load a file exported with action=export by passing file=PATH")
     assert not (tmp_path / "unmade.sqlite").exists()    # a load of no file creates no store
     ResultsStore(tmp_path / "empty.sqlite")
     empty = subprocess.run([sys.executable, "-m", "leaderboard.archive", "action=export", f"dataset={DATASET}",
