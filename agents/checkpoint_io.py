@@ -9,13 +9,14 @@ with one line naming the file, not a deserialiser traceback.
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import torch
 
-__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_unfit_for", "checkpoint_training",
-           "checkpoint_words"]
+__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_contents", "checkpoint_unfit_for",
+           "checkpoint_training", "checkpoint_words"]
 
 #: r2r_mini's word list before its train group took r2r_fulltrain's per-house counts (which added
 #: words and so moved the sorted ids): what checkpoints trained on r2r_mini before checkpoints
@@ -49,6 +50,22 @@ def read_agent_checkpoint(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path} is not an agent checkpoint (its config names no policy architecture; "
                          f"an encoder checkpoint?)")
     return ck
+
+
+@contextmanager
+def checkpoint_contents(path: str | Path, arch: str) -> Iterator[None]:
+    """Around building a policy from a checkpoint that reads as one: a key it lacks or weights
+    that do not fit the network (a hand-edited or truncated config, another code version's
+    state_dict) become one ValueError naming the file, instead of a KeyError or a page of
+    load_state_dict's missing keys."""
+    try:
+        yield
+    except (KeyError, TypeError, RuntimeError) as exc:
+        text = " ".join(str(exc).split())
+        why = f"its config has no {exc}" if isinstance(exc, KeyError) else f"{type(exc).__name__}: {text}"
+        if len(why) > 300:
+            why = why[:297] + "..."
+        raise ValueError(f"{path}: not a {arch} checkpoint this code can load ({why})") from exc
 
 
 def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:

@@ -319,6 +319,31 @@ def checkpoint_config(cfg: DictConfig, learner: Learner, root: Path) -> dict[str
             "optim": OmegaConf.to_container(cfg.optim, resolve=True), "seed": int(cfg.seed)}
 
 
+def _read_state(state_path: Path, device: torch.device) -> dict[str, Any]:
+    """state.pt as the trainer wrote it ({"state", "policy", "optim"}); one line if it is not."""
+    fix = "start over with resume=false (or another run_dir)"
+    try:
+        saved = torch.load(state_path, map_location=device, weights_only=True)
+    except Exception as exc:  # noqa: BLE001 -- any deserialiser failure means "not a training state"
+        raise SystemExit(f"error: {state_path}: not a training state (torch.load cannot read it: "
+                         f"{type(exc).__name__}); {fix}") from None
+    if not (isinstance(saved, dict) and {"state", "policy", "optim"} <= set(saved) and isinstance(saved["state"], str)):
+        raise SystemExit(f"error: {state_path}: not a training state (expected state, policy and optim); {fix}")
+    return saved
+
+
+def _read_partial(path: Path) -> dict[str, Any]:
+    """collect.json (the finished episodes of an interrupted collection); one line if it is not."""
+    try:
+        partial = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        partial = exc
+    if not (isinstance(partial, dict) and {"stage", "start", "done"} <= set(partial)):
+        raise SystemExit(f"error: {path}: not a collection record (expected stage, start and done); delete it "
+                         f"to collect the current stage again from its start")
+    return partial
+
+
 def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: dict[str, Any], learner: Learner,
                    optim: torch.optim.Optimizer, device: torch.device) -> dict[str, Any]:
     """The run's position (stage, epoch, cache count, history): a fresh one, or the saved one
@@ -328,7 +353,7 @@ def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: 
     state: dict[str, Any] = {"stage": 0, "collected": False, "epoch": 0, "cache_count": 0, "history": [],
                              "collect": [], "config": json.loads(json.dumps(ck_config))}
     if cfg.resume and state_path.exists():
-        saved = torch.load(state_path, map_location=device, weights_only=True)
+        saved = _read_state(state_path, device)
         state = json.loads(saved["state"])
         new_config = json.loads(json.dumps(ck_config))
         changed = _training_only_changes(state.get("config", {}), new_config)
@@ -514,7 +539,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     # A stage interrupted while collecting keeps the episodes it finished (collect.json, written
     # after each one): they do not depend on when the run stopped.
     partial_path = run_dir / "collect.json"
-    partial = json.loads(partial_path.read_text()) if cfg.resume and partial_path.exists() else None
+    partial = _read_partial(partial_path) if cfg.resume and partial_path.exists() else None
     if not (partial and not state["collected"] and partial["stage"] == state["stage"]
             and partial["start"] == state["cache_count"] and partial.get("config") == state["config"]):
         partial = None

@@ -36,20 +36,21 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, checkpoint_words, read_agent_checkpoint
+from agents.checkpoint_io import (checkpoint_contents, checkpoint_training, checkpoint_unfit_for, checkpoint_words,
+                                  read_agent_checkpoint)
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
 from agents.learners import Learner, Step, expert_episode, pad_tokens, register_learner
 from agents.local_policy import Occupancy, PointGoalController
 from agents.mapping import FeatureMapper, MapSpec
-from agents.wsmgmap_model import FEATURE_LAYERS, WSMGMapNet, localisation_iou
+from agents.wsmgmap_model import AUX_KINDS, FEATURE_LAYERS, MAP_KINDS, WSMGMapNet, localisation_iou
 from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, blocked_forward
 from scenes.categories import NUM_CLASSES
 from suite.agents import Agent, EpisodeLike, register_agent
 from suite.episodes import Vocab, instruction_tokens
 
 __all__ = ["Perception", "WSMGMapAgent", "collect_episode", "variant_name", "checkpoint_path", "DEFAULT_OPTIONS",
-           "PERCEPTIONS"]
+           "PERCEPTIONS", "OPTION_VALUES", "check_options"]
 
 
 #: The full model; every ablation changes one of these (core/conf/wsmgmap/default.yaml).
@@ -60,6 +61,20 @@ DEFAULT_OPTIONS = {"map": "multi", "aux": "soft", "feature_layer": "last", "hall
 #: What fills the fine-grained map: the frozen U-Net's features, or the one-hot simulator classes.
 PERCEPTIONS = ("unet", "gt_segmentation")
 _LAYER_KEY = {"first": "first", "last": "last", "classification": "logits"}
+#: What each option accepts (``wsmgmap.KEY=VALUE`` on suite.run and suite.train).
+OPTION_VALUES: dict[str, tuple[Any, ...]] = {"map": MAP_KINDS, "aux": AUX_KINDS, "feature_layer": FEATURE_LAYERS,
+                                             "hallucination": (True, False), "dagger": (True, False),
+                                             "perception": PERCEPTIONS}
+
+
+def check_options(options: dict[str, Any]) -> None:
+    """ValueError naming the first option whose value is not one it accepts: checked before a
+    checkpoint is looked up, so `wsmgmap.map=fnie` is a typo and not an untrained variant."""
+    for key, accepted in OPTION_VALUES.items():
+        value = options.get(key, DEFAULT_OPTIONS[key])
+        if not any(value is a if isinstance(a, bool) else value == a for a in accepted):
+            raise ValueError(f"wsmgmap.{key}={value!r}: expected one of "
+                             f"{', '.join(str(a).lower() for a in accepted)}")
 
 
 def variant_name(options: dict[str, Any]) -> str:
@@ -243,6 +258,7 @@ class WSMGMapAgent(Agent):
         if unknown:
             raise ValueError(f"wsmgmap: unknown option(s) {', '.join(sorted(unknown))}; "
                              f"expected {', '.join(DEFAULT_OPTIONS)}")
+        check_options(options)
         path = Path(checkpoint) if checkpoint else checkpoint_path(options, dataset)
         if not path.exists():
             v = variant_name(options)
@@ -253,20 +269,22 @@ class WSMGMapAgent(Agent):
         cfg = ck["config"]
         if cfg.get("arch") != "wsmgmap":
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
-        self.device = torch.device(device)
-        self.config, self.metrics = cfg, ck.get("metrics", {})
-        words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
-        self.vocab = Vocab(words) if words is not None else None
-        ctl = cfg["control"]
-        self.control = ctl
-        self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)
-        self.net.load_state_dict(ck["state_dict"])
-        self.net.eval()
-        check_encoders(cfg["encoders"], path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])
-        perception = cfg["model_options"].get("perception", DEFAULT_OPTIONS["perception"])
-        self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"], cfg["model_options"]["feature_layer"],
-                                     sem_obs=observes_semantics(self.net.map_kind, self.net.hallucination),
-                                     stride=int(ctl.get("pixel_stride", 1)), device=self.device, perception=perception)
+        with checkpoint_contents(path, "wsmgmap"):
+            self.device = torch.device(device)
+            self.config, self.metrics = cfg, ck.get("metrics", {})
+            words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
+            self.vocab = Vocab(words) if words is not None else None
+            ctl = cfg["control"]
+            self.control = ctl
+            self.net = WSMGMapNet(cfg["dims"], **cfg["model"]).to(self.device)
+            self.net.load_state_dict(ck["state_dict"])
+            self.net.eval()
+            check_encoders(cfg["encoders"], path, cfg["encoders"]["unet"], cfg["encoders"]["depth"])
+            perception = cfg["model_options"].get("perception", DEFAULT_OPTIONS["perception"])
+            sem_obs = observes_semantics(self.net.map_kind, self.net.hallucination)
+            self.perception = Perception(cfg["encoders"]["unet"], cfg["encoders"]["depth"],
+                                         cfg["model_options"]["feature_layer"], sem_obs=sem_obs,
+                                         stride=int(ctl.get("pixel_stride", 1)), device=self.device, perception=perception)
         #: The simulator-segmentation diagnostic reads the ground truth: the runner binds it, tables never rank it.
         self.privileged = self.perception.gt
         self.variant = variant_name(cfg["model_options"])
@@ -499,6 +517,10 @@ class WSMGMapLearner(Learner):
 
     @classmethod
     def from_config(cls, cfg: Any, device: torch.device) -> "WSMGMapLearner":
+        try:
+            check_options(dict(cfg.wsmgmap))
+        except ValueError as exc:
+            raise SystemExit(f"error: {exc}") from None
         torch.manual_seed(int(cfg.seed))
         return cls(cfg, device)
 

@@ -23,13 +23,14 @@ never fed. Tried on CMA, it pushed less but navigated no better (docs/results.md
 from __future__ import annotations
 
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 import torch.nn as nn
 
-from agents.checkpoint_io import checkpoint_training, checkpoint_unfit_for, checkpoint_words, read_agent_checkpoint
+from agents.checkpoint_io import (checkpoint_contents, checkpoint_training, checkpoint_unfit_for, checkpoint_words,
+                                  read_agent_checkpoint)
 from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
 from agents.instruction_encoder import InstructionEncoder
 from agents.learners import register_learner
@@ -110,16 +111,17 @@ class LearnedAgent(Agent):
         if cfg.get("arch") != self.arch:
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy ({cfg.get('agent')!r}); "
                              f"agent {self.name!r} needs a {self.arch!r} one")
-        self.device = torch.device(device)
-        self.config, self.metrics = cfg, ck.get("metrics", {})
-        words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
-        self.vocab = Vocab(words) if words is not None else None
-        unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
-        check_encoders(cfg["encoders"], path, unet, depth)
-        self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
-        self._weights = [str(resolve_path(f)) for f in (path, unet, depth)]
-        self.policy = build_policy(self.policy_cls, cfg["model"], cfg["dims"]).to(self.device)
-        self.policy.load_state_dict(ck["state_dict"])
+        with checkpoint_contents(path, self.arch):
+            self.device = torch.device(device)
+            self.config, self.metrics = cfg, ck.get("metrics", {})
+            words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
+            self.vocab = Vocab(words) if words is not None else None
+            unet, depth = unet or cfg["encoders"]["unet"], depth or cfg["encoders"]["depth"]
+            check_encoders(cfg["encoders"], path, unet, depth)
+            self.extractor = FeatureExtractor(unet, depth, rgb_map=bool(cfg["rgb_map"]), device=self.device)
+            self._weights = [str(resolve_path(f)) for f in (path, unet, depth)]
+            self.policy = build_policy(self.policy_cls, cfg["model"], cfg["dims"]).to(self.device)
+            self.policy.load_state_dict(ck["state_dict"])
         self.policy.eval()
         self._instr: dict[str, torch.Tensor] | None = None
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import abc
 import importlib
+import inspect
 import pkgutil
 import threading
 import warnings
@@ -232,6 +233,16 @@ def find_trainer(name: str) -> Callable[[Any], dict]:
         raise
 
 
+def _accepted(factory: Callable[..., Any]) -> str:
+    """'; accepted: a, b' for the named keyword arguments of an agent factory ('' if unknown)."""
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return ""
+    named = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    return f"; accepted: {', '.join(named)}" if named else ""
+
+
 def make_agent(name: str, **kwargs: Any) -> Agent:
     """Construct the agent registered as ``name`` with ``kwargs``.
 
@@ -253,7 +264,7 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     try:
         agent = factory(**kwargs)
     except TypeError as exc:
-        raise TypeError(f"agent {name!r}: bad arguments {sorted(kwargs)}: {exc}") from exc
+        raise TypeError(f"agent {name!r}: bad arguments {sorted(kwargs)}: {exc}{_accepted(factory)}") from exc
     if not (callable(getattr(agent, "act", None)) and callable(getattr(agent, "reset", None))):
         raise TypeError(f"agent {name!r}: {factory!r} returned {type(agent).__name__}, "
                         f"which has no reset()/act()")

@@ -21,6 +21,9 @@ from core.actions import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, blocked_forw
 from scenes.navgrid import NavGrid
 from suite.agents import Agent, register_agent
 
+#: The experts a learner may imitate (``suite.train expert=``): the oracle's ``NAME_action``.
+EXPERTS = ("shortest_path", "path_aligned")
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 

@@ -27,7 +27,7 @@ from typing import Any, Callable
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of
+from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of, positive_number
 from core.io import files_sha256
 from core.rules import contact_rule
 from scenes.fileio import atomic_write
@@ -162,6 +162,7 @@ RUN_ARGS = {
     "episodes": at_least(1, null="the whole split"), "num_envs": at_least(1), "seed": INTEGER,
     "ray_chunk": at_least(1), "video": BOOLEAN, "resume": BOOLEAN, "mode": one_of("eval", "inference"),
     "backend": one_of("local", "ray"), "env.allow_sliding": BOOLEAN,
+    "env.max_steps": at_least(1), "env.success_distance": positive_number(), "env.seed": INTEGER,
 }
 
 
@@ -192,14 +193,30 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, dict[str, Any] | None,
     return env_yaml, checkpoint_hash, getattr(agent, "training", lambda: None)(), root, episodes, gt
 
 
+def _read_run_file(run_file: Path) -> tuple[dict[str, Any] | None, str]:
+    """A run folder's run.json ({"run_id", "fingerprint", "versions"}), or None and why it is not one
+    (a file cut short or edited by hand)."""
+    try:
+        record = json.loads(run_file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        return None, f"not JSON ({exc})"
+    if not (isinstance(record, dict) and "run_id" in record and isinstance(record.get("fingerprint"), dict)):
+        return None, "not a run record (expected an object with run_id and fingerprint)"
+    return record, ""
+
+
 def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any]) -> tuple[dict[str, dict], dict | None]:
     """The finished episodes of the run folder and its run.json, if they belong to this run
-    (same fingerprint); a different run is refused, or discarded with resume=false."""
+    (same fingerprint); a different run, or one whose run.json cannot be read, is refused, or
+    discarded with resume=false."""
     rows_path = out_dir / "episodes.jsonl"
     run_file = out_dir / "run.json"
     done = _read_done(rows_path)
-    previous = json.loads(run_file.read_text()) if run_file.exists() and done else None
-    if previous is not None and previous.get("fingerprint") != fingerprint:
+    previous, why = _read_run_file(run_file) if run_file.exists() and done else (None, "")
+    if why or (previous is not None and previous.get("fingerprint") != fingerprint):
+        if cfg.resume and why:
+            raise RunError(f"{run_file}: {why}; re-run with resume=false to discard this folder's "
+                           f"{len(done)} finished episodes, or pick another hydra.run.dir")
         if cfg.resume:
             old = previous.get("fingerprint") or {}
             diff = [f"{k}: {old.get(k, '(not recorded)')} -> {v}" for k, v in fingerprint.items() if old.get(k) != v]
@@ -225,8 +242,8 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                              seed=int(cfg.seed),
                              config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
                                      "trained": training, "episodes_digest": fingerprint["episodes"]})
-    (out_dir / "run.json").write_text(json.dumps({"run_id": run_id, "fingerprint": fingerprint,
-                                                  "versions": versions}, indent=1) + "\n")
+    atomic_write(out_dir / "run.json", json.dumps({"run_id": run_id, "fingerprint": fingerprint,
+                                                   "versions": versions}, indent=1) + "\n")
     return run_id
 
 
@@ -287,11 +304,14 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     mode = str(cfg.mode)
     agent_args = agent_arguments(cfg)
     fingerprint = run_fingerprint(cfg, agent_args, checkpoint_hash, env_yaml, split_digest)
+    try:
+        store = ResultsStore(Path(cfg.results_store))
+    except ValueError as exc:
+        raise RunError(f"results_store={cfg.results_store}: {exc}") from None
     out_dir.mkdir(parents=True, exist_ok=True)
     rows_path = out_dir / "episodes.jsonl"
     done, previous = _resumable_rows(cfg, out_dir, fingerprint)
     todo = [e for e in episodes if e.episode_id not in done]
-    store = ResultsStore(Path(cfg.results_store))
     run_id = _store_run(cfg, store, out_dir, previous, fingerprint, checkpoint_hash, training)
     video_dir = None
     if cfg.video:

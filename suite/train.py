@@ -12,6 +12,8 @@ import shlex
 from typing import Any
 
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
+from suite.build import SPLITS
+from suite.oracle import EXPERTS
 
 
 def eval_overrides(cfg: Any) -> list[str]:
@@ -33,7 +35,8 @@ def eval_overrides(cfg: Any) -> list[str]:
 
 #: What `python -m suite.train` accepts, checked before anything is collected or written.
 TRAIN_ARGS = {
-    "seed": INTEGER, "threads": at_least(1), "device": one_of("cpu", "cuda", "auto"),
+    "seed": INTEGER, "threads": at_least(1), "device": one_of("cpu", "cuda", "auto"), "split": one_of(*SPLITS),
+    "expert": one_of("auto", *EXPERTS), "cache.map_size": at_least(1 << 20),
     "env.allow_sliding": BOOLEAN, "schedule.tf.episodes": at_least(1, null="the whole pool"),
     "schedule.tf.epochs": at_least(0), "schedule.dagger.iterations": at_least(0),
     "schedule.dagger.episodes": at_least(1), "schedule.dagger.epochs": at_least(0),

@@ -177,6 +177,33 @@ def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tin
     assert weights_hash([str(w)]) != h1 and weights_hash([]) is None
 
 
+def test_a_run_folder_with_a_broken_run_json_is_refused_then_discarded(tiny, tmp_path):
+    """run.json cut short (or edited) is one line naming it; resume=false starts the folder over."""
+    from suite.run import RunError, evaluate
+
+    out = tmp_path / "run"
+    first = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=1"), out)
+    for broken in ('{"run_id": 1, "finger', '[1, 2]'):
+        (out / "run.json").write_text(broken)
+        with pytest.raises(RunError, match=r"run\.json: not (JSON|a run record).*resume=false to discard this "
+                                           r"folder's 1 finished episodes"):
+            evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=1"), out)
+    again = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=1", "resume=false"), out)
+    assert again["SR"] == first["SR"] and json.loads((out / "run.json").read_text())["run_id"]
+
+
+def test_a_results_store_that_is_not_sqlite_is_one_line_before_the_run_folder(tiny, tmp_path):
+    from suite.run import RunError, evaluate
+
+    bad = tmp_path / "store.sqlite"
+    bad.write_text("not a database " * 100)
+    cfg = compose_config("run", ["dataset=r2r_tiny", f"data_dir={tiny}", f"results_store={bad}", "agent=random",
+                                 "split=val_seen", "episodes=1"])
+    with pytest.raises(RunError, match=rf"results_store={bad}: results store {bad}: not a valid SQLite database"):
+        evaluate(cfg, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
 def test_two_workers_give_the_same_metrics(tiny, tmp_path):
     from suite.run import evaluate
 

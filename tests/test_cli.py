@@ -8,6 +8,7 @@ from pathlib import Path
 
 import cv2
 import pytest
+import torch
 
 
 def _run(*args, timeout=300):
@@ -52,6 +53,8 @@ def test_generate_cli(tmp_path, coacd_cache):
     ("mode=train", "mode='train': expected one of eval, inference"),
     ("backend=mpi", "backend='mpi': expected one of local, ray"),
     ("env.allow_sliding=maybe", "env.allow_sliding='maybe': expected true or false"),
+    ("env.max_steps=-1", "env.max_steps=-1: expected a whole number >= 1"),
+    ("env.success_distance=abc", "env.success_distance='abc': expected a number > 0"),
 ])
 def test_run_arguments_are_checked_before_anything_runs(arg, named):
     from core.config import ArgumentError, check_args, compose_config
@@ -78,6 +81,27 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
         make_agent("cma", checkpoint=str(other))
     with pytest.raises(ValueError, match="not a WS-MGMap one"):
         make_agent("wsmgmap", checkpoint=str(encoder.with_name("cma_r2r_mini.pt")))
+    released = torch.load(encoder.with_name("cma_r2r_mini.pt"), weights_only=True)
+    no_encoders = tmp_path / "no_encoders.pt"          # a hand-edited config
+    torch.save({**released, "config": {k: v for k, v in released["config"].items() if k != "encoders"}}, no_encoders)
+    with pytest.raises(ValueError, match=re.escape(f"{no_encoders}: not a cma checkpoint this code can load "
+                                                   f"(its config has no 'encoders')")):
+        make_agent("cma", checkpoint=str(no_encoders))
+    short = tmp_path / "short.pt"                     # weights that do not fit the network
+    state = dict(released["state_dict"])
+    state.pop(sorted(state)[0])
+    torch.save({**released, "state_dict": state}, short)
+    with pytest.raises(ValueError, match=re.escape(f"{short}: not a cma checkpoint this code can load (RuntimeError: "
+                                                   f"Error(s) in loading state_dict for CMAPolicy: Missing key(s) in state_dict: "
+                                                   f"\"{sorted(released['state_dict'])[0]}\".)")):
+        make_agent("cma", checkpoint=str(short))
+    for option, line in (("map", "wsmgmap.map='fnie': expected one of none, fine, semantic, multi"),
+                         ("hallucination", "wsmgmap.hallucination='yes': expected one of true, false")):
+        with pytest.raises(ValueError, match=re.escape(line)):
+            make_agent("wsmgmap", **{option: "fnie" if option == "map" else "yes"})
+    with pytest.raises(TypeError, match=re.escape("unexpected keyword argument 'nope'; accepted: checkpoint, device, "
+                                                  "threads, unet, depth")):
+        make_agent("cma", nope=1)
     with pytest.raises(FileNotFoundError, match="no checkpoint at"):           # missing
         make_agent("cma", checkpoint=str(bogus.with_name("missing.pt")))
     r = _run("suite.run", "agent=cma", "split=val_seen", f"+agent_args.checkpoint={bogus}",
@@ -92,11 +116,38 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     ("suite.train", ["agent=cma", "schedule.tf.episodes=-5"],
      "error: schedule.tf.episodes=-5: expected a whole number >= 1, or null (the whole pool)"),
     ("suite.train", ["agent=cma", "seed=abc"], "error: seed='abc': expected an integer"),
+    ("suite.train", ["agent=cma", "split=nope"],
+     "error: split='nope': expected one of train, val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
+    ("suite.train", ["agent=cma", "expert=nope"], "error: expert='nope': expected one of auto, shortest_path, path_aligned"),
     ("suite.train", ["agent=cma", "trainer=nope"], "error: trainer=nope: unknown trainer 'nope'; registered: imitation"),
     ("agents.pretrain", ["encoder=unet", "encoder.epochs=-1"], "error: encoder.epochs=-1: expected a whole number >= 0"),
     ("scenes.generate", ["seed=abc"], "error: seed='abc': expected a whole number >= 0"),
+    ("scenes.generate", ["house.max_rooms=0"], "error: house.max_rooms=0: expected a whole number >= 4"),
+    ("scenes.generate", ["house.min_rooms=abc"], "error: house.min_rooms='abc': expected a whole number >= 4"),
+    ("scenes.generate", ["house.min_rooms=6", "house.max_rooms=5"],
+     "error: house.min_rooms=6, house.max_rooms=5: need 4 <= min_rooms <= max_rooms"),
+    ("scenes.generate", ["house.texture_size=-3"], "error: house.texture_size=-3: expected a whole number >= 16"),
+    ("scenes.generate", ["house.pair_prob=5"], "error: house.pair_prob=5: expected a probability in [0, 1]"),
+    ("scenes.convert", ["mesh=m.ply", "out=o", "convert.nav.resolution=-1"],
+     "error: convert.nav.resolution=-1: expected a number > 0"),
+    ("scenes.convert", ["mesh=m.ply", "out=o", "convert.nav.robot_radius=abc"],
+     "error: convert.nav.robot_radius='abc': expected a number of metres >= 0"),
+    ("scenes.batch", ["seeds=5-2", "out=o"],
+     "error: seeds: '5-2' is an empty range; expected low-high with low <= high, e.g. '0-19'"),
+    ("scenes.batch", ["seeds=-3", "out=o"],
+     "error: seeds: -3: expected a whole number >= 0 for each seed, e.g. '0-19' or '1,4,9'"),
+    ("scenes.batch", ["seeds=3", "out=o", "house.pair_prob=2"],
+     "error: house.pair_prob=2: expected a probability in [0, 1]"),
+    ("scenes.report", ["scenes=nowhere"], "error: nowhere: no built houses (*/house.json) under it"),
     ("scenes.batch", ["seeds=a-b"], "error: seeds: cannot parse 'a-b'; expected e.g. '0-19' or '1,4,9'"),
     ("suite.build", ["dataset.workers=0"], "error: dataset.workers=0: expected a whole number >= 1"),
+    ("suite.build", ["dataset.paths_per_house.train=-1"],
+     "error: dataset.paths_per_house.train=-1: expected a whole number >= 1"),
+    ("suite.build", ["dataset=r2r_fulltrain", "dataset.instructions_per_path.test=0"],
+     "error: dataset.instructions_per_path.test=0: expected a whole number >= 1"),
+    ("suite.build", ["house.max_rooms=3"], "error: house.max_rooms=3: expected a whole number >= 4"),
+    ("agents.pretrain", ["encoder.name=foo"], "error: encoder.name='foo': expected one of unet, depth"),
+    ("agents.pretrain", ["val_split=val_seen"], "error: val_split='val_seen': expected one of val_unseen, test"),
     ("leaderboard.tables", ["bootstrap.level=2"], "error: bootstrap.level=2: expected a number in (0, 1)"),
     ("suite.run", ["agent=random", "nosuchkey=1"],
      "error: Could not override 'nosuchkey'. To append to your config use +nosuchkey=1 (Key 'nosuchkey' is not in struct)"),
@@ -152,7 +203,14 @@ def test_eval_vlnce_checks_every_step_before_the_first_runs():
 @pytest.mark.parametrize("module, args, line", [
     ("suite.run", ["agent=random", "hydra.run.dir=afile"],
      "error: hydra.run.dir=afile: a file; expected a folder (or a path that does not exist yet)"),
-    ("scenes.preview", ["scene=afile"], "error: afile/preview: Not a directory"),
+    ("scenes.preview", ["scene=afile"], "error: scene=afile: not a folder; expected a scene folder "
+                                        "(make one with python -m scenes.generate or python -m scenes.convert)"),
+    ("scenes.generate", ["out=afile"],
+     "error: out='afile': expected a folder (or a path that does not exist yet), not a file"),
+    ("scenes.convert", ["mesh=afile.ply", "out=afile"],
+     "error: out='afile': expected a folder (or a path that does not exist yet), not a file"),
+    ("scenes.batch", ["seeds=3", "out=afile"],
+     "error: out='afile': expected a folder (or a path that does not exist yet), not a file"),
 ])
 def test_a_path_that_cannot_be_used_is_one_line_naming_it(module, args, line, tmp_path):
     """Every CLI turns a file-system error on a path it was given into one line (core.config.hydra_main)."""
@@ -162,3 +220,56 @@ def test_a_path_that_cannot_be_used_is_one_line_naming_it(module, args, line, tm
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1] == line
     assert (tmp_path / "afile").read_text() == "not a folder"
+    assert {p.name for p in tmp_path.iterdir()} <= {"afile", "outputs"}           # no afile.partial, no data
+
+
+def _tiny_scene(d: Path) -> Path:
+    """A scene folder a preview can read, in a second: a 2 m square floor, a box, no annotation."""
+    import json
+
+    import numpy as np
+
+    from scenes.navgrid import build_navgrid
+
+    d.mkdir()
+    floor = np.array([[[0, 0, 0], [2, 0, 0], [2, 2, 0]], [[0, 0, 0], [2, 2, 0], [0, 2, 0]]], float)
+    ng = build_navgrid(floor, [], 0.0)
+    ng.save(d / "navgrid.npz")
+    np.savez(d / "semantic.npz", classes_005=np.zeros(ng.free.shape, np.uint8))
+    (d / "scene.json").write_text(json.dumps({"mjcf": "scene.xml", "annotation": None, "geoms": {}}))
+    (d / "scene.xml").write_text('<mujoco><worldbody><geom type="box" size="5 5 0.01"/></worldbody></mujoco>')
+    return d
+
+
+MAKE_SCENE = "make one with python -m scenes.generate or python -m scenes.convert"
+
+
+@pytest.mark.parametrize("broken, line", [
+    (None, None),                                                    # the tiny scene itself previews
+    ("scene.json", f"error: h/scene.json: missing; scene= expects a scene folder ({MAKE_SCENE})"),
+    ("semantic.npz", f"error: h/semantic.npz: missing; scene= expects a scene folder ({MAKE_SCENE})"),
+    ("navgrid.npz=garbage", "error: h/navgrid.npz: not a readable navgrid file (File is not a zip file)"),
+    ("semantic.npz=garbage", "error: h/semantic.npz: cannot read it (BadZipFile: File is not a zip file)"),
+    ("scene.json=garbage",
+     "error: h/scene.json: cannot read it (JSONDecodeError: Expecting value: line 1 column 1 (char 0))"),
+    ("scene.xml=garbage", "error: h/scene.xml: cannot read it (ValueError: XML parse error 6: "
+                          "Error=XML_ERROR_PARSING_ELEMENT ErrorID=6 (0x6) Line number=1: XMLElement name=xml)"),
+])
+def test_preview_names_a_missing_or_unreadable_scene_file(broken, line, tmp_path):
+    """A folder that is not a complete, readable scene is one line naming the file, and no picture
+    is written; the files are checked for presence before anything is read."""
+    scene = _tiny_scene(tmp_path / "h")
+    if broken and "=" in broken:
+        name = broken.split("=")[0]
+        (scene / name).write_bytes(b"PK\x03\x04 garbage" if name.endswith(".npz") else b"garbage <xml")
+    elif broken:
+        (scene / broken).unlink()
+    r = subprocess.run([sys.executable, "-m", "scenes.preview", "scene=h", "frames=1"], capture_output=True, text=True,
+                       timeout=120, env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)
+    if line is None:
+        assert r.returncode == 0, r.stderr
+        assert (scene / "preview" / "frames.png").is_file()
+        return
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1] == line
+    assert not (scene / "preview").exists()

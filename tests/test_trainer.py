@@ -440,6 +440,28 @@ def test_resuming_a_run_saved_by_another_network_version_names_the_state_file(ti
         train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
 
 
+def test_an_unreadable_state_or_collection_record_is_one_line_naming_it(tiny_data, tiny_encoders, tmp_path):
+    """A state.pt or collect.json cut short or replaced: one line naming the file and the way out,
+    before anything is collected; the recorded cache is left as it was."""
+    from agents.trainer import train
+
+    common = ["agent=seq2seq", "schedule.tf.episodes=2", "schedule.dagger.iterations=0", "schedule.collect_max_steps=20",
+              "schedule.tf.epochs=1"]
+    (tmp_path / "state.pt").write_bytes(b"\x80\x02garbage")
+    with pytest.raises(SystemExit, match=r"state\.pt: not a training state \(torch\.load cannot read it: "
+                                         r"UnpicklingError\); start over with resume=false"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
+    torch.save({"policy": {}}, tmp_path / "state.pt")
+    with pytest.raises(SystemExit, match=r"state\.pt: not a training state \(expected state, policy and optim\)"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
+    (tmp_path / "state.pt").unlink()
+    (tmp_path / "collect.json").write_text('{"stage": 0, "sta')
+    with pytest.raises(SystemExit, match=r"collect\.json: not a collection record .*delete it to collect the "
+                                         r"current stage again"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
+    assert not (tmp_path / "state.pt").exists()
+
+
 def test_prev_token_marks_a_forward_the_gps_says_went_nowhere():
     from baselines.imitation import BLOCKED, prev_token
 
