@@ -738,3 +738,23 @@ def test_an_archive_that_is_not_there_or_a_store_without_runs_is_one_line(store,
                             f"file={tmp_path / 'none.jsonl'}", f"results_store={tmp_path / 'empty.sqlite'}"],
                            capture_output=True, text=True)
     assert empty.returncode != 0 and "nothing written" in empty.stderr and not (tmp_path / "none.jsonl").exists()
+
+
+def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_path):
+    """leaderboard/released_runs/r2r_mini.jsonl is what `python -m leaderboard.archive` puts into
+    a clone's store: every record passes the import checks, each run is whole-split, and the
+    tables show the agents without weights on val_unseen (the README's rows)."""
+    from leaderboard import archive
+
+    path = archive.RELEASED_DIR / "r2r_mini.jsonl"
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    fresh = ResultsStore(tmp_path / "clone.sqlite")
+    assert archive.load_archive(path, fresh) == (len(records), 0)
+    assert {(r["agent"], r["split"]) for r in records} >= {(a, s) for a in ("random", "handcrafted", "oracle")
+                                                            for s in ("val_unseen", "val_seen")}
+    assert all(r["dataset"] == "r2r_mini" and r["config"]["episodes"] is None for r in records)
+    cfg = compose_config("tables", ["dataset=r2r_mini", f"data_dir={tmp_path / 'nodata'}",
+                                    f"results_store={fresh.path}", "tables=table1", "ci=interval"])
+    text = tables.run(cfg)
+    unseen_sr = {label: _md_row(text, "Table 1", label)[9].replace("**", "") for label in ("Random", "Hand-crafted")}
+    assert unseen_sr == {"Random": "0.6 [0.0, 1.6]", "Hand-crafted": "0.3 [0.0, 1.0]"}   # bold: best of the rows
