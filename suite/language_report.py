@@ -10,15 +10,16 @@ from typing import Any
 
 import pandas as pd
 
-from core.config import hydra_main
+from core.config import check_args, hydra_main, one_of
 
 
 @hydra_main("language_report")
 def main(cfg: Any) -> None:
-    from suite.build import dataset_dir
+    from suite.build import SPLITS, dataset_dir
     from suite.episodes import EpisodeFileError, load
     from suite.language import compare, load_targets, stats
 
+    check_args(cfg, {"split": one_of(*SPLITS)})
     path = dataset_dir(cfg) / f"{cfg.split}.json.gz"
     try:
         episodes, _ = load(path)

@@ -116,6 +116,8 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     ("suite.train", ["agent=cma", "schedule.tf.episodes=-5"],
      "error: schedule.tf.episodes=-5: expected a whole number >= 1, or null (the whole pool)"),
     ("suite.train", ["agent=cma", "seed=abc"], "error: seed='abc': expected an integer"),
+    ("suite.language_report", ["split=nope"],
+     "error: split='nope': expected one of train, val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
     ("suite.train", ["agent=cma", "split=nope"],
      "error: split='nope': expected one of train, val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
     ("suite.train", ["agent=cma", "expert=nope"], "error: expert='nope': expected one of auto, shortest_path, path_aligned"),
