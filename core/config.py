@@ -96,14 +96,20 @@ def check_args(cfg: Any, rules: dict[str, Rule]) -> None:
 
 
 def override_error(config_name: str, args: list[str]) -> str | None:
-    """What Hydra would refuse in these command-line overrides (an unknown key, an unknown group
-    option), as one line, or None. Hydra itself prints several lines and a hint about stack
-    traces; the overrides of Hydra's own settings and flags are left to it."""
+    """What Hydra would refuse in these command-line overrides (a word that is no override, an
+    unknown key, an unknown group option, its own settings included), as one line, or None.
+    Hydra itself prints several lines and a hint about stack traces; its flags (``--help``,
+    ``-m``, ...) are left to it."""
+    from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
 
-    mine = [a for a in args if "=" in a and not a.lstrip("+~").startswith("hydra")]
+    for arg in args:
+        if not arg.startswith(("-", "~")) and "=" not in arg:
+            return f"error: {arg!r}: expected key=value (e.g. split=val_unseen), or ~key to delete one"
+    overrides = [a for a in args if not a.startswith("-")]
     try:
-        compose_config(config_name, mine)
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            compose(config_name=config_name, overrides=overrides, return_hydra_config=True)
     except HydraException as exc:
         why = " ".join(str(exc).split("Config search path")[0].split())
         if exc.__cause__ is not None:

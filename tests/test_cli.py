@@ -151,6 +151,10 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     ("agents.pretrain", ["encoder.name=foo"], "error: encoder.name='foo': expected one of unet, depth"),
     ("agents.pretrain", ["val_split=val_seen"], "error: val_split='val_seen': expected one of val_unseen, test"),
     ("leaderboard.tables", ["bootstrap.level=2"], "error: bootstrap.level=2: expected a number in (0, 1)"),
+    ("suite.run", ["agent=random", "justaword"],
+     "error: 'justaword': expected key=value (e.g. split=val_unseen), or ~key to delete one"),
+    ("suite.run", ["agent=random", "hydra.nope=1"],
+     "error: Could not override 'hydra.nope'. To append to your config use +hydra.nope=1 (Key 'nope' not in 'HydraConf')"),
     ("suite.run", ["agent=random", "nosuchkey=1"],
      "error: Could not override 'nosuchkey'. To append to your config use +nosuchkey=1 (Key 'nosuchkey' is not in struct)"),
     ("suite.train", ["schedule=nope"], "error: In 'train': Could not find 'schedule/nope' Available options in "
