@@ -9,15 +9,14 @@ checks before trusting a scene.
 from __future__ import annotations
 
 import json
-import zipfile
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import cv2
 import numpy as np
 
 from scenes.categories import CLASS_COLOURS, CLASSES
+from scenes.fileio import reading
 from scenes.navgrid import NavGrid
 
 #: The files of a scene folder a preview reads (scenes.generate and scenes.convert write them).
@@ -34,17 +33,6 @@ def missing_file(scene_dir: Path) -> str | None:
         if not (scene_dir / name).is_file():
             return f"{scene_dir / name}: missing; scene= expects a scene folder ({make})"
     return None
-
-
-@contextmanager
-def reading(path: Path) -> Iterator[None]:
-    """A file that cannot be parsed (a MuJoCo XML error, a corrupt npz or JSON, a key it lacks)
-    becomes one ValueError naming it; the parsers' own messages do not say which file."""
-    try:
-        yield
-    except (ValueError, KeyError, EOFError, OSError, zipfile.BadZipFile) as exc:
-        why = " ".join(str(exc).split())
-        raise ValueError(why if str(path) in why else f"{path}: cannot read it ({type(exc).__name__}: {why})") from None
 
 
 def topdown(scene_dir: Path, scale: int = 4) -> np.ndarray:

@@ -26,6 +26,7 @@ from dm_control.rl import control
 from dm_env import specs
 
 from core.actions import ACTION_NAMES
+from scenes.fileio import reading
 from scenes.navgrid import NavGrid
 from scenes.render import FrameRenderer
 import suite.robot as robot_lib
@@ -67,7 +68,8 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
         raise MissingHouseError(f"house {scene_id!r} is missing: {d / 'scene.xml'} does not exist "
                                 f"(rebuild the dataset: python -m suite.build dataset=...)")
     sliding = bool(cfg.allow_sliding)
-    model = robot_lib.build_model(d / "scene.xml", cfg.robot, allow_sliding=sliding)
+    with reading(d / "scene.xml"):
+        model = robot_lib.build_model(d / "scene.xml", cfg.robot, allow_sliding=sliding)
     # Physics.from_model is broken with mujoco 4 in dm_control 1.0.52; MJB bytes round-trip exactly.
     buf = np.empty(mujoco.mj_sizeModel(model), np.uint8)
     mujoco.mj_saveModel(model, None, buf)
@@ -77,10 +79,11 @@ def load_house(scenes_dir: Path, scene_id: str, cfg: Any, render: bool = True) -
     if render:
         renderer = FrameRenderer(physics.model.ptr, int(cfg.sensors.width), int(cfg.sensors.height))
         renderer.use_camera("robot/eye")
-        meta = json.loads((d / "scene.json").read_text())
-        renderer.set_labels(meta["geoms"])
-    ng = NavGrid.load(d / "navgrid.npz")
-    with np.load(d / "semantic.npz") as z:
+        with reading(d / "scene.json"):
+            renderer.set_labels(json.loads((d / "scene.json").read_text())["geoms"])
+    with reading(d / "navgrid.npz"):
+        ng = NavGrid.load(d / "navgrid.npz")
+    with reading(d / "semantic.npz"), np.load(d / "semantic.npz") as z:
         sem, origin = z["classes_012"], tuple(float(v) for v in z["origin_012"])
     return SimHouse(scene_id, physics, bot, renderer, ng, sem, origin)
 

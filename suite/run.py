@@ -30,7 +30,7 @@ from tqdm import tqdm
 from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of, positive_number
 from core.io import files_sha256
 from core.rules import contact_rule
-from scenes.fileio import atomic_write
+from scenes.fileio import FileFormatError, atomic_write
 from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
 from suite.datasets import load_split, split_by_house
 from suite.episodes import load
@@ -76,7 +76,7 @@ def _worker(wid: int, episodes: list, scenes_dir: str, env_yaml: str, agent: str
                 return      # the run was killed: nobody records this worker's episodes any more
             queue.put(("row", row))
     except Exception as e:  # reported by the parent as one line
-        queue.put(("error", f"worker {wid}: {type(e).__name__}: {e}"))
+        queue.put(("error", f"worker {wid}: {type(e).__name__}: {' '.join(str(e).split())}"))
     queue.put(("done", wid))
 
 
@@ -284,9 +284,13 @@ def _run_todo(cfg: DictConfig, todo: list, scenes_dir: Path, env_yaml: str, agen
         run_on_ray(todo, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir,
                    workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
     elif k == 1 and todo:
-        for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), agent, agent_args, seed, mode, gt,
-                                video_dir):
-            record(row)
+        try:
+            for row in run_episodes(todo, scenes_dir, OmegaConf.create(env_yaml), agent, agent_args, seed, mode, gt,
+                                    video_dir):
+                record(row)
+        except FileFormatError as exc:   # a house file of the dataset, cut short or edited
+            raise RunError(f"{exc} (finished episodes are kept in {rows_path}; rebuild the dataset: python -m "
+                           f"suite.build dataset={cfg.dataset.name})") from None
     elif todo:
         errors = _run_worker_pool(todo, k, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir, record)
         if errors:

@@ -177,6 +177,41 @@ def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tin
     assert weights_hash([str(w)]) != h1 and weights_hash([]) is None
 
 
+@pytest.mark.parametrize("name, says", [("scene.xml", r"scene\.xml: cannot read it \(ValueError: XML parse error"),
+                                         ("navgrid.npz", r"navgrid\.npz: not a readable navgrid file"),
+                                         ("semantic.npz", r"semantic\.npz: cannot read it")])
+def test_a_house_file_cut_short_is_one_line_naming_it(tiny, tmp_path, name, says):
+    """A dataset whose house file was cut short (or edited): the run ends with one line naming
+    the file and how to rebuild it, not a parser's traceback."""
+    import shutil
+
+    from suite.episodes import load
+    from suite.run import RunError, evaluate
+
+    src = tiny / "datasets" / "r2r_tiny"
+    data = tmp_path / "data"
+    root = data / "datasets" / "r2r_tiny"
+    root.mkdir(parents=True)
+    for f in src.iterdir():
+        if f.name != "scenes":
+            (root / f.name).symlink_to(f)
+    house = load(src / "val_seen.json.gz")[0][0].scene_id
+    for h in (src / "scenes").iterdir():
+        if h.name == house:
+            shutil.copytree(h, root / "scenes" / h.name, symlinks=True)
+        else:
+            (root / "scenes").mkdir(exist_ok=True)
+            (root / "scenes" / h.name).symlink_to(h)
+    bad = root / "scenes" / house / name
+    bad.unlink()
+    bad.write_bytes(b"<mujoco><worldbody" if name.endswith(".xml") else b"PK\x03\x04 cut short")
+    cfg = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=random", "split=val_seen",
+                                 "episodes=1", "num_envs=1", f"results_store={tmp_path / 'r.sqlite'}"])
+    with pytest.raises(RunError, match=rf"{says}.*rebuild the dataset: python -m suite\.build dataset=r2r_tiny") as info:
+        evaluate(cfg, tmp_path / "run")
+    assert str(bad) in str(info.value) and "\n" not in str(info.value)
+
+
 def test_a_run_folder_with_a_broken_run_json_is_refused_then_discarded(tiny, tmp_path):
     """run.json cut short (or edited) is one line naming it; resume=false starts the folder over."""
     from suite.run import RunError, evaluate
