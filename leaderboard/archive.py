@@ -23,7 +23,7 @@ from typing import Any
 from core.rules import RULES
 from leaderboard.tables import limited, trained_text
 from scenes.fileio import atomic_write
-from suite.store import ResultsStore
+from suite.store import ResultsStore, check_record
 
 #: The runs shipped with the suite, one file per dataset.
 RELEASED_DIR = Path(__file__).resolve().parent / "released_runs"
@@ -67,10 +67,11 @@ def check_archive(path: Path) -> None:
 
 
 def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
-    """Import every run of the file; (runs added, runs the store already held). A bad line is
-    one error naming the file, the line and the key."""
+    """Import every run of the file; (runs added, runs the store already held). Every line is
+    checked before the first is imported, so a bad line (one error naming the file, the line
+    and the key) leaves the store as it was."""
     check_archive(path)
-    added = held = 0
+    records = []
     with path.open(encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
             if not line.strip():
@@ -79,11 +80,12 @@ def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
                 record = json.loads(line)
                 if not isinstance(record, dict):
                     raise ValueError("expected one JSON object per line")
-                run = store.import_run(record)
+                check_record(record)
             except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
                 raise ValueError(f"{path}, line {n}: {e}") from None
-            added, held = (added + 1, held) if run is not None else (added, held + 1)
-    return added, held
+            records.append(record)
+    added = sum(store.import_run(record) is not None for record in records)
+    return added, len(records) - added
 
 
 def main() -> None:

@@ -36,7 +36,7 @@ import pandas as pd
 from core.rules import RULES
 from suite.metrics import METRIC_NAMES
 
-__all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION", "RULES"]
+__all__ = ["ResultsStore", "DEFAULT_PATH", "SCHEMA_VERSION", "RULES", "check_record"]
 
 #: Where results land unless a path is given (relative to the working directory).
 DEFAULT_PATH = Path("data") / "results.sqlite"
@@ -135,7 +135,7 @@ def _metric(name: str, v: Any) -> bool:
         return False
 
 
-def _check_record(record: dict) -> None:
+def check_record(record: dict) -> None:
     """What :meth:`ResultsStore.import_run` requires of a run record: the fields of a finished
     run, a split the suite knows, a seed SQLite can store, a config holding what the tables read
     of it, metrics the tables can average (the run's and each episode's, the same names in every
@@ -363,7 +363,7 @@ class ResultsStore:
         and config), so importing a file twice adds nothing. A record the tables could not read
         raises ValueError naming the key.
         """
-        _check_record(record)
+        check_record(record)
         episodes = [(ep["episode_id"], _dumps(ep["metrics"], f"episode {ep['episode_id']!r}"),
                      None if ep.get("annotations") is None else _dumps(ep["annotations"], "annotations"))
                     for ep in record["episodes"]]

@@ -720,6 +720,8 @@ def test_a_bad_released_runs_file_is_one_line_naming_file_line_and_key(store, tm
                         f"results_store={tmp_path / 'fresh.sqlite'}"], capture_output=True, text=True)
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [r.stderr.strip()] and r.stderr.startswith(f"error: {path}, {says}")
+    fresh = tmp_path / "fresh.sqlite"     # the good first line was not loaded either: all or nothing
+    assert not fresh.exists() or not ResultsStore(fresh).runs(dataset=DATASET).shape[0]
 
 
 def test_an_archive_that_is_not_there_or_a_store_without_runs_is_one_line(store, tmp_path):
