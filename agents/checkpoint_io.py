@@ -15,7 +15,7 @@ from typing import Any, Iterator
 
 import torch
 
-__all__ = ["read_checkpoint", "read_agent_checkpoint", "checkpoint_contents", "checkpoint_unfit_for",
+__all__ = ["read_checkpoint", "read_agent_checkpoint", "read_run_state", "checkpoint_contents", "checkpoint_unfit_for",
            "checkpoint_training", "checkpoint_words"]
 
 #: r2r_mini's word list before its train group took r2r_fulltrain's per-house counts (which added
@@ -39,6 +39,20 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path}: not a checkpoint of this project (expected a dict with 'state_dict' "
                          f"and 'config')")
     return ck
+
+
+def read_run_state(path: Path, what: str, keys: tuple[str, ...], expected: str, fix: str,
+                   device: torch.device | str = "cpu") -> dict[str, Any]:
+    """A resumable run's state file (a dict holding ``keys``); ValueError naming the file, what
+    it should be (``what``, ``expected``) and the way out (``fix``) if it cannot be read or is
+    not one: a run killed while writing it, or another file in its place."""
+    try:
+        state = torch.load(path, map_location=device, weights_only=True)
+    except Exception as exc:  # noqa: BLE001 -- any deserialiser failure means "not a state file"
+        raise ValueError(f"{path}: not a {what} (torch.load cannot read it: {type(exc).__name__}); {fix}") from None
+    if not (isinstance(state, dict) and set(keys) <= set(state)):
+        raise ValueError(f"{path}: not a {what} (expected {expected}); {fix}")
+    return state
 
 
 def read_agent_checkpoint(path: str | Path) -> dict[str, Any]:

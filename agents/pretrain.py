@@ -30,7 +30,7 @@ import torch
 import torch.nn.functional as F
 from omegaconf import DictConfig, OmegaConf
 
-from agents.checkpoint_io import read_checkpoint
+from agents.checkpoint_io import read_checkpoint, read_run_state
 from agents.encoders import DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb, save_encoder
 from agents.frames import concat_frames, houses_frames, split_frames
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
@@ -131,12 +131,9 @@ def read_state(path: Path, model: Encoder, epochs: int, device: torch.device) ->
     one (truncated, another file, another model or epoch count) is a SettingError naming it."""
     fix = "delete it or pass resume=false"
     try:
-        st = torch.load(path, map_location=device, weights_only=True)
-    except Exception as exc:  # noqa: BLE001 -- any deserialiser failure means "not a state file"
-        raise SettingError(f"{path}: not a pretraining state (torch.load cannot read it: {type(exc).__name__}); "
-                           f"{fix}") from None
-    if not isinstance(st, dict) or not all(k in st for k in STATE_KEYS):
-        raise SettingError(f"{path}: not a pretraining state (expected {', '.join(STATE_KEYS)}); {fix}")
+        st = read_run_state(path, "pretraining state", STATE_KEYS, ", ".join(STATE_KEYS), fix, device)
+    except ValueError as exc:
+        raise SettingError(str(exc)) from None
     if st["config"] != model.config() or st["epochs"] != epochs:
         raise SettingError(f"{path}: saved run has a different model / epochs / data; {fix}")
     return st

@@ -48,6 +48,7 @@ import torch.nn as nn
 import torch.distributed as dist
 from omegaconf import DictConfig, OmegaConf
 
+from agents.checkpoint_io import read_run_state
 from agents.learners import Learner, make_learner, path_key
 from core.rules import RULES, contact_rule
 from suite.agents import register_trainer
@@ -322,13 +323,13 @@ def checkpoint_config(cfg: DictConfig, learner: Learner, root: Path) -> dict[str
 def _read_state(state_path: Path, device: torch.device) -> dict[str, Any]:
     """state.pt as the trainer wrote it ({"state", "policy", "optim"}); one line if it is not."""
     fix = "start over with resume=false (or another run_dir)"
+    what, expected = "training state", "state, policy and optim"
     try:
-        saved = torch.load(state_path, map_location=device, weights_only=True)
-    except Exception as exc:  # noqa: BLE001 -- any deserialiser failure means "not a training state"
-        raise SystemExit(f"error: {state_path}: not a training state (torch.load cannot read it: "
-                         f"{type(exc).__name__}); {fix}") from None
-    if not (isinstance(saved, dict) and {"state", "policy", "optim"} <= set(saved) and isinstance(saved["state"], str)):
-        raise SystemExit(f"error: {state_path}: not a training state (expected state, policy and optim); {fix}")
+        saved = read_run_state(state_path, what, ("state", "policy", "optim"), expected, fix, device)
+        if not isinstance(saved["state"], str):
+            raise ValueError(f"{state_path}: not a {what} (expected {expected}); {fix}")
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
     return saved
 
 
