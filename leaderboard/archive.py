@@ -100,7 +100,7 @@ def main() -> None:
                 raise ValueError(f"results_store={cfg.results_store}: no such results store to export")
             if cfg.action == "load":
                 check_archive(path)   # before the store is created
-            store = ResultsStore(Path(str(cfg.results_store)))
+            store = ResultsStore(Path(str(cfg.results_store)), read_only=cfg.action == "export")
             if cfg.action == "export":
                 records = export_runs(store, str(cfg.dataset.name))
                 if not records:   # never replace a file with nothing

@@ -232,7 +232,7 @@ class Results:
         if store_path is not None and Path(store_path).exists() and Path(store_path).stat().st_size > 0:
             from suite.store import ResultsStore
 
-            self.store = ResultsStore(store_path)
+            self.store = ResultsStore(store_path, read_only=True)
             self._runs = self.store.runs(dataset=dataset, rule=rule)
         self._episodes: dict[int, pd.DataFrame] = {}
         self._latest: dict[tuple[str, str, str, str | None], int | None] = {}

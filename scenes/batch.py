@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 from tqdm import tqdm
 
 from scenes.convert import BUILD_STATS
@@ -29,10 +29,16 @@ def parse_seeds(spec: Any) -> list[int]:
     """'0-19', '3,5,8', 7 or a list -> sorted unique seeds. A ValueError names what is wrong: a
     part that is not a number or range, an empty range ('5-2'), a negative seed (the generator
     takes whole numbers >= 0, as scenes.generate's seed=), or no seeds at all."""
+    def whole(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)   # true/false would read as 1/0
+
+    if isinstance(spec, bool) or not isinstance(spec, (int, str, list, tuple, ListConfig)) or (
+            not isinstance(spec, (int, str)) and not all(whole(s) for s in spec)):
+        raise ValueError(f"seeds: {spec!r}: expected a range or list of whole numbers, e.g. '0-19' or '1,4,9'")
     if isinstance(spec, int):
         out = {spec}
     elif not isinstance(spec, str):
-        out = {int(s) for s in spec}
+        out = set(spec)
     else:
         out = set()
         for part in spec.split(","):

@@ -11,11 +11,12 @@
 # variants the base's, feature_layer / hallucination variants the record_all run's). Each model
 # is released to agents/checkpoints/ and evaluated on val_unseen into the results store;
 # `python -m leaderboard.tables` shows the ablation tables. Re-running resumes every step.
+# Two lanes may run it at once (scripts/queue_vlnce.sh ends both with it): each run is claimed
+# with a lock ($RUNS/NAME.lock, released when its lane stops), a lane moves past a run the other
+# lane holds, and a variant first waits until the run whose data it copies is finished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS=outputs/train/r2r_mini/ablations
-BASE=$RUNS/dagger-false
-ALL=$RUNS/feature_layer-first_dagger-false
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(aux=none aux=hard map=none map=fine map=semantic
                                        feature_layer=first feature_layer=classification hallucination=false)
@@ -25,23 +26,49 @@ for v in "${variants[@]}"; do
   esac
 done
 
-# release_and_evaluate NAME OPTION...: train (or resume) $RUNS/NAME with the variant's options plus
-# the training-only ones in "${src[@]}", release it and evaluate it on val_unseen.
-release_and_evaluate() {
-  local name=$1; shift
+# step NAME SOURCE OPTION...: train (or resume) $RUNS/NAME with the variant's OPTION... (copying
+# SOURCE's teacher-forcing data; SOURCE "record_all" collects its own, recording every feature
+# layer), release it and evaluate it on val_unseen; unless the other lane holds NAME.
+step() {
+  local name=$1 source=$2 lock
+  shift 2
+  mkdir -p "$RUNS"
+  exec {lock}> "$RUNS/$name.lock"
+  if ! flock -n "$lock"; then
+    echo "== ${name}: the other lane has it"
+    exec {lock}>&-
+    return
+  fi
+  local src=()
+  if [ "$source" = record_all ]; then
+    src=(wsmgmap.record_all=true)
+  elif [ -n "$source" ]; then
+    flock "$RUNS/$source.lock" true   # until the other lane (if it holds it) has finished it
+    src=("cache.tf_from=$RUNS/$source")
+  fi
   echo "== ${name}: train"
   python -m suite.train agent=wsmgmap schedule=wsmgmap_mini "$@" "${src[@]}" "run_dir=$RUNS/$name" progress=false
   cp "$RUNS/$name/wsmgmap_${name}_r2r_mini.pt" agents/checkpoints/
   echo "== ${name}: evaluate val_unseen"
   python -m suite.run agent=wsmgmap split=val_unseen "$@" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/ablations/$name"
+  exec {lock}>&-
 }
 
-src=()
-release_and_evaluate dagger-false wsmgmap.dagger=false
+BASE=dagger-false
+ALL=feature_layer-first_dagger-false
+step $BASE "" wsmgmap.dagger=false
+# the record-all run first (when a variant copies it), so that the other lane can take it meanwhile
+for v in "${variants[@]}"; do
+  case ${v%%=*} in feature_layer|hallucination)
+    step $ALL record_all wsmgmap.feature_layer=first wsmgmap.dagger=false
+    break ;;
+  esac
+done
 for v in "${variants[@]}"; do
   case ${v%%=*} in
-    map|aux) src=(cache.tf_from=$BASE) ;;
-    *) if [ "$v" = feature_layer=first ]; then src=(wsmgmap.record_all=true); else src=(cache.tf_from=$ALL); fi ;;
+    map|aux) source=$BASE ;;
+    *) source=$ALL ;;
   esac
-  release_and_evaluate "${v/=/-}_dagger-false" "wsmgmap.$v" wsmgmap.dagger=false
+  name="${v/=/-}_dagger-false"
+  [ "$name" = $ALL ] || step "$name" "$source" "wsmgmap.$v" wsmgmap.dagger=false
 done

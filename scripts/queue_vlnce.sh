@@ -6,10 +6,11 @@
 # (default ~/.local/state/vlnce-suite), outside the tree, behind symlinks of the same names.
 # Lane a: CMA, Seq2Seq and the second CMA seed (both copy CMA's teacher-forcing data), LAW.
 # Lane b: the agents without weights evaluated (random, hand-crafted, oracle: what every learned
-# agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its second seed
-# (copies WS-MGMap's teacher-forcing data), then the WS-MGMap ablation study (scripts/ablations.sh,
-# r2r_mini scale; in this lane because lane a is the longer one). Each model is evaluated (and released, scripts/eval_vlnce.sh) as soon as it is
-# trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
+# agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its
+# second seed (copies WS-MGMap's teacher-forcing data). Both lanes end with the WS-MGMap ablation
+# study (scripts/ablations.sh, r2r_mini scale), which the two share run by run: the lane that
+# finishes first starts it and the other takes what is left. Each model is evaluated (and
+# released, scripts/eval_vlnce.sh) as soon as it is trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
 # restarting a lane after an interruption continues it (`python scripts/queue_status.py` says where each
 # run stands); a failing step stops its lane with that
 # step's message last in the log.
@@ -17,17 +18,18 @@
 # copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
 # them at once would not fit this machine's free disk. A freed run cannot take more DAgger
 # iterations without collecting again.
-# Expected from the measured rates (one lane per core on the 2-core machine): ~27 h of CPU for
-# lane a, ~28 h for lane b, so it spans several sessions (restarted from nothing on 2026-12-21).
+# Expected from the measured rates (one lane per core on the 2-core machine), on 2026-12-21 22:20:
+# ~20 h of CPU left for lane a, ~21 h for lane b, then ~7 h of ablations shared by both, so it
+# spans several sessions.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
   a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
-            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu") ;;
+            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu" ablations) ;;
   b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
             "free wsmgmap_wsmgmap_vlnce_cpu_seed1" ablations) ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law, ablations), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"

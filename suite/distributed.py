@@ -23,13 +23,37 @@ from __future__ import annotations
 
 import contextlib
 import os
+import socket
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, Callable
 
+from core.config import Rule
 from suite.datasets import split_by_house
 
-__all__ = ["run_on_ray", "house_chunks", "ray_session"]
+__all__ = ["run_on_ray", "house_chunks", "ray_session", "RAY_ADDRESS"]
+
+
+def _reachable_head(address: Any) -> bool:
+    """Whether ``address`` names a Ray head that accepts a connection now. Checked before any
+    work starts: given an address nobody answers at, ``ray.init`` retries for minutes."""
+    if address is None or address in ("auto", "local"):
+        return True
+    if not isinstance(address, str):
+        return False
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not (sep and host and port.isdigit()):
+        return False
+    try:
+        socket.create_connection((host, int(port)), timeout=5).close()
+    except (OSError, OverflowError):   # refused, no route, unknown host, port out of range
+        return False
+    return True
+
+
+#: The ``ray_address=`` argument of suite.run and suite.train.
+RAY_ADDRESS = Rule("null (start Ray on this machine), auto, or HOST:PORT (ray://HOST:PORT for Ray Client) of a "
+                   "running Ray head (ray start --head) that accepts a connection within 5 s", _reachable_head)
 
 
 def house_chunks(episodes: list, workers: int, chunk: int) -> list[list[list]]:

@@ -33,6 +33,7 @@ from core.rules import contact_rule
 from scenes.fileio import FileFormatError, atomic_write
 from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
 from suite.datasets import load_split, split_by_house
+from suite.distributed import RAY_ADDRESS, run_on_ray
 from suite.episodes import load
 from suite.errors import RunError
 from suite.rollout import run_episodes
@@ -161,7 +162,7 @@ def run_rule(cfg: DictConfig) -> str:
 RUN_ARGS = {
     "episodes": at_least(1, null="the whole split"), "num_envs": at_least(1), "seed": INTEGER,
     "ray_chunk": at_least(1), "video": BOOLEAN, "resume": BOOLEAN, "mode": one_of("eval", "inference"),
-    "backend": one_of("local", "ray"), "env.allow_sliding": BOOLEAN,
+    "backend": one_of("local", "ray"), "ray_address": RAY_ADDRESS, "env.allow_sliding": BOOLEAN,
     "env.max_steps": at_least(1), "env.success_distance": positive_number(), "env.seed": INTEGER,
 }
 
@@ -279,8 +280,6 @@ def _run_todo(cfg: DictConfig, todo: list, scenes_dir: Path, env_yaml: str, agen
     agent, seed, mode = str(cfg.agent), int(cfg.seed), str(cfg.mode)
     k = max(1, min(int(cfg.num_envs), len({e.scene_id for e in todo}) or 1))
     if str(cfg.get("backend", "local")) == "ray":
-        from suite.distributed import run_on_ray
-
         run_on_ray(todo, scenes_dir, env_yaml, agent, agent_args, seed, mode, gt, video_dir,
                    workers=k, record=record, address=cfg.get("ray_address"), chunk=int(cfg.get("ray_chunk", 8)))
     elif k == 1 and todo:

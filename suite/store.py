@@ -195,15 +195,23 @@ class ResultsStore:
     """Runs and per-episode results in one SQLite file, safe for concurrent writers.
 
     The object holds only the path, so it is cheap, picklable and can be created in each
-    worker process.
+    worker process. ``read_only=True`` is for commands that only read (tables, export): they
+    never create the file, switch its journal mode or upgrade its schema, and a file that is not
+    a current results store is refused untouched.
     """
 
-    def __init__(self, path: str | Path = DEFAULT_PATH) -> None:
+    def __init__(self, path: str | Path = DEFAULT_PATH, *, read_only: bool = False) -> None:
         self.path = Path(path)
+        self.read_only = bool(read_only)
         if self.path.exists() and not self.path.is_file():
             raise ValueError(f"results store {self.path}: not a file")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._init_schema()
+        if self.read_only:
+            if not self.path.is_file():
+                raise ValueError(f"results store {self.path}: no such file")
+            self._retry(self._check_schema, write=False)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._init_schema()
 
     def __repr__(self) -> str:
         return f"ResultsStore({str(self.path)!r})"
@@ -212,6 +220,8 @@ class ResultsStore:
     def _connect(self) -> sqlite3.Connection:
         # isolation_level=None: we issue BEGIN/COMMIT ourselves (Python's implicit
         # transactions would start deferred ones).
+        # A read-only store uses the same connection and never writes through it: SQLite's own
+        # mode=ro would leave -wal/-shm files behind that only a writer may remove.
         conn = sqlite3.connect(self.path, timeout=_BUSY_TIMEOUT_MS / 1000,
                                isolation_level=None)
         conn.execute(f"PRAGMA busy_timeout = {_BUSY_TIMEOUT_MS}")
@@ -222,6 +232,8 @@ class ResultsStore:
 
     def _retry(self, fn: Callable[[sqlite3.Connection], R], *, write: bool) -> R:
         """Run ``fn`` in its own connection (and, if ``write``, an immediate transaction)."""
+        if write and self.read_only:
+            raise ValueError(f"results store {self.path}: opened read-only, not written")
         delay = 0.005
         for attempt in range(_MAX_RETRIES):
             try:
@@ -250,6 +262,31 @@ class ResultsStore:
                     f"results store {self.path}: not a valid SQLite database ({exc})") from exc
         raise AssertionError("unreachable")  # pragma: no cover
 
+    def _schema_version(self, conn: sqlite3.Connection) -> int | None:
+        """The file's schema version (None for an empty database); refuses what is not a store."""
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if tables - {"sqlite_sequence"} and "schema_version" not in tables:
+            raise ValueError(
+                f"results store {self.path}: SQLite file without a schema_version table "
+                f"(tables: {', '.join(sorted(tables))}); not a results store")
+        version = None
+        if "schema_version" in tables:
+            version = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()[0]
+        if version is not None and version > SCHEMA_VERSION:
+            raise ValueError(
+                f"results store {self.path}: schema version {version} is newer than this "
+                f"code understands ({SCHEMA_VERSION}); upgrade the package")
+        return version
+
+    def _check_schema(self, conn: sqlite3.Connection) -> None:
+        """A read-only open accepts only a store at the current schema (it cannot upgrade one)."""
+        version = self._schema_version(conn)
+        if version != SCHEMA_VERSION:
+            raise ValueError(
+                f"results store {self.path}: " + ("an empty database, not a results store" if version is None else
+                f"schema version {version}, older than this code's ({SCHEMA_VERSION}); any command that "
+                f"writes to it (e.g. python -m leaderboard.archive results_store={self.path}) upgrades it"))
+
     def _init_schema(self) -> None:
         def wal(conn: sqlite3.Connection) -> None:
             mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
@@ -258,19 +295,7 @@ class ResultsStore:
                                  f"(journal_mode is {mode!r})")
 
         def setup(conn: sqlite3.Connection) -> None:
-            tables = {r[0] for r in conn.execute(
-                "SELECT name FROM sqlite_master WHERE type = 'table'")}
-            if tables - {"sqlite_sequence"} and "schema_version" not in tables:
-                raise ValueError(
-                    f"results store {self.path}: SQLite file without a schema_version table "
-                    f"(tables: {', '.join(sorted(tables))}); not a results store")
-            version = None
-            if "schema_version" in tables:
-                version = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()[0]
-            if version is not None and version > SCHEMA_VERSION:
-                raise ValueError(
-                    f"results store {self.path}: schema version {version} is newer than this "
-                    f"code understands ({SCHEMA_VERSION}); upgrade the package")
+            version = self._schema_version(conn)
             if version == 1:
                 conn.execute("DROP INDEX IF EXISTS runs_key")
                 conn.execute(f"ALTER TABLE runs ADD COLUMN rule TEXT NOT NULL DEFAULT '{_V1_RULE}'")

@@ -13,6 +13,7 @@ from typing import Any
 
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 from suite.build import SPLITS
+from suite.distributed import RAY_ADDRESS
 from suite.oracle import EXPERTS
 
 
@@ -43,7 +44,7 @@ TRAIN_ARGS = {
     "schedule.dagger.p": Rule("a number in (0, 1]", lambda v: isinstance(v, (int, float)) and 0 < v <= 1),
     "schedule.collect_max_steps": at_least(1),
     "optim.lr": positive_number(), "optim.batch_size": at_least(1),
-    "collect.backend": one_of("local", "ray"), "collect.workers": at_least(1),
+    "collect.backend": one_of("local", "ray"), "collect.ray_address": RAY_ADDRESS, "collect.workers": at_least(1),
     "resume": BOOLEAN, "stop_after_epochs": at_least(0, null="no limit"), "progress": BOOLEAN,
     "checkpoint_every_s": Rule("a number of seconds >= 0", lambda v: isinstance(v, (int, float)) and v >= 0),
 }

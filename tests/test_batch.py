@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from omegaconf import OmegaConf
 
 from core.config import compose_config
 from scenes.batch import build_many, config_hash, house_dir, is_done, parse_seeds
@@ -24,6 +25,10 @@ def test_parse_seeds():
             parse_seeds(negative)
     with pytest.raises(ValueError, match="names no seed"):
         parse_seeds("")
+    for not_whole in (True, [1, 2.5], [False], 1.0, {"a": 1}):   # never read as seed 1, 2 or 0
+        with pytest.raises(ValueError, match="expected a range or list of whole numbers"):
+            parse_seeds(not_whole)
+    assert parse_seeds(OmegaConf.create([4, 2])) == [2, 4]   # seeds=[4,2] on the command line
 
 
 def test_interrupted_batch_resumes(tmp_path, coacd_cache):

@@ -112,6 +112,10 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     assert not (tmp_path / "nodata").exists()        # nothing built or written
 
 
+_RAY_ADDRESS = ("null (start Ray on this machine), auto, or HOST:PORT (ray://HOST:PORT for Ray Client) of a running "
+                "Ray head (ray start --head) that accepts a connection within 5 s")
+
+
 @pytest.mark.parametrize("module, args, line", [
     ("suite.train", ["agent=cma", "schedule.tf.episodes=-5"],
      "error: schedule.tf.episodes=-5: expected a whole number >= 1, or null (the whole pool)"),
@@ -142,6 +146,12 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
      "error: house.pair_prob=2: expected a probability in [0, 1]"),
     ("scenes.report", ["scenes=nowhere"], "error: nowhere: no built houses (*/house.json) under it"),
     ("scenes.batch", ["seeds=a-b"], "error: seeds: cannot parse 'a-b'; expected e.g. '0-19' or '1,4,9'"),
+    ("scenes.batch", ["seeds=true", "out=o"],
+     "error: seeds: True: expected a range or list of whole numbers, e.g. '0-19' or '1,4,9'"),
+    ("suite.run", ["agent=random", "backend=ray", "ray_address=127.0.0.1:1"],   # nobody listens on port 1
+     f"error: ray_address='127.0.0.1:1': expected {_RAY_ADDRESS}"),
+    ("suite.train", ["agent=cma", "collect.backend=ray", "collect.ray_address=no-port"],
+     f"error: collect.ray_address='no-port': expected {_RAY_ADDRESS}"),
     ("suite.build", ["dataset.workers=0"], "error: dataset.workers=0: expected a whole number >= 1"),
     ("suite.build", ["dataset.paths_per_house.train=-1"],
      "error: dataset.paths_per_house.train=-1: expected a whole number >= 1"),
@@ -279,3 +289,18 @@ def test_preview_names_a_missing_or_unreadable_scene_file(broken, line, tmp_path
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1] == line
     assert not (scene / "preview").exists()
+
+
+def test_a_ray_address_is_checked_by_connecting_to_it():
+    import socket
+
+    from suite.distributed import RAY_ADDRESS
+
+    with socket.socket() as head:
+        head.bind(("127.0.0.1", 0))
+        head.listen()
+        port = head.getsockname()[1]
+        assert RAY_ADDRESS.test(f"127.0.0.1:{port}") and RAY_ADDRESS.test(f"ray://127.0.0.1:{port}")
+    assert not RAY_ADDRESS.test(f"127.0.0.1:{port}")   # closed: nobody answers
+    assert RAY_ADDRESS.test(None) and RAY_ADDRESS.test("auto")
+    assert not any(RAY_ADDRESS.test(v) for v in (5, "", "host", "host:", ":6379", "127.0.0.1:99999"))

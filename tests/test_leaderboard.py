@@ -6,7 +6,9 @@ import json
 import re
 import shutil
 import subprocess
+import sqlite3
 import sys
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -406,6 +408,8 @@ _STORE_HINT = "a results store is filled by python -m suite.run agent=NAME split
                                       + _STORE_HINT.format("absent.sqlite")),
     (["results_store=empty.sqlite"], "error: results_store=empty.sqlite: an empty file; "
                                      + _STORE_HINT.format("empty.sqlite")),
+    (["results_store=other.sqlite"], "error: results store other.sqlite: SQLite file without a schema_version "
+                                     "table (tables: customers); not a results store"),
     (["length_key=nope"], "error: length_key='nope': expected one of geodesic_distance, path_length"),
     (["breakdown_splits=[nope]"], "error: breakdown_splits=['nope']: expected a list of splits among train, "
                                   "val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
@@ -422,6 +426,9 @@ def test_tables_cli_refuses_bad_input_in_one_line_and_writes_nothing(store, tmp_
     (tmp_path / "afolder").mkdir()
     (tmp_path / "afile").write_text("")
     (tmp_path / "empty.sqlite").write_bytes(b"")
+    with closing(sqlite3.connect(tmp_path / "other.sqlite")) as conn:   # another program's database
+        conn.execute("CREATE TABLE customers (id INTEGER)")
+        conn.commit()
     before = _files(tmp_path)
     r = subprocess.run([sys.executable, "-m", "leaderboard.tables", f"dataset={DATASET}", "tables=table1",
                         f"data_dir={tmp_path / 'nodata'}", f"results_store={store.path}", *args],
@@ -760,3 +767,22 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
     text = tables.run(cfg)
     unseen_sr = {label: _md_row(text, "Table 1", label)[9].replace("**", "") for label in ("Random", "Hand-crafted")}
     assert unseen_sr == {"Random": "0.6 [0.0, 1.6]", "Hand-crafted": "0.3 [0.0, 1.0]"}   # bold: best of the rows
+
+    # The README's results table says what these tables say: each of its rows whose agent has
+    # shipped runs shows the tables' val_unseen SR (with its interval), OS and NE on the sliding track.
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    lines = [ln for ln in readme.split("## Current results", 1)[1].split("\n## ", 1)[0].splitlines()
+             if ln.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    sr, os_, ne = header.index(next(h for h in header if "SR" in h)), header.index("OS"), header.index("NE m")
+    checked = []
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        row = _md_row(text, "Table 1", cells[0])
+        if not row[9]:
+            continue   # not shipped yet
+        plain = [c.replace("**", "") for c in row]
+        assert (cells[sr], cells[os_], cells[ne]) == (plain[9], plain[8].split(" [")[0], plain[7].split(" [")[0]), \
+            f"README row {cells[0]!r} differs from python -m leaderboard.tables over the shipped runs"
+        checked.append(cells[0])
+    assert {"Random", "Hand-crafted", "Oracle (privileged)"} <= set(checked)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import sqlite3
+from contextlib import closing
 
 import numpy as np
 import pytest
@@ -212,3 +213,49 @@ def test_a_version_1_store_is_migrated_and_its_runs_are_no_sliding(tmp_path):
     assert store.runs(rule="sliding")["run_id"].tolist() == [new]
     with pytest.raises(ValueError, match="rule must be one of sliding, no_sliding"):
         store.start_run(**{**RUN, "rule": "slide"})
+
+
+# -- read-only opening (tables, export) --------------------------------------------------------
+
+def _files(folder) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_read_only_open_reads_a_store_and_refuses_to_write(tmp_path):
+    path = tmp_path / "r.sqlite"
+    writer = ResultsStore(path)
+    rid = writer.start_run(**RUN)
+    writer.add_episodes(rid, [{"episode_id": "0", "SR": 1.0}])
+    writer.finish_run(rid, {"SR": 1.0, "num_episodes": 1})
+    reader = ResultsStore(path, read_only=True)
+    assert reader.runs()["run_id"].tolist() == [rid]
+    assert reader.episodes(rid)["SR"].tolist() == [1.0]
+    with pytest.raises(ValueError, match="read-only"):
+        reader.start_run(**RUN)
+    assert ResultsStore(path).runs()["run_id"].tolist() == [rid]
+
+
+@pytest.mark.parametrize("kind", ["foreign", "version_1", "empty_database", "missing"])
+def test_read_only_open_refuses_what_it_cannot_read_and_writes_nothing(tmp_path, kind):
+    """A read-only command must not create, migrate or switch the journal of a file it is
+    pointed at: before, tables on another program's SQLite file turned on WAL mode in it."""
+    path = tmp_path / "x.sqlite"
+    if kind == "foreign":
+        with closing(sqlite3.connect(path)) as conn:
+            conn.execute("CREATE TABLE customers (id INTEGER)")
+            conn.commit()
+    elif kind == "version_1":
+        with closing(sqlite3.connect(path)) as conn:
+            conn.executescript("CREATE TABLE schema_version (version INTEGER NOT NULL);"
+                               "INSERT INTO schema_version VALUES (1);")
+    elif kind == "empty_database":
+        path.write_bytes(b"")   # SQLite reads an empty file as an empty database
+    before = _files(tmp_path)
+    expected = {"foreign": "not a results store", "version_1": r"schema version 1, older.*upgrades it",
+                "empty_database": "not a results store", "missing": "no such file"}[kind]
+    with pytest.raises(ValueError, match=expected):
+        ResultsStore(path, read_only=True)
+    assert _files(tmp_path) == before
+    if kind == "foreign":
+        with closing(sqlite3.connect(path)) as conn:
+            assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "delete"

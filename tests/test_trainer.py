@@ -401,7 +401,7 @@ def test_an_agent_refuses_an_encoder_file_other_than_the_one_it_was_trained_on(s
     out = seq2seq_run[0].out
     pins = torch.load(out, weights_only=True)["config"]["encoders"]
     assert pins["sha256"]["unet"] == file_sha256(REPO_ROOT / pins["unet"])
-    unet, depth = Path(pins["unet"]), Path(pins["depth"])
+    unet = Path(pins["unet"])
     copy = tmp_path / "same_unet.pt"
     copy.write_bytes(unet.read_bytes())
     make_agent("seq2seq", checkpoint=str(out), unet=str(copy))  # same bytes elsewhere: fine
