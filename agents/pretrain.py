@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from agents.checkpoint_io import read_checkpoint, read_run_state
 from agents.encoders import DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb, save_encoder
@@ -356,6 +356,10 @@ PRETRAIN_ARGS = {
     "encoder.name": one_of(*ENCODERS), "encoder.epochs": at_least(0), "encoder.batch_size": at_least(1),
     "encoder.lr": positive_number(), "val_split": one_of("val_unseen", "test"),   # house groups no encoder trains on
     "init": Rule("null or an existing encoder checkpoint", lambda v: v is None or Path(str(v)).is_file()),
+    "encoder.extra_train_houses": Rule(
+        "null or a list of house seeds (whole numbers >= 0), e.g. [7001,7002]",
+        lambda v: v is None or (isinstance(v, (list, tuple, ListConfig))
+                                and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in v))),
 }
 
 

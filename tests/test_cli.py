@@ -160,6 +160,9 @@ _RAY_ADDRESS = ("null (start Ray on this machine), auto, or HOST:PORT (ray://HOS
     ("suite.build", ["house.max_rooms=3"], "error: house.max_rooms=3: expected a whole number >= 4"),
     ("agents.pretrain", ["encoder.name=foo"], "error: encoder.name='foo': expected one of unet, depth"),
     ("agents.pretrain", ["val_split=val_seen"], "error: val_split='val_seen': expected one of val_unseen, test"),
+    ("agents.pretrain", ["encoder=unet", "encoder.extra_train_houses=[a,1]"],
+     "error: encoder.extra_train_houses=['a', 1]: expected null or a list of house seeds (whole numbers >= 0), "
+     "e.g. [7001,7002]"),
     ("leaderboard.tables", ["bootstrap.level=2"], "error: bootstrap.level=2: expected a number in (0, 1)"),
     ("suite.run", ["agent=random", "justaword"],
      "error: 'justaword': expected key=value (e.g. split=val_unseen), or ~key to delete one"),
