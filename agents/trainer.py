@@ -326,10 +326,10 @@ def _read_state(state_path: Path, device: torch.device) -> dict[str, Any]:
     what, expected = "training state", "state, policy and optim"
     try:
         saved = read_run_state(state_path, what, ("state", "policy", "optim"), expected, fix, device)
-        if not isinstance(saved["state"], str):
-            raise ValueError(f"{state_path}: not a {what} (expected {expected}); {fix}")
     except ValueError as exc:
         raise SystemExit(f"error: {exc}") from None
+    if not isinstance(saved["state"], str):
+        raise SystemExit(f"error: {state_path}: not a {what} (expected {expected}); {fix}")
     return saved
 
 

@@ -32,13 +32,12 @@ def parse_seeds(spec: Any) -> list[int]:
     def whole(v: Any) -> bool:
         return isinstance(v, int) and not isinstance(v, bool)   # true/false would read as 1/0
 
-    if isinstance(spec, bool) or not isinstance(spec, (int, str, list, tuple, ListConfig)) or (
-            not isinstance(spec, (int, str)) and not all(whole(s) for s in spec)):
-        raise ValueError(f"seeds: {spec!r}: expected a range or list of whole numbers, e.g. '0-19' or '1,4,9'")
-    if isinstance(spec, int):
+    if whole(spec):
         out = {spec}
-    elif not isinstance(spec, str):
+    elif isinstance(spec, (list, tuple, ListConfig)) and all(whole(s) for s in spec):
         out = set(spec)
+    elif not isinstance(spec, str):
+        raise ValueError(f"seeds: {spec!r}: expected a range or list of whole numbers, e.g. '0-19' or '1,4,9'")
     else:
         out = set()
         for part in spec.split(","):
