@@ -218,10 +218,22 @@ def dataset_vocab(root: Path, split: str) -> list[str]:
     return load(root / f"{split}.json.gz")[1].words
 
 
-def pick_episodes(pool: list[Any], n: int | None, seed: int, stage: int) -> list[Any]:
-    """A seeded subset of the pool, grouped by house so the env reloads as few houses as possible."""
+def pick_episodes(pool: list[Any], n: int | None, seed: int, stage: int, by_path: bool = False) -> list[Any]:
+    """A seeded subset of the pool, grouped by house so the env reloads as few houses as possible.
+
+    ``by_path`` (teacher forcing) draws whole R2R paths, all of a path's instructions together,
+    until ``n`` episodes are drawn: the teacher-forcing collection simulates each path once
+    (``collect.share_paths``), so a subset of 3-instruction paths costs a third of as many single
+    instructions of different paths."""
     rng = np.random.default_rng([seed, 7919, stage])
-    idx = rng.permutation(len(pool))
+    if by_path:
+        groups: dict[tuple, list[int]] = {}
+        for i, ep in enumerate(pool):
+            groups.setdefault(path_key(ep), []).append(i)
+        paths = list(groups.values())
+        idx = np.asarray([i for k in rng.permutation(len(paths)) for i in paths[k]], np.int64)
+    else:
+        idx = rng.permutation(len(pool))
     if n is not None and int(n) >= 0:
         idx = idx[: int(n)]
     chosen = [pool[i] for i in idx]
@@ -255,7 +267,7 @@ def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     were driven under and what is recorded of them."""
     sched = config.get("schedule", {})
     tf = sched.get("tf", {})
-    seed = config.get("seed") if tf.get("episodes") is not None else None
+    seed = tf.get("episode_seed", config.get("seed")) if tf.get("episodes") is not None else None
     return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": seed,
             "splits": tf.get("splits"),
             "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
@@ -413,7 +425,9 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
     from tqdm import tqdm
 
     seed, policy = int(cfg.seed), learner.policy
-    episodes = pick_episodes(pool, st["episodes"], seed, si)
+    tf = st["kind"] == "tf"
+    pick_seed = cfg.schedule.tf.get("episode_seed") if tf else None
+    episodes = pick_episodes(pool, st["episodes"], seed if pick_seed is None else int(pick_seed), si, by_path=tf)
     base = _shared_paths(episodes) if (st["beta"] >= 1.0 and learner.teacher_path_only
                                        and bool(cfg.collect.get("share_paths", True))) else [None] * len(episodes)
     policy.eval()

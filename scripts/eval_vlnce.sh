@@ -28,17 +28,17 @@ done
 for step in "${steps[@]}"; do
   case $step in
     random|handcrafted|oracle) agent=$step ck= seed=0 ;;
-    seq2seq|cma|law) agent=$step ck=$runs/${step}_vlnce_cpu/${step}_r2r_fulltrain.pt seed=0 ;;
-    wsmgmap) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/wsmgmap_r2r_fulltrain.pt seed=0 ;;
-    wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
-    cma_seed1) agent=cma ck=$runs/cma_vlnce_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
-    wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
+    seq2seq|cma|law) agent=$step ck=$runs/${step}_session_cpu/${step}_r2r_fulltrain.pt seed=0 ;;
+    wsmgmap) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu/wsmgmap_r2r_fulltrain.pt seed=0 ;;
+    wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
+    cma_seed1) agent=cma ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
+    wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
   esac
   if [ -n "$ck" ] && ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
 sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
     if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
       echo "== $step: $ck is written when that run ends teacher forcing; a run past it without one (or a lost"
-      echo "   file) needs its own training: python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu dataset=r2r_fulltrain wsmgmap.dagger=false"
+      echo "   file) needs its own training: python -m suite.train agent=wsmgmap schedule=wsmgmap_session_cpu dataset=r2r_fulltrain wsmgmap.dagger=false"
     else
       echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
     fi

@@ -18,17 +18,19 @@
 # copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
 # them at once would not fit this machine's free disk. A freed run cannot take more DAgger
 # iterations without collecting again.
-# Expected from the measured rates (one lane per core on the 2-core machine), on 2026-12-21 22:20:
-# ~20 h of CPU left for lane a, ~21 h for lane b, then ~7 h of ablations shared by both, so it
-# spans several sessions.
+# Each model is sized to train and be evaluated within one working session on one core
+# (schedules session_cpu, wsmgmap_session_cpu): a session's machine may be new, and then only what
+# is committed is left. A model whose evaluations are already shipped (scripts/shipped.py:
+# leaderboard/released_runs/r2r_mini.jsonl and, for seed 0, the released checkpoint) is skipped,
+# so on a new machine a lane starts at the first model not yet committed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
-  a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_vlnce_cpu" seq2seq "free seq2seq_vlnce_cpu"
-            cma_seed1 "free cma_vlnce_cpu_seed1" law "free law_vlnce_cpu" ablations) ;;
-  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_vlnce_cpu" wsmgmap_seed1
-            "free wsmgmap_wsmgmap_vlnce_cpu_seed1" ablations) ;;
+  a) steps=(cma "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
+            cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations) ;;
+  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_session_cpu" wsmgmap_seed1
+            "free wsmgmap_wsmgmap_session_cpu_seed1" ablations) ;;
   *) echo "error: unknown lane '${1:-}'; lanes: a (cma, seq2seq, cma_seed1, law, ablations), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
      exit 2 ;;
 esac
@@ -47,10 +49,16 @@ for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
   case $step in
     ablations) bash scripts/ablations.sh ;;
-    "eval "*) bash scripts/eval_vlnce.sh ${step#eval } ;;   # the agents without weights
-    "copy "*) bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0 ;;   # its teacher-forcing data only
+    "eval "*) for agent in ${step#eval }; do   # the agents without weights
+                wanted=(default:val_unseen default:val_seen); [ "$agent" = oracle ] || wanted+=(default:test)
+                if python scripts/shipped.py "$agent" - - "${wanted[@]}"; then echo "   $agent: shipped; skipped"
+                else bash scripts/eval_vlnce.sh "$agent"; fi
+              done ;;
+    "copy "*) if bash scripts/train_vlnce.sh --shipped "${step#copy }"; then echo "   shipped; skipped"
+              else bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0; fi ;;   # its teacher-forcing data only
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
-    *) bash scripts/train_vlnce.sh "$step"
+    *) if bash scripts/train_vlnce.sh --shipped "$step"; then echo "   shipped; skipped"; continue; fi
+       bash scripts/train_vlnce.sh "$step"
        if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only; else bash scripts/eval_vlnce.sh "$step"; fi ;;
   esac
 done

@@ -1,31 +1,40 @@
 #!/usr/bin/env bash
-# The retraining at VLN-CE's data scale under the default (sliding) rule: dataset r2r_fulltrain
-# (72 train houses, 11,301 train episodes; r2r_mini's val_unseen and test), schedule vlnce_cpu,
-# the training default U-Net (v4). Every run resumes where it stopped, so re-running a step after
-# an interruption (or in the next session) continues it; a finished run only rewrites its
-# checkpoint. One step per core; the order matters only where a run copies another's
-# teacher-forcing data (seq2seq and the second CMA seed copy CMA's).
+# The retraining under the default (sliding) rule: dataset r2r_fulltrain (72 train houses, 11,301
+# train episodes; r2r_mini's val_unseen and test), the session-sized schedules session_cpu (the
+# CMA family) and wsmgmap_session_cpu (one model per core per working session: a new machine
+# keeps only what is committed), the training default U-Net (v4). Every run resumes where it
+# stopped, so re-running a step after an interruption continues it; a finished run only rewrites
+# its checkpoint. One step per core. `--shipped STEP` only asks whether the step's evaluations
+# are already shipped (scripts/shipped.py), which the lanes use to skip it.
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
 #   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1 [OVERRIDE ...]
 # e.g. `bash scripts/train_vlnce.sh seq2seq stop_after_epochs=0` only copies CMA's data.
+#   bash scripts/train_vlnce.sh --shipped cma && echo released
 set -euo pipefail
 cd "$(dirname "$0")/.."
+check=
+if [ "${1:-}" = --shipped ]; then check=1; shift; fi   # only ask: exit 0 when scripts/shipped.py says so
 step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
 shift
 runs=outputs/train/r2r_fulltrain
 common=(dataset=r2r_fulltrain progress=false "$@")
-case "$step" in cma|seq2seq|law|cma_seed1|wsmgmap|wsmgmap_seed1) ;;
+shipped=()   # what scripts/shipped.py must find of the step's evaluations (empty: its default)
+case "$step" in
+  cma|seq2seq|law) agent=$step sched=session_cpu seed=0 ;;
+  cma_seed1) agent=cma sched=session_cpu seed=1 ;;
+  wsmgmap) agent=wsmgmap sched=wsmgmap_session_cpu seed=0
+           shipped=(default:val_unseen default:val_seen default:test dagger=false:val_unseen) ;;
+  wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_session_cpu seed=1 ;;
   *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac
+if [ -n "$check" ]; then exec python scripts/shipped.py "$agent" "$sched" "$seed" "${shipped[@]}"; fi
+# The second seed and Seq2Seq copy the teacher-forcing trajectories of the seed-0 run of their
+# family where it has them; without it (say, on a new machine after that model was released)
+# they collect the same episodes themselves (the schedules' episode_seed).
+family=${agent/seq2seq/cma}   # whose seed-0 run (outputs/train/r2r_fulltrain/AGENT_SCHEDULE) it copies
+tf_from=() run_dir=()
+if [ "$step" != "$family" ] && [ -d "$runs/${family}_$sched/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/${family}_$sched"); fi
+if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
 python -m suite.build dataset=r2r_fulltrain
-case "$step" in
-  cma) python -m suite.train agent=cma schedule=vlnce_cpu "${common[@]}" ;;
-  seq2seq) python -m suite.train agent=seq2seq schedule=vlnce_cpu "${common[@]}" "cache.tf_from=$runs/cma_vlnce_cpu" ;;
-  law) python -m suite.train agent=law schedule=vlnce_cpu "${common[@]}" ;;
-  cma_seed1) python -m suite.train agent=cma schedule=vlnce_cpu seed=1 "${common[@]}" \
-               "run_dir=$runs/cma_vlnce_cpu_seed1" "cache.tf_from=$runs/cma_vlnce_cpu" ;;
-  wsmgmap) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu "${common[@]}" ;;
-  wsmgmap_seed1) python -m suite.train agent=wsmgmap schedule=wsmgmap_vlnce_cpu seed=1 "${common[@]}" \
-                   "run_dir=$runs/wsmgmap_wsmgmap_vlnce_cpu_seed1" "cache.tf_from=$runs/wsmgmap_wsmgmap_vlnce_cpu" ;;
-esac
+python -m suite.train agent=$agent schedule=$sched seed=$seed "${common[@]}" "${run_dir[@]}" "${tf_from[@]}"

@@ -39,6 +39,8 @@ TRAIN_ARGS = {
     "seed": INTEGER, "threads": at_least(1), "device": one_of("cpu", "cuda", "auto"), "split": one_of(*SPLITS),
     "expert": one_of("auto", *EXPERTS), "cache.map_size": at_least(1 << 20),
     "env.allow_sliding": BOOLEAN, "schedule.tf.episodes": at_least(1, null="the whole pool"),
+    "schedule.tf.episode_seed": Rule("a whole number, or null (the run's seed draws the episodes)",
+                                     lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool))),
     "schedule.tf.epochs": at_least(0), "schedule.dagger.iterations": at_least(0),
     "schedule.dagger.episodes": at_least(1), "schedule.dagger.epochs": at_least(0),
     "schedule.dagger.p": Rule("a number in (0, 1]", lambda v: isinstance(v, (int, float)) and 0 < v <= 1),

@@ -1,0 +1,80 @@
+"""Exit 0 when the shipped runs already hold a queue step's evaluations, so the lanes skip it.
+
+    python scripts/shipped.py AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
+
+A session's machine may be new, and then only what is committed is left: the released
+checkpoints and ``leaderboard/released_runs/r2r_mini.jsonl`` (``python -m leaderboard.archive
+action=export`` keeps only evaluations over a whole split). A model counts as done when that
+file holds its runs on the default (sliding) rule, trained on dataset r2r_fulltrain with this
+schedule and seed (the training the runner records with every result), on each VARIANT:SPLIT
+asked (default: ``default`` on val_unseen, val_seen and test for seed 0; ``seed=N`` on
+val_unseen and test for seed N, what scripts/eval_vlnce.sh runs for a second seed); for seed 0,
+the released checkpoint must also record that training (dataset, schedule, seed, U-Net). For an
+agent without weights (random, hand-crafted, oracle) pass SCHEDULE and SEED as ``-``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from agents.checkpoint_io import checkpoint_training
+from core.rules import RULES
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "leaderboard" / "released_runs" / "r2r_mini.jsonl"
+
+
+def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]]) -> bool:
+    """Whether every (variant, split) in ``wanted`` has a shipped run of this training."""
+    if not SHIPPED.exists():
+        return False
+    released = None
+    if schedule is not None and seed == 0:   # the runs must be of the training the release records
+        checkpoint = ROOT / "agents" / "checkpoints" / f"{agent}_r2r_mini.pt"
+        if not checkpoint.exists():
+            return False
+        released = checkpoint_training(torch.load(checkpoint, map_location="cpu", weights_only=True)["config"])
+    have = set()
+    for line in SHIPPED.read_text().splitlines():
+        run = json.loads(line)
+        trained = run["config"].get("trained")
+        if run["agent"] != agent or run["rule"] != RULES[0]:
+            continue
+        if schedule is None and trained is not None:
+            continue
+        if schedule is not None and (trained is None or released not in (None, trained) or
+                                     [trained.get(k) for k in ("dataset", "schedule", "seed")] !=
+                                     ["r2r_fulltrain", schedule, seed]):
+            continue
+        have.add((run["variant"], run["split"]))
+    return all(w in have for w in wanted)
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 3:
+        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+        return 2
+    agent, schedule, seed_text, *pairs = argv
+    if (schedule == "-") != (seed_text == "-") or not (seed_text == "-" or seed_text.isdigit()):
+        print(f"error: SCHEDULE {schedule!r} and SEED {seed_text!r}: both '-' (no weights) or a schedule "
+              "and a whole-number seed", file=sys.stderr)
+        return 2
+    seed = None if seed_text == "-" else int(seed_text)
+    if pairs:
+        wanted = [tuple(p.split(":", 1)) for p in pairs]
+        if any(len(w) != 2 for w in wanted):
+            print(f"error: {' '.join(pairs)!r}: expected VARIANT:SPLIT pairs, e.g. default:val_unseen", file=sys.stderr)
+            return 2
+    elif seed:
+        wanted = [(f"seed={seed}", "val_unseen"), (f"seed={seed}", "test")]
+    else:
+        wanted = [("default", s) for s in ("val_unseen", "val_seen", "test")]
+    return 0 if shipped(agent, None if schedule == "-" else schedule, seed, wanted) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
