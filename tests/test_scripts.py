@@ -1,4 +1,5 @@
-"""The background queue's shell scripts: how two lanes share the ablation study.
+"""The background queue's shell scripts: how two lanes share the ablation study, which models a
+lane skips, and where a training step takes its teacher-forcing data.
 
 The training and evaluation commands are replaced by a stand-in ``python`` on PATH that records
 its arguments and writes the checkpoint a trained run leaves (a finished run is only re-checked,
@@ -8,10 +9,14 @@ variant after its source), not the learning.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
+
+import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,3 +64,87 @@ def test_two_lanes_share_the_ablation_study_and_train_each_run_once(tmp_path):
     assert "wsmgmap.record_all=true" in starts[record_all][1]
     assert sorted(p.name for p in (tmp_path / "agents" / "checkpoints").iterdir()) == \
         sorted(f"wsmgmap_{r}_r2r_mini.pt" for r in runs)
+
+
+def _shipped(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(tmp_path / "scripts" / "shipped.py"), *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
+    """A model is done when the shipped file holds its runs, of its training, on the default rule,
+    on every split asked; a seed-0 model also needs the released checkpoint of that training."""
+    (tmp_path / "scripts").mkdir()
+    shutil.copy(ROOT / "scripts" / "shipped.py", tmp_path / "scripts")
+    shipped = tmp_path / "leaderboard" / "released_runs" / "r2r_mini.jsonl"
+    shipped.parent.mkdir(parents=True)
+    (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
+    assert _shipped(tmp_path, "random", "-", "-").returncode == 1   # no file yet
+
+    trained = {"dataset": "r2r_fulltrain", "schedule": "session_cpu", "seed": 0, "unet": "unet_v4_r2r_mini"}
+
+    def run(agent, split, variant="default", rule="sliding", **training):
+        return {"agent": agent, "split": split, "variant": variant, "rule": rule,
+                "config": {"trained": {**trained, **training} if agent != "random" else None}}
+
+    def write(*runs):
+        shipped.write_text("".join(json.dumps(r) + "\n" for r in runs))
+
+    write(run("random", "val_unseen"), run("random", "val_seen"), run("random", "test", rule="no_sliding"))
+    assert _shipped(tmp_path, "random", "-", "-", "default:val_unseen", "default:val_seen").returncode == 0
+    assert _shipped(tmp_path, "random", "-", "-").returncode == 1   # test only on the other rule
+
+    cma = [run("cma", s) for s in ("val_unseen", "val_seen", "test")]
+    write(*cma)
+    assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 1   # no released checkpoint
+    checkpoint = tmp_path / "agents" / "checkpoints" / "cma_r2r_mini.pt"
+    config = {"dataset": "r2r_fulltrain", "schedule": {"name": "session_cpu"}, "seed": 0,
+              "encoders": {"unet": "agents/checkpoints/unet_v4_r2r_mini.pt"}}
+    torch.save({"config": config}, checkpoint)
+    assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 0
+    assert _shipped(tmp_path, "cma", "vlnce_cpu", "0").returncode == 1   # another schedule's model
+    torch.save({"config": {**config, "schedule": {"name": "mini"}}}, checkpoint)
+    assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 1   # the release is another training
+    write(run("cma", "val_unseen", "seed=1", seed=1), run("cma", "test", "seed=1", seed=1))
+    assert _shipped(tmp_path, "cma", "session_cpu", "1").returncode == 0   # a second seed ships no checkpoint
+    assert _shipped(tmp_path, "cma", "session_cpu", "2").returncode == 1
+
+    bad = _shipped(tmp_path, "cma", "session_cpu", "one")
+    assert bad.returncode == 2 and "SEED 'one'" in bad.stderr and "Traceback" not in bad.stderr
+
+
+FAKE_TRAIN_PYTHON = """#!/usr/bin/env bash
+echo "$*" >> "$CALLS"
+"""
+
+
+def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
+    """Seq2Seq and a second seed copy the seed-0 run's trajectories when that run has them, and
+    collect the same episodes themselves when it does not (a new machine, the source released)."""
+    (tmp_path / "scripts").mkdir()
+    shutil.copy(ROOT / "scripts" / "train_vlnce.sh", tmp_path / "scripts")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "python").write_text(FAKE_TRAIN_PYTHON)
+    (bin_dir / "python").chmod(0o755)
+    calls = tmp_path / "calls.log"
+    env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "CALLS": str(calls)}
+
+    def train(*args):
+        calls.unlink(missing_ok=True)
+        done = subprocess.run(["bash", "scripts/train_vlnce.sh", *args], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        return calls.read_text().splitlines()[-1]
+
+    runs = "outputs/train/r2r_fulltrain"
+    assert "cache.tf_from" not in train("seq2seq")
+    (tmp_path / runs / "cma_session_cpu" / "cache.lmdb").mkdir(parents=True)
+    assert f"cache.tf_from={runs}/cma_session_cpu" in train("seq2seq")
+    line = train("cma_seed1")
+    assert f"cache.tf_from={runs}/cma_session_cpu" in line and f"run_dir={runs}/cma_session_cpu_seed1" in line
+    assert "cache.tf_from" not in train("cma") and "cache.tf_from" not in train("law")
+    assert train("--shipped", "wsmgmap").split()[1:] == [
+        "wsmgmap", "wsmgmap_session_cpu", "0", "default:val_unseen", "default:val_seen", "default:test",
+        "dagger=false:val_unseen"]
+    assert train("--shipped", "wsmgmap_seed1").split()[1:] == ["wsmgmap", "wsmgmap_session_cpu", "1"]
