@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# After scripts/train_vlnce.sh: release each finished VLN-CE-scale model as its agent's checkpoint
-# (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset) and
+# After scripts/train_vlnce.sh, which releases each finished seed-0 model as its agent's checkpoint
+# (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset):
 # evaluate it on r2r_mini's val_unseen and val_seen (suite.run) and test (held-out goals: suite.run
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
 # seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
@@ -9,7 +9,8 @@
 # hand-crafted, the privileged oracle: not on test, whose goals it would need) are evaluated the
 # same way, so the tables pair every learned agent with them on the same episodes.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
-# so re-running resumes it. A model whose training has not finished every stage is skipped.
+# so re-running resumes it; a split whose run is already shipped (scripts/shipped.py) is skipped,
+# and so is a model not trained through every stage (and, for seed 0, not released).
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
@@ -27,53 +28,60 @@ for step in "${steps[@]}"; do   # every step checked before any evaluation start
 done
 for step in "${steps[@]}"; do
   case $step in
-    random|handcrafted|oracle) agent=$step ck= seed=0 ;;
-    seq2seq|cma|law) agent=$step ck=$runs/${step}_session_cpu/${step}_r2r_fulltrain.pt seed=0 ;;
-    wsmgmap) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu/wsmgmap_r2r_fulltrain.pt seed=0 ;;
-    wsmgmap_tf_only) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt seed=0 ;;
-    cma_seed1) agent=cma ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt seed=1 ;;
-    wsmgmap_seed1) agent=wsmgmap ck=$runs/wsmgmap_wsmgmap_session_cpu_seed1/wsmgmap_r2r_fulltrain.pt seed=1 ;;
+    random|handcrafted|oracle) agent=$step sched=- seed=- ck= ;;
+    seq2seq|cma|law) agent=$step sched=session_cpu seed=0 ck=agents/checkpoints/${step}_r2r_mini.pt ;;
+    wsmgmap) agent=wsmgmap sched=wsmgmap_session_cpu seed=0 ck=agents/checkpoints/wsmgmap_r2r_mini.pt ;;
+    wsmgmap_tf_only) agent=wsmgmap sched=wsmgmap_session_cpu seed=0
+                     ck=$runs/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt ;;
+    cma_seed1) agent=cma sched=session_cpu seed=1 ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt ;;
+    wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_session_cpu seed=1
+                   ck=$runs/wsmgmap_wsmgmap_session_cpu_seed1/wsmgmap_r2r_fulltrain.pt ;;
   esac
-  if [ -n "$ck" ] && ! python -c "import sys, torch; m = torch.load(sys.argv[1], weights_only=True)['metrics']; \
-sys.exit(m['stages_done'] != m['stages'])" "$ck" 2>/dev/null; then
+  case $step in   # the model must be trained (and a seed-0 one released, scripts/train_vlnce.sh)
+    random|handcrafted|oracle) ready=1 ;;
+    seq2seq|cma|law|wsmgmap) ready=$(python scripts/shipped.py --released "$agent" "$sched" && echo 1 || true) ;;
+    *) ready=$(python scripts/shipped.py --finished "$ck" && echo 1 || true) ;;
+  esac
+  if [ -z "$ready" ]; then
     if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
       echo "== $step: $ck is written when that run ends teacher forcing; a run past it without one (or a lost"
       echo "   file) needs its own training: python -m suite.train agent=wsmgmap schedule=wsmgmap_session_cpu dataset=r2r_fulltrain wsmgmap.dagger=false"
     else
-      echo "== $step: not trained to the end yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
+      echo "== $step: not trained to the end (and released) yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
     fi
     continue
   fi
-  if [ "$step" = wsmgmap_tf_only ]; then   # an ablation row, not a release
-    echo "== $step: evaluate val_unseen"
-    python -m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "+agent_args.checkpoint=$ck" \
-      "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"
-    continue
-  fi
-  if [ -z "$ck" ]; then   # nothing trained: the agent's own run folders
-    model=() tag= variant=default
-  elif [ "$seed" = 0 ]; then
-    cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
-    model=() tag=_vlnce variant=default
-  else
-    model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_vlnce_seed$seed variant=seed=$seed
-  fi
-  echo "== $step: evaluate val_unseen"
-  python -m suite.run agent=$agent split=val_unseen "${model[@]}" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/$agent$tag"
-  if [ "$seed" = 0 ]; then   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split
-    echo "== $step: evaluate val_seen"
-    python -m suite.run agent=$agent split=val_seen "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_seen/$agent$tag"
-  fi
-  if [ "$step" = oracle ]; then continue; fi   # privileged: it needs the goals test holds out
-  echo "== $step: test (inference, then scored)"
-  out=outputs/runs/r2r_mini/sliding/test/$agent$tag
-  python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
-  # scored once: re-running records no second run of the same predictions
-  if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \
+  model=() tag= variant=default splits=(val_unseen val_seen test)   # the agents without weights: their own run folders
+  case $step in
+    wsmgmap_tf_only) model=(wsmgmap.dagger=false "+agent_args.checkpoint=$ck") tag=_vlnce_dagger-false variant=dagger=false
+                     splits=(val_unseen) ;;   # an ablation row, not a release
+    seq2seq|cma|law|wsmgmap) tag=_vlnce ;;
+    *_seed1) model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_vlnce_seed$seed variant=seed=$seed
+             splits=(val_unseen test) ;;
+  esac
+  # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split.
+  # The oracle is privileged: it needs the goals test holds out.
+  if [ "$step" = oracle ]; then splits=(val_unseen val_seen); fi
+  for split in "${splits[@]}"; do
+    if python scripts/shipped.py "$agent" "$sched" "$seed" "$variant:$split"; then
+      echo "== $step: $split already shipped"
+      continue
+    fi
+    out=outputs/runs/r2r_mini/sliding/$split/$agent$tag
+    if [ "$split" != test ]; then
+      echo "== $step: evaluate $split"
+      python -m suite.run agent=$agent split=$split "${model[@]}" "hydra.run.dir=$out"
+      continue
+    fi
+    echo "== $step: test (inference, then scored)"
+    python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
+    # scored once: re-running records no second run of the same predictions
+    if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \
 sys.exit(s['sha256'] != hashlib.sha256(open(sys.argv[2], 'rb').read()).hexdigest())" "$out/scores.json" "$out/predictions.json" 2>/dev/null; then
-    python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
-      "variant='$variant'" "out=$out/scores.json"
-  fi
+      python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
+        "variant='$variant'" "out=$out/scores.json"
+    fi
+  done
 done
 # The store's runs as text (leaderboard/released_runs/r2r_mini.jsonl): commit it with the releases,
 # so the tables are rebuilt from a clone (python -m leaderboard.archive) without re-evaluating. The

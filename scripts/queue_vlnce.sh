@@ -22,7 +22,8 @@
 # (schedules session_cpu, wsmgmap_session_cpu): a session's machine may be new, and then only what
 # is committed is left. A model whose evaluations are already shipped (scripts/shipped.py:
 # leaderboard/released_runs/r2r_mini.jsonl and, for seed 0, the released checkpoint) is skipped,
-# so on a new machine a lane starts at the first model not yet committed.
+# and a released one that is not yet fully evaluated is evaluated without training it again, so
+# on a new machine a lane starts where the work tree's releases and shipped runs stop.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
@@ -49,17 +50,14 @@ for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
   case $step in
     ablations) bash scripts/ablations.sh ;;
-    "eval "*) for agent in ${step#eval }; do   # the agents without weights
-                wanted=(default:val_unseen default:val_seen); [ "$agent" = oracle ] || wanted+=(default:test)
-                if python scripts/shipped.py "$agent" - - "${wanted[@]}"; then echo "   $agent: shipped; skipped"
-                else bash scripts/eval_vlnce.sh "$agent"; fi
-              done ;;
+    "eval "*) bash scripts/eval_vlnce.sh ${step#eval } ;;   # the agents without weights (shipped splits skipped)
     "copy "*) if bash scripts/train_vlnce.sh --shipped "${step#copy }"; then echo "   shipped; skipped"
               else bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0; fi ;;   # its teacher-forcing data only
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
     *) if bash scripts/train_vlnce.sh --shipped "$step"; then echo "   shipped; skipped"; continue; fi
-       bash scripts/train_vlnce.sh "$step"
-       if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap wsmgmap_tf_only; else bash scripts/eval_vlnce.sh "$step"; fi ;;
+       bash scripts/train_vlnce.sh "$step"   # trains and releases it (a released one: nothing to do)
+       # WS-MGMap's model after teacher forcing first: it lives only in the run folder, not in the work tree
+       if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap_tf_only wsmgmap; else bash scripts/eval_vlnce.sh "$step"; fi ;;
   esac
 done
 echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"

@@ -1,6 +1,8 @@
 """Exit 0 when the shipped runs already hold a queue step's evaluations, so the lanes skip it.
 
     python scripts/shipped.py AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
+    python scripts/shipped.py --released AGENT SCHEDULE   # its seed-0 model is released
+    python scripts/shipped.py --finished CHECKPOINT       # trained through every stage
 
 A session's machine may be new, and then only what is committed is left: the released
 checkpoints and ``leaderboard/released_runs/r2r_mini.jsonl`` (``python -m leaderboard.archive
@@ -11,6 +13,10 @@ asked (default: ``default`` on val_unseen, val_seen and test for seed 0; ``seed=
 val_unseen and test for seed N, what scripts/eval_vlnce.sh runs for a second seed); for seed 0,
 the released checkpoint must also record that training (dataset, schedule, seed, U-Net). For an
 agent without weights (random, hand-crafted, oracle) pass SCHEDULE and SEED as ``-``.
+
+``--released``: ``agents/checkpoints/AGENT_r2r_mini.pt`` is trained through every stage and records
+this training (r2r_fulltrain, SCHEDULE, seed 0). scripts/train_vlnce.sh releases a model the moment
+it is trained, so a model released in one session is evaluated in the next one, not trained again.
 """
 
 from __future__ import annotations
@@ -26,6 +32,29 @@ from core.rules import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "leaderboard" / "released_runs" / "r2r_mini.jsonl"
+
+
+def _load(checkpoint: Path) -> dict | None:
+    try:
+        return torch.load(checkpoint, map_location="cpu", weights_only=True)
+    except Exception:   # absent, cut short or not a checkpoint: not a finished model
+        return None
+
+
+def _finished(saved: dict | None) -> bool:
+    return saved is not None and saved["metrics"].get("stages_done") == saved["metrics"].get("stages")
+
+
+def finished(checkpoint: Path) -> bool:
+    """Whether a trainer's checkpoint has been through every stage of its schedule."""
+    return _finished(_load(checkpoint))
+
+
+def released(agent: str, schedule: str) -> bool:
+    """Whether the agent's released checkpoint is the finished seed-0 model of this schedule."""
+    saved = _load(ROOT / "agents" / "checkpoints" / f"{agent}_r2r_mini.pt")
+    return _finished(saved) and [checkpoint_training(saved["config"]).get(k) for k in ("dataset", "schedule", "seed")] \
+        == ["r2r_fulltrain", schedule, 0]
 
 
 def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]]) -> bool:
@@ -55,8 +84,13 @@ def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tup
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) < 3:
-        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+    if argv[:1] == ["--finished"] and len(argv) == 2:
+        return 0 if finished(Path(argv[1])) else 1
+    if argv[:1] == ["--released"] and len(argv) == 3:
+        return 0 if released(argv[1], argv[2]) else 1
+    if len(argv) < 3 or argv[0].startswith("--"):
+        print("usage:", "; ".join(line.split("#")[0].strip() for line in __doc__.strip().splitlines()[2:5]),
+              file=sys.stderr)
         return 2
     agent, schedule, seed_text, *pairs = argv
     if (schedule == "-") != (seed_text == "-") or not (seed_text == "-" or seed_text.isdigit()):

@@ -3,9 +3,10 @@
 # train episodes; r2r_mini's val_unseen and test), the session-sized schedules session_cpu (the
 # CMA family) and wsmgmap_session_cpu (one model per core per working session: a new machine
 # keeps only what is committed), the training default U-Net (v4). Every run resumes where it
-# stopped, so re-running a step after an interruption continues it; a finished run only rewrites
-# its checkpoint. One step per core. `--shipped STEP` only asks whether the step's evaluations
-# are already shipped (scripts/shipped.py), which the lanes use to skip it.
+# stopped, so re-running a step after an interruption continues it. A seed-0 model is released
+# (agents/checkpoints/AGENT_r2r_mini.pt) the moment it is trained, and a released one is not
+# trained again (delete it to retrain). One step per core. `--shipped STEP` only asks whether the
+# step's evaluations are already shipped (scripts/shipped.py), which the lanes use to skip it.
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
 #   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1 [OVERRIDE ...]
@@ -36,5 +37,15 @@ family=${agent/seq2seq/cma}   # whose seed-0 run (outputs/train/r2r_fulltrain/AG
 tf_from=() run_dir=()
 if [ "$step" != "$family" ] && [ -d "$runs/${family}_$sched/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/${family}_$sched"); fi
 if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
+if [ "$seed" = 0 ] && python scripts/shipped.py --released "$agent" "$sched"; then
+  echo "== $step: released (agents/checkpoints/${agent}_r2r_mini.pt records this training); nothing to train"
+  exit 0
+fi
 python -m suite.build dataset=r2r_fulltrain
 python -m suite.train agent=$agent schedule=$sched seed=$seed "${common[@]}" "${run_dir[@]}" "${tf_from[@]}"
+# A finished seed-0 model is released at once: the work tree keeps it when the machine does not
+ck=$runs/${agent}_$sched/${agent}_r2r_fulltrain.pt
+if [ "$seed" = 0 ] && python scripts/shipped.py --finished "$ck"; then
+  cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
+  echo "== $step: released as agents/checkpoints/${agent}_r2r_mini.pt (commit it)"
+fi

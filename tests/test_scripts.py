@@ -1,5 +1,5 @@
 """The background queue's shell scripts: how two lanes share the ablation study, which models a
-lane skips, and where a training step takes its teacher-forcing data.
+lane skips (or only evaluates), and where a training step takes its teacher-forcing data.
 
 The training and evaluation commands are replaced by a stand-in ``python`` on PATH that records
 its arguments and writes the checkpoint a trained run leaves (a finished run is only re-checked,
@@ -112,9 +112,27 @@ def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
     bad = _shipped(tmp_path, "cma", "session_cpu", "one")
     assert bad.returncode == 2 and "SEED 'one'" in bad.stderr and "Traceback" not in bad.stderr
 
+    # --released: the release is this schedule's seed-0 model, trained through every stage
+    torch.save({"config": config, "metrics": {"stages_done": 1, "stages": 2}}, checkpoint)
+    assert _shipped(tmp_path, "--finished", str(checkpoint)).returncode == 1
+    assert _shipped(tmp_path, "--released", "cma", "session_cpu").returncode == 1   # half trained
+    torch.save({"config": config, "metrics": {"stages_done": 2, "stages": 2}}, checkpoint)
+    assert _shipped(tmp_path, "--finished", str(checkpoint)).returncode == 0
+    assert _shipped(tmp_path, "--released", "cma", "session_cpu").returncode == 0
+    assert _shipped(tmp_path, "--released", "cma", "vlnce_cpu").returncode == 1
+    assert _shipped(tmp_path, "--released", "law", "session_cpu").returncode == 1   # none released
+    checkpoint.write_bytes(b"cut short")
+    assert _shipped(tmp_path, "--finished", str(checkpoint)).returncode == 1
+    usage = _shipped(tmp_path, "--released", "cma")
+    assert usage.returncode == 2 and usage.stderr.startswith("usage:") and "Traceback" not in usage.stderr
+
 
 FAKE_TRAIN_PYTHON = """#!/usr/bin/env bash
 echo "$*" >> "$CALLS"
+case "$1 $2" in   # a model is finished when its checkpoint is there, released when the agent's is
+  "scripts/shipped.py --finished") [ -e "$3" ] ;;
+  "scripts/shipped.py --released") [ -e "agents/checkpoints/$3_r2r_mini.pt" ] ;;
+esac
 """
 
 
@@ -130,12 +148,13 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
     calls = tmp_path / "calls.log"
     env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "CALLS": str(calls)}
 
-    def train(*args):
+    def train(*args):   # the trainer's command line (the last command for --shipped)
         calls.unlink(missing_ok=True)
         done = subprocess.run(["bash", "scripts/train_vlnce.sh", *args], cwd=tmp_path, env=env,
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, done.stderr
-        return calls.read_text().splitlines()[-1]
+        lines = calls.read_text().splitlines()
+        return next((line for line in lines if "suite.train" in line), lines[-1])
 
     runs = "outputs/train/r2r_fulltrain"
     assert "cache.tf_from" not in train("seq2seq")
@@ -148,3 +167,67 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
         "wsmgmap", "wsmgmap_session_cpu", "0", "default:val_unseen", "default:val_seen", "default:test",
         "dagger=false:val_unseen"]
     assert train("--shipped", "wsmgmap_seed1").split()[1:] == ["wsmgmap", "wsmgmap_session_cpu", "1"]
+
+    # a seed-0 model is released the moment it is trained, and a released one is not trained again
+    released = tmp_path / "agents" / "checkpoints" / "cma_r2r_mini.pt"
+    released.parent.mkdir(parents=True)
+    (tmp_path / runs / "cma_session_cpu" / "cma_r2r_fulltrain.pt").write_text("model")
+    assert "suite.train" in train("cma") and released.read_text() == "model"
+    assert "suite.train" not in train("cma")
+    (tmp_path / runs / "cma_session_cpu_seed1").mkdir()
+    (tmp_path / runs / "cma_session_cpu_seed1" / "cma_r2r_fulltrain.pt").write_text("seed 1")
+    assert "suite.train" in train("cma_seed1") and released.read_text() == "model"   # a second seed is no release
+
+
+FAKE_EVAL_PYTHON = """#!/usr/bin/env bash
+case "$1 $2" in
+  "scripts/shipped.py --released") [ -e "agents/checkpoints/$3_r2r_mini.pt" ]; exit ;;
+  "scripts/shipped.py --finished") [ -e "$3" ]; exit ;;
+  scripts/shipped.py*) grep -qxF "$*" "$SHIPPED"; exit ;;   # the shipped runs: one query per line
+  "-c "*) exit 1 ;;   # no test predictions scored yet
+esac
+echo "$*" >> "$CALLS"
+"""
+
+
+def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
+    """A lane on a new machine evaluates what the work tree's releases have not yet shipped, from
+    the released checkpoint, and names what it cannot evaluate instead of failing."""
+    (tmp_path / "scripts").mkdir()
+    shutil.copy(ROOT / "scripts" / "eval_vlnce.sh", tmp_path / "scripts")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "python").write_text(FAKE_EVAL_PYTHON)
+    (bin_dir / "python").chmod(0o755)
+    calls, shipped = tmp_path / "calls.log", tmp_path / "shipped.txt"
+    env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "CALLS": str(calls), "SHIPPED": str(shipped)}
+
+    def evaluate(*steps):
+        calls.unlink(missing_ok=True)
+        done = subprocess.run(["bash", "scripts/eval_vlnce.sh", *steps], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        return done.stdout, calls.read_text().splitlines() if calls.exists() else []
+
+    (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
+    (tmp_path / "agents" / "checkpoints" / "wsmgmap_r2r_mini.pt").write_text("released")
+    shipped.write_text("scripts/shipped.py wsmgmap wsmgmap_session_cpu 0 default:val_unseen\n"
+                       "scripts/shipped.py random - - default:val_unseen\n")
+    out, ran = evaluate("wsmgmap_tf_only", "wsmgmap", "cma", "random")
+    assert "wsmgmap.dagger=false" in out and "tf_only_r2r_fulltrain.pt is written" in out   # lost with its run folder
+    assert "cma: not trained to the end (and released) yet" in out
+    runs = [line for line in ran if line.startswith("-m suite.run")]
+    assert [r.split()[2:4] for r in runs] == [["agent=wsmgmap", "split=val_seen"], ["agent=wsmgmap", "split=test"],
+                                              ["agent=random", "split=val_seen"], ["agent=random", "split=test"]]
+    assert all("agent_args.checkpoint" not in r for r in runs)   # the released checkpoint, the agent's default
+    assert [line.split()[2] for line in ran if "leaderboard.evaluate" in line] == [
+        "predictions=outputs/runs/r2r_mini/sliding/test/wsmgmap_vlnce/predictions.json",
+        "predictions=outputs/runs/r2r_mini/sliding/test/random/predictions.json"]
+
+    tf_only = tmp_path / "outputs/train/r2r_fulltrain/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt"
+    tf_only.parent.mkdir(parents=True)
+    tf_only.write_text("after teacher forcing")
+    _, ran = evaluate("wsmgmap_tf_only")
+    assert ran == ["-m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "
+                   f"+agent_args.checkpoint={tf_only.relative_to(tmp_path)} "
+                   "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"]
