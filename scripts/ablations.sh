@@ -10,13 +10,15 @@
 # record_all=true) collect teacher-forcing data; each other variant copies theirs (map / aux
 # variants the base's, feature_layer / hallucination variants the record_all run's). Each model
 # is released to agents/checkpoints/ and evaluated on val_unseen into the results store;
-# `python -m leaderboard.tables` shows the ablation tables. Re-running resumes every step.
+# `python -m leaderboard.tables` shows the ablation tables. Re-running resumes every step, and a
+# run whose release and val_unseen run are shipped (scripts/shipped.py --ablation) is skipped.
 # Two lanes may run it at once (scripts/queue_vlnce.sh ends both with it): each run is claimed
 # with a lock ($RUNS/NAME.lock, released when its lane stops), a lane moves past a run the other
 # lane holds, and a variant first waits until the run whose data it copies is finished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS=outputs/train/r2r_mini/ablations
+SCHEDULE=wsmgmap_mini
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(aux=none aux=hard map=none map=fine map=semantic
                                        feature_layer=first feature_layer=classification hallucination=false)
@@ -39,15 +41,23 @@ step() {
     exec {lock}>&-
     return
   fi
+  local variant
+  variant=$(IFS=,; echo "${*#wsmgmap.}")   # the results store's name: map=none,dagger=false
+  if python scripts/shipped.py --ablation "$name" "$variant" $SCHEDULE; then
+    echo "== ${name}: shipped (its release and val_unseen run); skipped"
+    exec {lock}>&-
+    return
+  fi
   local src=()
   if [ "$source" = record_all ]; then
     src=(wsmgmap.record_all=true)
   elif [ -n "$source" ]; then
     flock "$RUNS/$source.lock" true   # until the other lane (if it holds it) has finished it
-    src=("cache.tf_from=$RUNS/$source")
+    # a shipped source was not trained on this machine: the variant collects the same episodes
+    if [ -d "$RUNS/$source/cache.lmdb" ]; then src=("cache.tf_from=$RUNS/$source"); fi
   fi
   echo "== ${name}: train"
-  python -m suite.train agent=wsmgmap schedule=wsmgmap_mini "$@" "${src[@]}" "run_dir=$RUNS/$name" progress=false
+  python -m suite.train agent=wsmgmap schedule=$SCHEDULE "$@" "${src[@]}" "run_dir=$RUNS/$name" progress=false
   cp "$RUNS/$name/wsmgmap_${name}_r2r_mini.pt" agents/checkpoints/
   echo "== ${name}: evaluate val_unseen"
   python -m suite.run agent=wsmgmap split=val_unseen "$@" "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/ablations/$name"

@@ -3,6 +3,7 @@
     python scripts/shipped.py AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
     python scripts/shipped.py --released AGENT SCHEDULE   # its seed-0 model is released
     python scripts/shipped.py --finished CHECKPOINT       # trained through every stage
+    python scripts/shipped.py --ablation NAME VARIANT SCHEDULE   # an ablation's val_unseen is shipped
 
 A session's machine may be new, and then only what is committed is left: the released
 checkpoints and ``leaderboard/released_runs/r2r_mini.jsonl`` (``python -m leaderboard.archive
@@ -17,6 +18,8 @@ agent without weights (random, hand-crafted, oracle) pass SCHEDULE and SEED as `
 ``--released``: ``agents/checkpoints/AGENT_r2r_mini.pt`` is trained through every stage and records
 this training (r2r_fulltrain, SCHEDULE, seed 0). scripts/train_vlnce.sh releases a model the moment
 it is trained, so a model released in one session is evaluated in the next one, not trained again.
+``--ablation``: scripts/ablations.sh's run NAME (released as ``wsmgmap_NAME_r2r_mini.pt``, trained
+on r2r_mini with SCHEDULE, seed 0) has its val_unseen run of VARIANT shipped.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from core.rules import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "leaderboard" / "released_runs" / "r2r_mini.jsonl"
+CHECKPOINTS = ROOT / "agents" / "checkpoints"
 
 
 def _load(checkpoint: Path) -> dict | None:
@@ -52,21 +56,24 @@ def finished(checkpoint: Path) -> bool:
 
 def released(agent: str, schedule: str) -> bool:
     """Whether the agent's released checkpoint is the finished seed-0 model of this schedule."""
-    saved = _load(ROOT / "agents" / "checkpoints" / f"{agent}_r2r_mini.pt")
+    saved = _load(CHECKPOINTS / f"{agent}_r2r_mini.pt")
     return _finished(saved) and [checkpoint_training(saved["config"]).get(k) for k in ("dataset", "schedule", "seed")] \
         == ["r2r_fulltrain", schedule, 0]
 
 
-def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]]) -> bool:
-    """Whether every (variant, split) in ``wanted`` has a shipped run of this training."""
+def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]],
+            dataset: str = "r2r_fulltrain", release: str | None = None) -> bool:
+    """Whether every (variant, split) in ``wanted`` has a shipped run of this training (on
+    ``dataset``); for seed 0, of the training the released checkpoint (``release``, default
+    ``AGENT_r2r_mini.pt``) records."""
     if not SHIPPED.exists():
         return False
-    released = None
-    if schedule is not None and seed == 0:   # the runs must be of the training the release records
-        checkpoint = ROOT / "agents" / "checkpoints" / f"{agent}_r2r_mini.pt"
-        if not checkpoint.exists():
+    recorded = None
+    if schedule is not None and seed == 0:
+        saved = _load(CHECKPOINTS / (release or f"{agent}_r2r_mini.pt"))
+        if saved is None:
             return False
-        released = checkpoint_training(torch.load(checkpoint, map_location="cpu", weights_only=True)["config"])
+        recorded = checkpoint_training(saved["config"])
     have = set()
     for line in SHIPPED.read_text().splitlines():
         run = json.loads(line)
@@ -75,9 +82,9 @@ def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tup
             continue
         if schedule is None and trained is not None:
             continue
-        if schedule is not None and (trained is None or released not in (None, trained) or
+        if schedule is not None and (trained is None or recorded not in (None, trained) or
                                      [trained.get(k) for k in ("dataset", "schedule", "seed")] !=
-                                     ["r2r_fulltrain", schedule, seed]):
+                                     [dataset, schedule, seed]):
             continue
         have.add((run["variant"], run["split"]))
     return all(w in have for w in wanted)
@@ -88,8 +95,12 @@ def main(argv: list[str]) -> int:
         return 0 if finished(Path(argv[1])) else 1
     if argv[:1] == ["--released"] and len(argv) == 3:
         return 0 if released(argv[1], argv[2]) else 1
+    if argv[:1] == ["--ablation"] and len(argv) == 4:
+        name, variant, schedule = argv[1:]
+        return 0 if shipped("wsmgmap", schedule, 0, [(variant, "val_unseen")], "r2r_mini",
+                            f"wsmgmap_{name}_r2r_mini.pt") else 1
     if len(argv) < 3 or argv[0].startswith("--"):
-        print("usage:", "; ".join(line.split("#")[0].strip() for line in __doc__.strip().splitlines()[2:5]),
+        print("usage:", "; ".join(line.split("#")[0].strip() for line in __doc__.strip().splitlines()[2:6]),
               file=sys.stderr)
         return 2
     agent, schedule, seed_text, *pairs = argv

@@ -22,12 +22,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 FAKE_PYTHON = """#!/usr/bin/env bash
 for a in "$@"; do case $a in run_dir=*) run=${a#run_dir=} ;; esac; done
-if [ "$2" = suite.train ] && [ -e "$run" ]; then
+if [ "$1" = scripts/shipped.py ]; then   # the shipped runs: one query per line
+  grep -qxF "$*" "$SHIPPED"
+elif [ "$2" = suite.train ] && [ -e "$run" ]; then
   echo "recheck $(basename "$run")" >> "$CALLS"
 elif [ "$2" = suite.train ]; then
   echo "start $(basename "$run") $(date +%s.%N) $*" >> "$CALLS"
   sleep 0.5
-  mkdir -p "$run" && touch "$run/wsmgmap_$(basename "$run")_r2r_mini.pt"
+  mkdir -p "$run/cache.lmdb" && touch "$run/wsmgmap_$(basename "$run")_r2r_mini.pt"
   echo "end $(basename "$run") $(date +%s.%N)" >> "$CALLS"
 fi
 """
@@ -41,8 +43,9 @@ def test_two_lanes_share_the_ablation_study_and_train_each_run_once(tmp_path):
     bin_dir.mkdir()
     (bin_dir / "python").write_text(FAKE_PYTHON)
     (bin_dir / "python").chmod(0o755)
-    calls = tmp_path / "calls.log"
-    env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "CALLS": str(calls)}
+    calls, shipped = tmp_path / "calls.log", tmp_path / "shipped.txt"
+    shipped.write_text("")
+    env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "CALLS": str(calls), "SHIPPED": str(shipped)}
     lanes = [subprocess.Popen(["bash", "scripts/ablations.sh"], cwd=tmp_path, env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for _ in range(2)]
     logs = [lane.communicate(timeout=120)[0] for lane in lanes]
@@ -64,6 +67,17 @@ def test_two_lanes_share_the_ablation_study_and_train_each_run_once(tmp_path):
     assert "wsmgmap.record_all=true" in starts[record_all][1]
     assert sorted(p.name for p in (tmp_path / "agents" / "checkpoints").iterdir()) == \
         sorted(f"wsmgmap_{r}_r2r_mini.pt" for r in runs)
+
+    # a new machine: the base is shipped, so it is skipped and a variant collects its episodes itself
+    shutil.rmtree(tmp_path / "outputs")
+    shipped.write_text(f"scripts/shipped.py --ablation {base} dagger=false wsmgmap_mini\n")
+    calls.unlink()
+    done = subprocess.run(["bash", "scripts/ablations.sh", "map=none"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and f"{base}: shipped" in done.stdout, done.stdout + done.stderr
+    started = [line for line in calls.read_text().splitlines() if line.startswith("start")]
+    assert len(started) == 1 and "map-none_dagger-false" in started[0] and "cache.tf_from" not in started[0]
+    assert "wsmgmap.map=none wsmgmap.dagger=false" in started[0]
 
 
 def _shipped(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
@@ -123,6 +137,16 @@ def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
     assert _shipped(tmp_path, "--released", "law", "session_cpu").returncode == 1   # none released
     checkpoint.write_bytes(b"cut short")
     assert _shipped(tmp_path, "--finished", str(checkpoint)).returncode == 1
+    # --ablation: scripts/ablations.sh's runs, r2r_mini scale, each with its own release
+    write(run("wsmgmap", "val_unseen", "map=none,dagger=false", dataset="r2r_mini", schedule="wsmgmap_mini"))
+    ablation = ("--ablation", "map-none_dagger-false", "map=none,dagger=false", "wsmgmap_mini")
+    assert _shipped(tmp_path, *ablation).returncode == 1   # not released
+    torch.save({"config": {**config, "dataset": "r2r_mini", "schedule": {"name": "wsmgmap_mini"}}},
+               tmp_path / "agents" / "checkpoints" / "wsmgmap_map-none_dagger-false_r2r_mini.pt")
+    assert _shipped(tmp_path, *ablation).returncode == 0
+    assert _shipped(tmp_path, *ablation[:3], "mini").returncode == 1
+    assert _shipped(tmp_path, "--ablation", "aux-none_dagger-false", "aux=none,dagger=false",
+                    "wsmgmap_mini").returncode == 1
     usage = _shipped(tmp_path, "--released", "cma")
     assert usage.returncode == 2 and usage.stderr.startswith("usage:") and "Traceback" not in usage.stderr
 
