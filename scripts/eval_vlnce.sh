@@ -10,7 +10,8 @@
 # same way, so the tables pair every learned agent with them on the same episodes.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
 # so re-running resumes it; a split whose run is already shipped (scripts/shipped.py) is skipped,
-# and so is a model not trained through every stage (and, for seed 0, not released).
+# and so is a model not trained through every stage (and, for seed 0, not released). Two lanes may
+# run this at once: a split one is evaluating ($out.lock) is left to it by the other.
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   python -m leaderboard.tables tables=orderings,seeds ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
@@ -68,19 +69,27 @@ for step in "${steps[@]}"; do
       continue
     fi
     out=outputs/runs/r2r_mini/sliding/$split/$agent$tag
+    mkdir -p "$(dirname "$out")"
+    exec {lock}> "$out.lock"   # two lanes may evaluate at once: a split is one lane's while it runs
+    if ! flock -n "$lock"; then
+      echo "== $step: $split: the other lane is evaluating it"
+      exec {lock}>&-
+      continue
+    fi
     if [ "$split" != test ]; then
       echo "== $step: evaluate $split"
       python -m suite.run agent=$agent split=$split "${model[@]}" "hydra.run.dir=$out"
-      continue
-    fi
-    echo "== $step: test (inference, then scored)"
-    python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
-    # scored once: re-running records no second run of the same predictions
-    if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \
+    else
+      echo "== $step: test (inference, then scored)"
+      python -m suite.run agent=$agent split=test mode=inference "${model[@]}" "hydra.run.dir=$out"
+      # scored once: re-running records no second run of the same predictions
+      if ! python -c "import hashlib, json, sys; s = json.load(open(sys.argv[1])); \
 sys.exit(s['sha256'] != hashlib.sha256(open(sys.argv[2], 'rb').read()).hexdigest())" "$out/scores.json" "$out/predictions.json" 2>/dev/null; then
-      python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
-        "variant='$variant'" "out=$out/scores.json"
+        python -m leaderboard.evaluate "predictions=$out/predictions.json" split=test record=true agent=$agent \
+          "variant='$variant'" "out=$out/scores.json"
+      fi
     fi
+    exec {lock}>&-
   done
 done
 # The store's runs as text (leaderboard/released_runs/r2r_mini.jsonl): commit it with the releases,

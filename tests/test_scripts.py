@@ -9,6 +9,7 @@ variant after its source), not the learning.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
@@ -251,6 +252,12 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     tf_only = tmp_path / "outputs/train/r2r_fulltrain/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt"
     tf_only.parent.mkdir(parents=True)
     tf_only.write_text("after teacher forcing")
+    held = tmp_path / "outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false.lock"
+    held.parent.mkdir(parents=True)
+    with open(held, "w") as lock:   # the other lane is evaluating it
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        out, ran = evaluate("wsmgmap_tf_only")
+    assert ran == [] and "val_unseen: the other lane is evaluating it" in out
     _, ran = evaluate("wsmgmap_tf_only")
     assert ran == ["-m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "
                    f"+agent_args.checkpoint={tf_only.relative_to(tmp_path)} "
