@@ -240,6 +240,16 @@ def pick_episodes(pool: list[Any], n: int | None, seed: int, stage: int, by_path
     return sorted(chosen, key=lambda e: e.scene_id)  # stable: keeps the seeded order within a house
 
 
+def stage_episodes(cfg: DictConfig, pool: list[Any], kind: str, n: int | None, stage: int) -> list[Any]:
+    """The episodes stage ``stage`` of a run collects: teacher forcing ("tf") draws whole paths
+    seeded by ``schedule.tf.episode_seed`` (the run's seed where it is null), so every agent and
+    seed of a schedule is taught the same episodes; a DAgger stage draws single episodes seeded
+    by the run's seed."""
+    tf = kind == "tf"
+    pick_seed = cfg.schedule.tf.get("episode_seed") if tf else None
+    return pick_episodes(pool, n, int(cfg.seed) if pick_seed is None else int(pick_seed), stage, by_path=tf)
+
+
 def _write_atomic(path: Path, text: str) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(text)
@@ -262,12 +272,13 @@ def release(policy: nn.Module, config: dict[str, Any], metrics: dict[str, Any], 
 
 def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     """What decides a run's teacher-forcing trajectories: which episodes (dataset, seed, splits,
-    count, step cap; :func:`pick_episodes` is seeded by these; with the whole pool, ``episodes``
+    count, step cap; :func:`stage_episodes` draws by these; with the whole pool, ``episodes``
     null, the seed orders the same episodes only, so it does not count), the contact rule they
     were driven under and what is recorded of them."""
     sched = config.get("schedule", {})
     tf = sched.get("tf", {})
-    seed = tf.get("episode_seed", config.get("seed")) if tf.get("episodes") is not None else None
+    seed = tf.get("episode_seed")
+    seed = (config.get("seed") if seed is None else seed) if tf.get("episodes") is not None else None
     return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": seed,
             "splits": tf.get("splits"),
             "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
@@ -425,9 +436,7 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
     from tqdm import tqdm
 
     seed, policy = int(cfg.seed), learner.policy
-    tf = st["kind"] == "tf"
-    pick_seed = cfg.schedule.tf.get("episode_seed") if tf else None
-    episodes = pick_episodes(pool, st["episodes"], seed if pick_seed is None else int(pick_seed), si, by_path=tf)
+    episodes = stage_episodes(cfg, pool, st["kind"], st["episodes"], si)
     base = _shared_paths(episodes) if (st["beta"] >= 1.0 and learner.teacher_path_only
                                        and bool(cfg.collect.get("share_paths", True))) else [None] * len(episodes)
     policy.eval()

@@ -25,7 +25,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
-    from agents.trainer import episode_pool, pick_episodes
+    from agents.trainer import episode_pool, stage_episodes
     from core.config import compose_config
     from suite.env import env_config
     from suite.rollout import run_episodes
@@ -34,7 +34,7 @@ def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     own = {k: v for k, v in pairs if k in ("n", "checkpoint")}
     cfg = compose_config("train", [a for a, (k, _) in zip(argv, pairs) if k not in own])
     pool, gt, root = episode_pool(cfg, list(cfg.schedule.tf.splits))
-    taught = pick_episodes(pool, cfg.schedule.tf.episodes, int(cfg.seed), 0)
+    taught = stage_episodes(cfg, pool, "tf", cfg.schedule.tf.episodes, 0)
     n = min(int(own.get("n", 24)), len(taught))
     pick = sorted(np.random.default_rng(1).choice(len(taught), n, replace=False))
     args = {"checkpoint": own["checkpoint"]} if "checkpoint" in own else {}

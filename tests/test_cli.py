@@ -10,6 +10,8 @@ import cv2
 import pytest
 import torch
 
+SCHEDULES = Path(__file__).resolve().parents[1] / "core" / "conf" / "schedule"
+
 
 def _run(*args, timeout=300):
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, timeout=timeout,
@@ -171,7 +173,7 @@ _RAY_ADDRESS = ("null (start Ray on this machine), auto, or HOST:PORT (ray://HOS
     ("suite.run", ["agent=random", "nosuchkey=1"],
      "error: Could not override 'nosuchkey'. To append to your config use +nosuchkey=1 (Key 'nosuchkey' is not in struct)"),
     ("suite.train", ["schedule=nope"], "error: In 'train': Could not find 'schedule/nope' Available options in "
-                                       "'schedule': mini paper vlnce_cpu wsmgmap_mini wsmgmap_paper wsmgmap_vlnce_cpu"),
+                                       "'schedule': " + " ".join(sorted(p.stem for p in SCHEDULES.glob("*.yaml")))),
 ])
 def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_path):
     r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,

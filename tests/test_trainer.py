@@ -582,9 +582,11 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
     import agents.trainer as trainer
     import baselines.imitation as imitation
 
+    # one simulation per episode: teacher forcing draws its two as one path's two instructions,
+    # which collect.share_paths would simulate once
     common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=1",
               "schedule.dagger.episodes=2", "schedule.dagger.epochs=1", "schedule.dagger.p=0.5",
-              "schedule.collect_max_steps=20"]
+              "schedule.collect_max_steps=20", "collect.share_paths=false"]
     full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
     real, calls = imitation.collect_episode, []
 
