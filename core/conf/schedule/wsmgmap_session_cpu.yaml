@@ -5,6 +5,7 @@
 # runs the U-Net and the map stack at every step. Teacher forcing on 900 episodes (300 whole
 # paths from the 72 train houses), the first 900 of session_cpu's 2,100 (the same episode_seed
 # and draw), then one DAgger iteration of 100 episodes with the paper's expert probability 0.5.
+# Measured on one core beside another lane: collection ~30 min, a teacher-forcing epoch ~15 min.
 #   python -m suite.train agent=wsmgmap dataset=r2r_fulltrain schedule=wsmgmap_session_cpu
 name: wsmgmap_session_cpu
 lr: 1.0e-3   # Adam; 4x the paper's 2.5e-4
@@ -16,6 +17,6 @@ tf:
 dagger:
   iterations: 1
   episodes: 100
-  epochs: 2                    # over the whole aggregate cache (~1,000 trajectories)
+  epochs: 1                    # over the whole aggregate cache (~1,000 trajectories, ~17 min on one core)
   p: 0.5
 collect_max_steps: 300
