@@ -4,8 +4,9 @@
 # evaluate it on r2r_mini's val_unseen and val_seen (suite.run) and test (held-out goals: suite.run
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
 # seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
-# and WS-MGMap's model after teacher forcing (tf_only_r2r_fulltrain.pt, variant dagger=false: the
-# DAgger ablation at this scale) on val_unseen only. The agents without weights (random,
+# and WS-MGMap's model after teacher forcing (agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt, which
+# scripts/train_vlnce.sh writes when teacher forcing ends; variant dagger=false: the DAgger ablation
+# at this scale) on val_unseen only. The agents without weights (random,
 # hand-crafted, the privileged oracle: not on test, whose goals it would need) are evaluated the
 # same way, so the tables pair every learned agent with them on the same episodes.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
@@ -33,7 +34,7 @@ for step in "${steps[@]}"; do
     seq2seq|cma|law) agent=$step sched=session_cpu seed=0 ck=agents/checkpoints/${step}_r2r_mini.pt ;;
     wsmgmap) agent=wsmgmap sched=wsmgmap_session_cpu seed=0 ck=agents/checkpoints/wsmgmap_r2r_mini.pt ;;
     wsmgmap_tf_only) agent=wsmgmap sched=wsmgmap_session_cpu seed=0
-                     ck=$runs/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt ;;
+                     ck=agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt ;;
     cma_seed1) agent=cma sched=session_cpu seed=1 ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt ;;
     wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_session_cpu seed=1
                    ck=$runs/wsmgmap_wsmgmap_session_cpu_seed1/wsmgmap_r2r_fulltrain.pt ;;
@@ -45,8 +46,7 @@ for step in "${steps[@]}"; do
   esac
   if [ -z "$ready" ]; then
     if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
-      echo "== $step: $ck is written when that run ends teacher forcing; a run past it without one (or a lost"
-      echo "   file) needs its own training: python -m suite.train agent=wsmgmap schedule=wsmgmap_session_cpu dataset=r2r_fulltrain wsmgmap.dagger=false"
+      echo "== $step: $ck is written when WS-MGMap's run ends teacher forcing (bash scripts/train_vlnce.sh wsmgmap)"
     else
       echo "== $step: not trained to the end (and released) yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
     fi

@@ -37,6 +37,9 @@ family=${agent/seq2seq/cma}   # whose seed-0 run (outputs/train/r2r_fulltrain/AG
 tf_from=() run_dir=()
 if [ "$step" != "$family" ] && [ -d "$runs/${family}_$sched/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/${family}_$sched"); fi
 if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
+# WS-MGMap's model after teacher forcing (the DAgger ablation) is released into the work tree the
+# moment teacher forcing ends, so a machine lost during DAgger still leaves it to evaluate
+if [ "$step" = wsmgmap ]; then run_dir+=("tf_only_out=$PWD/agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"); fi
 if [ "$seed" = 0 ] && python scripts/shipped.py --released "$agent" "$sched"; then
   echo "== $step: released (agents/checkpoints/${agent}_r2r_mini.pt records this training); nothing to train"
   exit 0

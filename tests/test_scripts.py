@@ -239,7 +239,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     shipped.write_text("scripts/shipped.py wsmgmap wsmgmap_session_cpu 0 default:val_unseen\n"
                        "scripts/shipped.py random - - default:val_unseen\n")
     out, ran = evaluate("wsmgmap_tf_only", "wsmgmap", "cma", "random")
-    assert "wsmgmap.dagger=false" in out and "tf_only_r2r_fulltrain.pt is written" in out   # lost with its run folder
+    assert "wsmgmap_tf_only_r2r_mini.pt is written when WS-MGMap's run ends teacher forcing" in out
     assert "cma: not trained to the end (and released) yet" in out
     runs = [line for line in ran if line.startswith("-m suite.run")]
     assert [r.split()[2:4] for r in runs] == [["agent=wsmgmap", "split=val_seen"], ["agent=wsmgmap", "split=test"],
@@ -249,8 +249,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
         "predictions=outputs/runs/r2r_mini/sliding/test/wsmgmap_vlnce/predictions.json",
         "predictions=outputs/runs/r2r_mini/sliding/test/random/predictions.json"]
 
-    tf_only = tmp_path / "outputs/train/r2r_fulltrain/wsmgmap_wsmgmap_session_cpu/tf_only_r2r_fulltrain.pt"
-    tf_only.parent.mkdir(parents=True)
+    tf_only = tmp_path / "agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"
     tf_only.write_text("after teacher forcing")
     held = tmp_path / "outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false.lock"
     held.parent.mkdir(parents=True)
