@@ -5,8 +5,8 @@
 # outputs/ (caches, half-trained runs) and data/ with it: the lanes keep them in $VLNCE_STATE
 # (default ~/.local/state/vlnce-suite), outside the tree, behind symlinks of the same names.
 # Lane a: CMA; WS-MGMap's model after teacher forcing evaluated if lane b has trained it by then
-# (it is written at the end of WS-MGMap's teacher forcing, about when CMA's evaluation ends, and
-# lives only in lane b's run folder); Seq2Seq and the second CMA seed (both copy CMA's
+# (scripts/train_vlnce.sh releases it into agents/checkpoints/ at the end of WS-MGMap's teacher
+# forcing, about when CMA's evaluation ends); Seq2Seq and the second CMA seed (both copy CMA's
 # teacher-forcing data), LAW.
 # Lane b: the agents without weights evaluated (random, hand-crafted, oracle: what every learned
 # agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its
@@ -59,7 +59,7 @@ for step in "${steps[@]}"; do
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
     *) if bash scripts/train_vlnce.sh --shipped "$step"; then echo "   shipped; skipped"; continue; fi
        bash scripts/train_vlnce.sh "$step"   # trains and releases it (a released one: nothing to do)
-       # WS-MGMap's model after teacher forcing first: it lives only in the run folder, not in the work tree
+       # WS-MGMap's model after teacher forcing first (unless lane a is evaluating it): the DAgger ablation
        if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap_tf_only wsmgmap; else bash scripts/eval_vlnce.sh "$step"; fi ;;
   esac
 done
