@@ -31,11 +31,16 @@ case "$step" in
 esac
 if [ -n "$check" ]; then exec python scripts/shipped.py "$agent" "$sched" "$seed" "${shipped[@]}"; fi
 # The second seed and Seq2Seq copy the teacher-forcing trajectories of the seed-0 run of their
-# family where it has them; without it (say, on a new machine after that model was released)
-# they collect the same episodes themselves (the schedules' episode_seed).
-family=${agent/seq2seq/cma}   # whose seed-0 run (outputs/train/r2r_fulltrain/AGENT_SCHEDULE) it copies
+# family where it has them (outputs/train/r2r_fulltrain/AGENT_SCHEDULE), CMA's second seed else
+# Seq2Seq's (the same episodes and features: say, on a new machine after CMA was released);
+# without one they collect the same episodes themselves (the schedules' episode_seed).
+family=${agent/seq2seq/cma}
+sources=()
+case $step in seq2seq|wsmgmap_seed1) sources=("${family}_$sched") ;; cma_seed1) sources=("cma_$sched" "seq2seq_$sched") ;; esac
 tf_from=() run_dir=()
-if [ "$step" != "$family" ] && [ -d "$runs/${family}_$sched/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/${family}_$sched"); fi
+for source in "${sources[@]}"; do
+  if [ -d "$runs/$source/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/$source"); break; fi
+done
 if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
 # WS-MGMap's model after teacher forcing (the DAgger ablation) is released into the work tree the
 # moment teacher forcing ends, so a machine lost during DAgger still leaves it to evaluate

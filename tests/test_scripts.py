@@ -188,6 +188,11 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
     line = train("cma_seed1")
     assert f"cache.tf_from={runs}/cma_session_cpu" in line and f"run_dir={runs}/cma_session_cpu_seed1" in line
     assert "cache.tf_from" not in train("cma") and "cache.tf_from" not in train("law")
+    (tmp_path / runs / "cma_session_cpu" / "cache.lmdb").rmdir()   # freed, or CMA released on another machine
+    (tmp_path / runs / "seq2seq_session_cpu" / "cache.lmdb").mkdir(parents=True)
+    assert "cache.tf_from" not in train("seq2seq")
+    assert f"cache.tf_from={runs}/seq2seq_session_cpu" in train("cma_seed1")   # the same episodes and features
+    assert "cache.tf_from" not in train("wsmgmap_seed1")
     assert train("--shipped", "wsmgmap").split()[1:] == [
         "wsmgmap", "wsmgmap_session_cpu", "0", "default:val_unseen", "default:val_seen", "default:test",
         "dagger=false:val_unseen"]
