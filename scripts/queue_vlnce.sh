@@ -4,9 +4,9 @@
 # Each lane logs to logs/queue_LANE.log. A new session lays the work tree anew, which would lose
 # outputs/ (caches, half-trained runs) and data/ with it: the lanes keep them in $VLNCE_STATE
 # (default ~/.local/state/vlnce-suite), outside the tree, behind symlinks of the same names.
-# Lane a: CMA; WS-MGMap's model after teacher forcing evaluated if lane b has trained it by then
-# (scripts/train_vlnce.sh releases it into agents/checkpoints/ at the end of WS-MGMap's teacher
-# forcing, about when CMA's evaluation ends); Seq2Seq and the second CMA seed (both copy CMA's
+# Lane a: CMA; then WS-MGMap and its model after teacher forcing evaluated beside lane b, split by
+# split, if lane b has trained them by then (scripts/train_vlnce.sh releases both into
+# agents/checkpoints/ as they are trained, about when CMA's evaluation ends); Seq2Seq and the second CMA seed (both copy CMA's
 # teacher-forcing data), LAW.
 # Lane b: the agents without weights evaluated (random, hand-crafted, oracle: what every learned
 # agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its
@@ -31,11 +31,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 case "${1:-}" in
-  a) steps=(cma "eval wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
+  a) steps=(cma "eval wsmgmap wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
             cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations) ;;
   b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_session_cpu" wsmgmap_seed1
             "free wsmgmap_wsmgmap_session_cpu_seed1" ablations) ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
