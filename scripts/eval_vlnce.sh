@@ -14,7 +14,7 @@
 # and so is a model not trained through every stage (and, for seed 0, not released). Two lanes may
 # run this at once: a split one is evaluating ($out.lock) is left to it by the other.
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
-#   python -m leaderboard.tables tables=orderings,seeds ci=interval
+#   python -m leaderboard.tables tables=[orderings,seeds] ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -63,5 +63,5 @@ for step in "${steps[@]}"; do
        if [ "$step" = wsmgmap ]; then bash scripts/eval_vlnce.sh wsmgmap_tf_only wsmgmap; else bash scripts/eval_vlnce.sh "$step"; fi ;;
   esac
 done
-echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=orderings,seeds ci=interval"
+echo "== $(date -u +%FT%TZ) lane $1: done; then: python -m leaderboard.tables tables=[orderings,seeds] ci=interval"
 echo "   and ship the runs (commit): python -m leaderboard.archive action=export"
