@@ -769,7 +769,8 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
     assert unseen_sr == {"Random": "0.6 [0.0, 1.6]", "Hand-crafted": "0.3 [0.0, 1.0]"}   # bold: best of the rows
 
     # The README's results table says what these tables say: each of its rows whose agent has
-    # shipped runs shows the tables' val_unseen SR (with its interval), OS and NE on the sliding track.
+    # shipped runs shows the tables' val_unseen SR (with its interval), OS and NE on the sliding track;
+    # a row marked "(old build)" is a release not yet retrained, so its agent has no shipped run.
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     lines = [ln for ln in readme.split("## Current results", 1)[1].split("\n## ", 1)[0].splitlines()
              if ln.startswith("|")]
@@ -778,6 +779,10 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
     checked = []
     for line in lines[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells[0].endswith(" (old build)"):
+            label = cells[0].removesuffix(" (old build)")
+            assert not _md_row(text, "Table 1", label)[9], f"README row {cells[0]!r}: {label} has shipped runs now"
+            continue
         row = _md_row(text, "Table 1", cells[0])
         if not row[9]:
             continue   # not shipped yet
