@@ -44,7 +44,7 @@ done
 if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
 # WS-MGMap's model after teacher forcing (the DAgger ablation) is released into the work tree the
 # moment teacher forcing ends, so a machine lost during DAgger still leaves it to evaluate
-if [ "$step" = wsmgmap ]; then run_dir+=("tf_only_out=$PWD/agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"); fi
+if [ "$step" = wsmgmap ]; then common+=("tf_only_out=$PWD/agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"); fi
 if [ "$seed" = 0 ] && python scripts/shipped.py --released "$agent" "$sched"; then
   echo "== $step: released (agents/checkpoints/${agent}_r2r_mini.pt records this training); nothing to train"
   exit 0
