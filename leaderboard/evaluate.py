@@ -354,7 +354,32 @@ def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
 
 # -- CLI ---------------------------------------------------------------------------------------
 
-def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
+def provenance(cfg: Any, path: Path) -> dict[str, Any]:
+    """The checkpoint hash, training and code revision to record with a prediction file: those of
+    the ``suite.run mode=inference`` run that wrote exactly this file, when it ran this agent on
+    this dataset and split (so a shipped test run says which model it scores, as a val run does);
+    nothing for any other file. A file that run wrote under another dataset, split or rule is
+    refused: recording it as asked would file its scores under the wrong row."""
+    from suite.run import predictions_provenance
+
+    found = predictions_provenance(path)
+    if found is None:
+        return {}
+    ran = found["fingerprint"]
+    asked = {"dataset": str(cfg.dataset.name), "split": str(cfg.split), "rule": str(cfg.rule)}
+    wrong = [k for k, v in asked.items() if ran.get(k) != v]
+    if wrong:
+        raise DatasetError(f"{path}: its run.json says suite.run wrote it with "
+                           f"{', '.join(f'{k}={ran.get(k)}' for k in wrong)}, so it cannot be recorded under "
+                           f"{', '.join(f'{k}={asked[k]}' for k in wrong)}; pass "
+                           f"{' '.join(f'{k}={ran.get(k)}' for k in wrong)}")
+    if ran.get("agent") != str(cfg.agent):
+        return {}
+    return {"checkpoint_hash": ran.get("checkpoint_hash"), "code_revision": found["code_revision"],
+            "trained": found["trained"]}
+
+
+def _record(cfg: Any, known: dict[str, Any], digest: str, metrics: dict, rows: list[dict]) -> int:
     from omegaconf import OmegaConf
 
     from suite.errors import RunError
@@ -367,10 +392,12 @@ def _record(cfg: Any, digest: str, metrics: dict, rows: list[dict]) -> int:
                        f"({e.strerror if isinstance(e, OSError) else e})") from None
     config = OmegaConf.to_container(cfg, resolve=True)
     config["predictions_sha256"] = digest
+    if known:
+        config["trained"] = known["trained"]
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant),
                              dataset=str(cfg.dataset.name), split=str(cfg.split), rule=str(cfg.rule),
-                             checkpoint_hash=None, code_revision=None, seed=int(cfg.seed),
-                             config=config)
+                             checkpoint_hash=known.get("checkpoint_hash"), code_revision=known.get("code_revision"),
+                             seed=int(cfg.seed), config=config)
     store.add_episodes(run_id, rows)
     store.finish_run(run_id, metrics)
     return run_id
@@ -398,6 +425,7 @@ def run(cfg: Any) -> dict:
                     None if cfg.max_step_m is None else float(cfg.max_step_m))
     path = Path(str(cfg.predictions))
     data = read_submission(path, int(cfg.max_bytes))
+    known = provenance(cfg, path) if cfg.record else {}
     metrics, rows = score(data, root, str(cfg.split), limits=limits,
                           success_distance=float(cfg.env.success_distance),
                           episodes=None if cfg.episodes is None else int(cfg.episodes))
@@ -405,7 +433,7 @@ def run(cfg: Any) -> dict:
     result = {"predictions": str(path), "sha256": digest, "dataset": str(cfg.dataset.name),
               "split": str(cfg.split), "rule": str(cfg.rule), "metrics": metrics, "episodes": rows}
     if cfg.record:
-        result["run_id"] = _record(cfg, digest, metrics, rows)
+        result["run_id"] = _record(cfg, known, digest, metrics, rows)
     if cfg.out is not None:
         from leaderboard.tables import write_output
 

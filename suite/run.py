@@ -28,7 +28,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of, positive_number
-from core.io import files_sha256
+from core.io import file_sha256, files_sha256
 from core.rules import contact_rule
 from scenes.fileio import FileFormatError, atomic_write
 from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
@@ -195,7 +195,8 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, dict[str, Any] | None,
 
 
 def _read_run_file(run_file: Path) -> tuple[dict[str, Any] | None, str]:
-    """A run folder's run.json ({"run_id", "fingerprint", "versions"}), or None and why it is not one
+    """A run folder's run.json ({"run_id", "fingerprint", "versions", "trained", "code_revision"}; an
+    inference run's also "predictions_sha256"), or None and why it is not one
     (a file cut short or edited by hand)."""
     try:
         record = json.loads(run_file.read_text())
@@ -235,17 +236,42 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                checkpoint_hash: str | None, training: dict[str, Any] | None) -> int:
     """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
     if previous is not None and previous["run_id"] is not None:
+        if "trained" not in previous:   # written before run.json recorded the training
+            atomic_write(out_dir / "run.json", json.dumps({**previous, "trained": training}, indent=1) + "\n")
         return previous["run_id"]
-    versions = package_versions()
+    versions, revision = package_versions(), _git_revision()
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
                              split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
-                             code_revision=_git_revision(),
-                             seed=int(cfg.seed),
+                             code_revision=revision, seed=int(cfg.seed),
                              config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
                                      "trained": training, "episodes_digest": fingerprint["episodes"]})
-    atomic_write(out_dir / "run.json", json.dumps({"run_id": run_id, "fingerprint": fingerprint,
-                                                   "versions": versions}, indent=1) + "\n")
+    atomic_write(out_dir / "run.json", json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": versions,
+                                                   "trained": training, "code_revision": revision},
+                                                  indent=1) + "\n")
     return run_id
+
+
+def _sign_predictions(out_dir: Path, pred_path: Path) -> None:
+    """Name the prediction file's SHA-256 in run.json, so that whoever scores exactly this file
+    knows which weights and training wrote it (:func:`predictions_provenance`)."""
+    record, _ = _read_run_file(out_dir / "run.json")
+    digest = file_sha256(pred_path, digits=None)
+    if record is not None and record.get("predictions_sha256") != digest:
+        atomic_write(out_dir / "run.json", json.dumps({**record, "predictions_sha256": digest}, indent=1) + "\n")
+
+
+def predictions_provenance(pred_path: Path) -> dict[str, Any] | None:
+    """What wrote a prediction file, when a ``mode=inference`` run wrote exactly this file: its
+    run.json beside it (agent, dataset, split, rule, checkpoint_hash in "fingerprint"; "trained";
+    "code_revision") names the file's SHA-256. None for any other file: a submission from
+    elsewhere, or one edited after the run, carries no provenance the scorer can vouch for."""
+    run_file = pred_path.parent / "run.json"
+    record = _read_run_file(run_file)[0] if run_file.is_file() else None
+    if record is None or record["fingerprint"].get("mode") != "inference" or \
+            record.get("predictions_sha256") != file_sha256(pred_path, digits=None):
+        return None
+    return {"fingerprint": record["fingerprint"], "trained": record.get("trained"),
+            "code_revision": record.get("code_revision")}
 
 
 def _run_worker_pool(todo: list, k: int, scenes_dir: Path, env_yaml: str, agent: str, agent_args: dict, seed: int,
@@ -341,6 +367,7 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         pred_path = out_dir / "predictions.json"
         if not pred_path.exists() or pred_path.read_text() != text:   # a finished run resumed leaves it be
             atomic_write(pred_path, text)
+        _sign_predictions(out_dir, pred_path)
         return {"num_episodes": len(preds), "predictions": str(out_dir / "predictions.json")}
     metrics = aggregate(ordered, getattr(find_agent(str(cfg.agent)), "diagnostics", ()))
     atomic_write(out_dir / "metrics.json", json.dumps(metrics, indent=1, sort_keys=True) + "\n")

@@ -90,8 +90,13 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     store = ResultsStore(tiny_lb / "lb.sqlite")
     assert r["rule"] == "sliding"
     assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
-    # the same file stated as produced under the no-sliding rule is a row of that track
-    r2 = ev.run(_cfg(tiny_lb, preds, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
+    # suite.run wrote this file under the sliding rule (its run.json says so): it is not recorded as
+    # the no-sliding track's; the same poses submitted from elsewhere are a row of the track stated
+    with pytest.raises(ev.DatasetError, match=r"suite.run wrote it with rule=sliding.*pass rule=sliding"):
+        ev.run(_cfg(tiny_lb, preds, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
+    elsewhere = tmp_path / "submitted.json"
+    elsewhere.write_bytes(preds.read_bytes())
+    r2 = ev.run(_cfg(tiny_lb, elsewhere, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
     assert r2["rule"] == "no_sliding" and r2["metrics"] == r["metrics"]
     assert store.latest_run("random", "default", DATASET, "test", "no_sliding") == r2["run_id"]
     assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
@@ -106,6 +111,33 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     # nDTW is 1 up to the 1 mm de-duplication of the expert's turns in place
     assert m["SR"] == 1.0 and m["OS"] == 1.0 and m["nDTW"] == pytest.approx(1.0, abs=1e-3)
     assert m["NE"] < 3.0
+
+
+def test_a_recorded_test_run_names_the_model_that_wrote_it(tiny_lb, tmp_path):
+    """Scores of a released model's own predictions carry its checkpoint hash and training, as its
+    val runs do (so a shipped test run counts as that model's); an edited file carries neither."""
+    from suite.run import evaluate
+    from suite.store import ResultsStore
+
+    cfg = compose_config("run", [f"dataset={DATASET}", f"data_dir={tiny_lb}", "agent=cma", "split=test",
+                                 "episodes=1", "mode=inference", f"results_store={tmp_path}/runs.sqlite"])
+    evaluate(cfg, tmp_path / "cma_test")
+    ran = json.loads((tmp_path / "cma_test" / "run.json").read_text())
+    assert ran["trained"]["dataset"] and ran["fingerprint"]["checkpoint_hash"]
+    preds = tmp_path / "cma_test" / "predictions.json"
+    store = ResultsStore(tmp_path / "lb.sqlite")
+    over = ("episodes=1", "record=true", f"results_store={tmp_path}/lb.sqlite")
+    run = store.export_run(ev.run(_cfg(tiny_lb, preds, *over, "agent=cma"))["run_id"])
+    assert run["checkpoint_hash"] == ran["fingerprint"]["checkpoint_hash"]
+    assert run["config"]["trained"] == ran["trained"] and run["code_revision"] == ran["code_revision"]
+    # another agent's label, or the file changed after the run: scored, but no model is vouched for
+    other = store.export_run(ev.run(_cfg(tiny_lb, preds, *over, "agent=mine"))["run_id"])
+    data = json.loads(preds.read_text())
+    data[next(iter(data))][-1]["heading"] += 0.5
+    preds.write_text(json.dumps(data))
+    edited = store.export_run(ev.run(_cfg(tiny_lb, preds, *over, "agent=cma"))["run_id"])
+    for r in (other, edited):
+        assert r["checkpoint_hash"] is None and "trained" not in r["config"]
 
 
 def test_fallback_geodesic_off_grid():
