@@ -83,11 +83,13 @@ def checkpoint_contents(path: str | Path, arch: str) -> Iterator[None]:
 
 
 def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:
-    """What a learned agent's checkpoint says of its training: dataset, schedule name, seed and
-    the frozen U-Net it read (its file name; two studies on different encoders differ here)."""
+    """What a learned agent's checkpoint says of its training: dataset and its format (None:
+    trained before formats were recorded), schedule name, seed and the frozen U-Net it read (its
+    file name; two studies on different encoders differ here)."""
     sched = config.get("schedule")
     unet = (config.get("encoders") or {}).get("unet")
-    return {"dataset": config.get("dataset"), "schedule": sched.get("name") if isinstance(sched, dict) else None,
+    return {"dataset": config.get("dataset"), "dataset_format": config.get("dataset_format"),
+            "schedule": sched.get("name") if isinstance(sched, dict) else None,
             "seed": int(config.get("seed", 0)), "unet": Path(unet).stem if unet else None}
 
 

@@ -52,6 +52,7 @@ from agents.checkpoint_io import read_run_state
 from agents.learners import Learner, make_learner, path_key
 from core.rules import RULES, contact_rule
 from suite.agents import register_trainer
+from suite.build import FORMAT
 
 __all__ = ["train_epoch", "train", "Stage", "plan_stages", "release", "teacher_data", "reuse_teacher_data"]
 
@@ -279,7 +280,8 @@ def teacher_data(learner: Learner, config: dict[str, Any]) -> dict[str, Any]:
     tf = sched.get("tf", {})
     seed = tf.get("episode_seed")
     seed = (config.get("seed") if seed is None else seed) if tf.get("episodes") is not None else None
-    return {"dataset": config.get("dataset"), "rule": config.get("rule", RULES[1]), "seed": seed,
+    return {"dataset": config.get("dataset"), "dataset_format": config.get("dataset_format"),
+            "rule": config.get("rule", RULES[1]), "seed": seed,
             "splits": tf.get("splits"),
             "episodes": tf.get("episodes"), "collect_max_steps": sched.get("collect_max_steps"),
             **learner.recorded(config)}
@@ -335,7 +337,7 @@ def checkpoint_config(cfg: DictConfig, learner: Learner, root: Path) -> dict[str
     """The ``config`` of the checkpoints a run releases: the learner's, plus what decides the
     data (dataset, contact rule, word list, schedule, seed) and the optimiser."""
     sched = cfg.schedule
-    return {**learner.config, "dataset": str(cfg.dataset.name),
+    return {**learner.config, "dataset": str(cfg.dataset.name), "dataset_format": FORMAT,
             # the contact rule the policy was trained under (checkpoints without it: no_sliding)
             "rule": contact_rule(bool(cfg.env.allow_sliding)),
             "vocab": dataset_vocab(root, str(sched.tf.splits[0])),

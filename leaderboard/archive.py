@@ -9,8 +9,8 @@ measured when the machine that ran them is gone. Config: core/conf/archive.yaml.
 
 Runs keep their start and finish times, so the tables pick the same runs from an imported store
 as from the one exported; loading twice adds nothing. Export keeps, of each model (agent,
-variant, split, rule, checkpoint, training), the latest finished run over the whole split, the
-only one any table can show.
+variant, split, rule, checkpoint, training, dataset format), the latest finished run over the
+whole split, the only one any table can show; runs of an older dataset format stay as its record.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ def export_runs(store: ResultsStore, dataset: str) -> list[dict]:
                 df["started_at"], df["finished_at"]):
             if finished is None or limited(config):
                 continue
-            key = (rule, split, agent, variant, ck, trained_text(config))
+            key = (rule, split, agent, variant, ck, trained_text(config),
+                   config.get("dataset_format") if isinstance(config, dict) else None)
             keep[key] = max(keep.get(key, ("", -1)), (str(started), int(run_id)))
     # in start order, so that loading into an empty store gives the runs their ids in that order too
     return [store.export_run(run_id) for _, run_id in sorted(keep.values())]

@@ -22,6 +22,11 @@ geodesic (and the same off-grid fallback, :func:`fallback_geodesic`), nDTW again
 expert's dense GT ``locations``, success = last entry has ``stop`` and NE < 3 m,
 steps = entries - 1. Collisions are unknown from poses and are not reported. A valid file
 made from the trajectories of a ``suite.run`` evaluation scores exactly what it reported.
+
+With ``record=true`` the scores become a run of the results store, under the dataset format they
+were scored on. A file that ``suite.run mode=inference`` wrote (its run.json beside it names the
+file's SHA-256) is recorded with that run's checkpoint hash, training and code revision, as a
+val run is, and refused under a rule, split or dataset that run did not use.
 """
 
 from __future__ import annotations
@@ -382,6 +387,8 @@ def provenance(cfg: Any, path: Path) -> dict[str, Any]:
 def _record(cfg: Any, known: dict[str, Any], digest: str, metrics: dict, rows: list[dict]) -> int:
     from omegaconf import OmegaConf
 
+    from suite.build import FORMAT
+
     from suite.errors import RunError
     from suite.store import ResultsStore
 
@@ -392,6 +399,7 @@ def _record(cfg: Any, known: dict[str, Any], digest: str, metrics: dict, rows: l
                        f"({e.strerror if isinstance(e, OSError) else e})") from None
     config = OmegaConf.to_container(cfg, resolve=True)
     config["predictions_sha256"] = digest
+    config["dataset_format"] = FORMAT   # run() scored against a dataset of this format
     if known:
         config["trained"] = known["trained"]
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant),
@@ -405,7 +413,7 @@ def _record(cfg: Any, known: dict[str, Any], digest: str, metrics: dict, rows: l
 
 def run(cfg: Any) -> dict:
     """Score per ``cfg`` (the composed `evaluate` config); raises the two error types."""
-    from suite.build import SPLITS, dataset_dir
+    from suite.build import FORMAT, SPLITS, dataset_dir, dataset_format
 
     if cfg.predictions is None:
         raise SubmissionError("no file given: pass predictions=FILE")
@@ -420,6 +428,9 @@ def run(cfg: Any) -> dict:
     if not (root / f"{cfg.split}.json.gz").exists():
         raise DatasetError(f"{root / f'{cfg.split}.json.gz'}: missing (build the dataset with "
                            f"python -m suite.build dataset={cfg.dataset.name})")
+    if dataset_format(root) != FORMAT:
+        raise DatasetError(f"{root}: dataset format {dataset_format(root)}, this code scores format {FORMAT} "
+                           f"(rebuild it with python -m suite.build dataset={cfg.dataset.name})")
     limits = Limits(int(cfg.max_entries), float(cfg.bounds_margin), float(cfg.z_margin),
                     None if cfg.start_tolerance is None else float(cfg.start_tolerance),
                     None if cfg.max_step_m is None else float(cfg.max_step_m))

@@ -200,6 +200,14 @@ def limited(config: Any) -> bool:
     return isinstance(config, dict) and config.get("episodes") is not None
 
 
+def current_format(config: Any) -> bool:
+    """Whether a run ran on the dataset format this code builds (suite.build.FORMAT); runs from
+    before formats were recorded ran on an older one."""
+    from suite.build import FORMAT
+
+    return isinstance(config, dict) and config.get("dataset_format") == FORMAT
+
+
 def trained_text(config: Any) -> str | None:
     """A run config's record of how its model was trained, as 'DATASET/SCHEDULE/UNET'."""
     t = config.get("trained") if isinstance(config, dict) else None
@@ -209,7 +217,8 @@ def trained_text(config: Any) -> str | None:
 
 
 class Results:
-    """Read-only view of the store for one dataset: latest runs, their metrics and episodes.
+    """Read-only view of the store for one dataset: latest runs, their metrics and episodes, of
+    the runs on the current dataset format (:func:`current_format`).
 
     A store file that does not exist, or is empty (0 bytes), is an empty store: rendering never
     creates or writes a file, and opening an empty file as a store would write its schema.
@@ -233,7 +242,9 @@ class Results:
             from suite.store import ResultsStore
 
             self.store = ResultsStore(store_path, read_only=True)
-            self._runs = self.store.runs(dataset=dataset, rule=rule)
+            runs = self.store.runs(dataset=dataset, rule=rule)
+            # a run on houses or episodes of another dataset format is not comparable with today's
+            self._runs = runs.loc[np.array([current_format(c) for c in runs["config"]], dtype=bool)]
         self._episodes: dict[int, pd.DataFrame] = {}
         self._latest: dict[tuple[str, str, str, str | None], int | None] = {}
         self._also_shown: set[int] = set()   # runs picked by same_model (versions() lists what is shown)

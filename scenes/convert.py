@@ -359,7 +359,9 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
     t_collision = time.perf_counter() - t0
 
     out.mkdir(parents=True, exist_ok=True)
-    files = mjcf.write_scene(out, sm, obj_faces, hulls, floor_z, cfg, model_name=mesh.stem)
+    skirts = navgrid.footprint_skirts([h for _, h in hulls], floor_z, tuple(cfg.nav.height_band),
+                                      float(cfg.collision.flat_thickness)) if cfg.collision.skirts else None
+    files = mjcf.write_scene(out, sm, obj_faces, hulls, floor_z, cfg, model_name=mesh.stem, skirts=skirts)
 
     # Navigation grid and top-down semantic maps from the same geometry.
     ng = navgrid.build_navgrid(sm.vertices[floor_mask], [h for _, h in hulls], floor_z,
@@ -390,6 +392,7 @@ def convert(mesh: Path, out: Path, annotation: Path | None, cfg: Any) -> dict[st
         "rooms": len(ann.get("rooms", [])) if ann else 0,
         "visual_geoms": files["visual_geoms"],
         "collision_geoms": files["collision_geoms"],
+        "skirt_geoms": files["skirt_geoms"],
         "navigable_m2": round(float(sum(comp_areas)), 3),
         "largest_component_m2": round(float(comp_areas[0]) if comp_areas else 0.0, 3),
         "components": len(comp_areas),

@@ -50,8 +50,11 @@ def write_obj(path: Path, tri: np.ndarray, uv: np.ndarray | None) -> None:
 
 
 def write_scene(out: Path, sm: Any, obj_faces: dict[int, np.ndarray], hulls: list[tuple[int, np.ndarray]],
-                floor_z: float, cfg: Any, model_name: str = "scene") -> dict[str, Any]:
-    """Write out/scene.xml, out/meshes/*.obj and out/textures/*.png."""
+                floor_z: float, cfg: Any, model_name: str = "scene",
+                skirts: list[np.ndarray | None] | None = None) -> dict[str, Any]:
+    """Write out/scene.xml, out/meshes/*.obj and out/textures/*.png. ``skirts[i]``, when given and
+    not None, is the prism filling under collision part ``hulls[i]`` (navgrid.footprint_skirts),
+    written as a collision geom named after the part (``s<object>_<k>`` under ``c<object>_<k>``)."""
     out = Path(out)
     mdir, tdir = out / "meshes", out / "textures"
     if mdir.exists():
@@ -128,15 +131,18 @@ def write_scene(out: Path, sm: Any, obj_faces: dict[int, np.ndarray], hulls: lis
             geom_objects.append([name, oid, cid])
             n_vis += 1
     counts: dict[int, int] = {}
-    for oid, pts in hulls:
+    skirts = skirts if skirts is not None else [None] * len(hulls)
+    for (oid, pts), skirt in zip(hulls, skirts, strict=True):
         k = counts.get(oid, 0)
         counts[oid] = k + 1
-        name = f"c{oid}_{k}"
-        ET.SubElement(asset, "mesh", name=name, vertex=_fmt(pts, 4))
-        ET.SubElement(world, "geom", name=name, attrib={"class": "collision"}, mesh=name)
+        for name, v in ((f"c{oid}_{k}", pts), (f"s{oid}_{k}", skirt)):
+            if v is not None:
+                ET.SubElement(asset, "mesh", name=name, vertex=_fmt(v, 4))
+                ET.SubElement(world, "geom", name=name, attrib={"class": "collision"}, mesh=name)
     ET.indent(root, space=" ")
     xml = ET.tostring(root, encoding="unicode")
     tmp = out / "scene.xml.tmp"
     tmp.write_text(xml + "\n")
     os.replace(tmp, out / "scene.xml")
-    return {"visual_geoms": n_vis, "collision_geoms": len(hulls), "geom_objects": geom_objects}
+    return {"visual_geoms": n_vis, "collision_geoms": len(hulls), "skirt_geoms": sum(v is not None for v in skirts),
+            "geom_objects": geom_objects}

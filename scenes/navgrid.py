@@ -37,7 +37,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["NavGrid", "build_navgrid", "semantic_topdown", "grid_for"]
+__all__ = ["NavGrid", "build_navgrid", "footprint_skirts", "semantic_topdown", "grid_for"]
 
 _EPS_CELL = 1e-6          # overlap (in cells) below which a footprint does not "touch" a cell
 _FIELD_CACHE_SIZE = 64
@@ -667,6 +667,33 @@ def build_navgrid(floor_tris: np.ndarray, obstacles: list[np.ndarray], floor_z: 
     return NavGrid(resolution=res, origin=(float(origin[0]), float(origin[1])),
                    floor_z=float(floor_z), robot_radius=float(robot_radius), floor=floor,
                    occupied=occupied, free=free, components=_label_components(free))
+
+
+def footprint_skirts(obstacles: list[np.ndarray], floor_z: float, height_band: tuple[float, float],
+                     min_height: float) -> list[np.ndarray | None]:
+    """For each convex collision part, the prism that fills the space under it down to the band's
+    bottom, or None where nothing needs filling.
+
+    The grid counts an obstacle's whole footprint inside the robot's height band as occupied
+    (:func:`build_navgrid`), as VLN-CE's navmesh does for its cylinder agent, but a table top,
+    shelf or window sill floats above the floor, and the robot's low chassis would drive under it
+    until its mast caught the edge and tipped the base over. The prism (the part's band footprint,
+    from the band's bottom up to the part's lowest point) makes physics agree with the grid: the
+    chassis meets it as a wall. Parts reaching down to the band's bottom, parts outside the band
+    and gaps lower than ``min_height`` (the chassis meets the part itself there) get none.
+    """
+    zlo, zhi = floor_z + height_band[0], floor_z + height_band[1]
+    out: list[np.ndarray | None] = []
+    for v in obstacles:
+        v = np.asarray(v, dtype=np.float64).reshape(-1, 3)
+        pts = _slab_points(v, zlo, zhi) if len(v) else None
+        top = float(v[:, 2].min()) if len(v) else zlo
+        foot = _hull2d(pts) if pts is not None and top - zlo >= min_height else None
+        if foot is None or len(foot) < 3:
+            out.append(None)
+            continue
+        out.append(np.vstack([np.c_[foot, np.full(len(foot), zlo)], np.c_[foot, np.full(len(foot), top)]]))
+    return out
 
 
 def semantic_topdown(pieces: list[tuple[np.ndarray, int, int]], origin: tuple[float, float],

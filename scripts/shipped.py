@@ -8,7 +8,8 @@
 A session's machine may be new, and then only what is committed is left: the released
 checkpoints and ``leaderboard/released_runs/r2r_mini.jsonl`` (``python -m leaderboard.archive
 action=export`` keeps only evaluations over a whole split). A model counts as done when that
-file holds its runs on the default (sliding) rule, trained on dataset r2r_fulltrain with this
+file holds its runs on the default (sliding) rule and the current dataset format (suite.build.FORMAT),
+trained on dataset r2r_fulltrain of that format with this
 schedule and seed (the training the runner records with every result), on each VARIANT:SPLIT
 asked (default: ``default`` on val_unseen, val_seen and test for seed 0; ``seed=N`` on
 val_unseen and test for seed N, what scripts/eval_vlnce.sh runs for a second seed); for seed 0,
@@ -32,6 +33,7 @@ import torch
 
 from agents.checkpoint_io import checkpoint_training
 from core.rules import RULES
+from suite.build import FORMAT
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "leaderboard" / "released_runs" / "r2r_mini.jsonl"
@@ -57,8 +59,8 @@ def finished(checkpoint: Path) -> bool:
 def released(agent: str, schedule: str) -> bool:
     """Whether the agent's released checkpoint is the finished seed-0 model of this schedule."""
     saved = _load(CHECKPOINTS / f"{agent}_r2r_mini.pt")
-    return _finished(saved) and [checkpoint_training(saved["config"]).get(k) for k in ("dataset", "schedule", "seed")] \
-        == ["r2r_fulltrain", schedule, 0]
+    return _finished(saved) and [checkpoint_training(saved["config"]).get(k) for k in
+                                 ("dataset", "dataset_format", "schedule", "seed")] == ["r2r_fulltrain", FORMAT, schedule, 0]
 
 
 def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]],
@@ -78,13 +80,13 @@ def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tup
     for line in SHIPPED.read_text().splitlines():
         run = json.loads(line)
         trained = run["config"].get("trained")
-        if run["agent"] != agent or run["rule"] != RULES[0]:
+        if run["agent"] != agent or run["rule"] != RULES[0] or run["config"].get("dataset_format") != FORMAT:
             continue
         if schedule is None and trained is not None:
             continue
         if schedule is not None and (trained is None or recorded not in (None, trained) or
-                                     [trained.get(k) for k in ("dataset", "schedule", "seed")] !=
-                                     [dataset, schedule, seed]):
+                                     [trained.get(k) for k in ("dataset", "dataset_format", "schedule", "seed")] !=
+                                     [dataset, FORMAT, schedule, seed]):
             continue
         have.add((run["variant"], run["split"]))
     return all(w in have for w in wanted)

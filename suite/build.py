@@ -24,6 +24,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from scenes.batch import config_hash
 from scenes.fileio import atomic_write
 from suite.episodes import (FRAME, Episode, Vocab, canonical_position, canonical_yaw, path_length, read_json_gz,
                             sample_paths, sample_walks, viewpoint_graph, write_json_gz)
@@ -53,12 +54,29 @@ def _hash(obj: Any) -> str:
 GT_ALLOW_SLIDING = True
 
 
+#: The dataset format: bumped when the houses, episodes or GT a build writes change for the same
+#: settings. A dataset of another format is rebuilt before use (stale houses and shards only);
+#: runs and trained models record the format, and the tables rank only runs of this one.
+#: 7: a hidden skirt under every collision part that floats inside the robot's height band.
+FORMAT = 7
+
+
+def dataset_format(root: Path) -> int | None:
+    """The format a built dataset folder records in its dataset.json (None: not built, or older
+    than formats were recorded)."""
+    try:
+        return json.loads((root / "dataset.json").read_text()).get("format")
+    except (OSError, json.JSONDecodeError, AttributeError):
+        return None
+
+
 def shard_config(cfg: DictConfig) -> dict[str, Any]:
     d = OmegaConf.to_container(cfg.dataset, resolve=True)
     env = OmegaConf.to_container(cfg.env, resolve=True)
     env["allow_sliding"] = GT_ALLOW_SLIDING
-    # format: bump when shard contents change for the same settings (stale shards are rebuilt).
-    return {"format": 6, "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
+    # format: bump when shard contents change for the same settings (stale shards are rebuilt);
+    # "scenes": the houses' build settings, so rebuilt houses get their expert GT simulated again.
+    return {"format": FORMAT, "scenes": config_hash(cfg), "dataset": {k: d[k] for k in ("seed", "paths_per_house", "instructions_per_path", "graph")},
             "env": env, "robot": OmegaConf.to_container(cfg.robot, resolve=True)}
 
 
@@ -232,7 +250,7 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
         from suite.episodes import save
         save(root / f"{split}.json.gz", episodes, vocab, {"dataset": str(cfg.dataset.name), "split": split})
         write_json_gz(root / f"{split}_gt.json.gz", gt)
-    meta = {"name": str(cfg.dataset.name), "frame": FRAME, "splits": list(SPLITS), "shard_hash": chash,
+    meta = {"name": str(cfg.dataset.name), "format": FORMAT, "frame": FRAME, "splits": list(SPLITS), "shard_hash": chash,
             "houses": {g: [house_dir(root / "scenes", s).name for s in v] for g, v in groups.items()},
             "vocab_size": len(vocab.words)}
     atomic_write(root / "dataset.json", json.dumps(meta, indent=1, sort_keys=True) + "\n")

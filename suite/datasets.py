@@ -18,7 +18,7 @@ __all__ = ["load_split", "split_by_house"]
 
 def load_split(cfg: DictConfig):
     """Episodes of the requested split, building the dataset first if needed."""
-    from suite.build import SPLITS, build, dataset_dir
+    from suite.build import FORMAT, SPLITS, build, dataset_dir, dataset_format
     from suite.episodes import EpisodeFileError, load, load_gt
 
     if cfg.split not in SPLITS:
@@ -27,6 +27,10 @@ def load_split(cfg: DictConfig):
     if not (root / "dataset.json").exists():
         print(f"dataset {cfg.dataset.name!r} is not built yet: building it in {root} (once; later runs reuse it)",
               file=sys.stderr)
+        build(cfg)
+    elif dataset_format(root) != FORMAT:
+        print(f"dataset {cfg.dataset.name!r} in {root} has format {dataset_format(root)}, this code writes "
+              f"{FORMAT}: rebuilding what changed (once)", file=sys.stderr)
         build(cfg)
     try:
         episodes, _ = load(root / f"{cfg.split}.json.gz")

@@ -32,6 +32,7 @@ from core.io import file_sha256, files_sha256
 from core.rules import contact_rule
 from scenes.fileio import FileFormatError, atomic_write
 from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
+from suite.build import FORMAT
 from suite.datasets import load_split, split_by_house
 from suite.distributed import RAY_ADDRESS, run_on_ray
 from suite.episodes import load
@@ -147,7 +148,8 @@ def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash
     ``split_digest`` is the whole split's :func:`episodes_digest`)."""
     return {"agent": str(cfg.agent), "variant": str(cfg.variant),
             "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
-            "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "split": str(cfg.split),
+            "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "dataset_format": FORMAT,
+            "split": str(cfg.split),
             "episodes": split_digest, "seed": int(cfg.seed), "mode": str(cfg.mode),
             "rule": run_rule(cfg), "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
 
@@ -244,7 +246,8 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                              split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
                              code_revision=revision, seed=int(cfg.seed),
                              config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
-                                     "trained": training, "episodes_digest": fingerprint["episodes"]})
+                                     "trained": training, "episodes_digest": fingerprint["episodes"],
+                                     "dataset_format": FORMAT})
     atomic_write(out_dir / "run.json", json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": versions,
                                                    "trained": training, "code_revision": revision},
                                                   indent=1) + "\n")

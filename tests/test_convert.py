@@ -78,7 +78,8 @@ def test_unseen_mesh_becomes_a_navigable_scene(unseen):
     assert abs(summary["floor_z"]) < 1e-3
     assert summary["coacd"]["runs"] >= 1, "the concave wall should go through CoACD"
     model = mujoco.MjModel.from_xml_path(str(d / "scene" / "scene.xml"))
-    assert model.ngeom == summary["visual_geoms"] + summary["collision_geoms"]
+    assert model.ngeom == summary["visual_geoms"] + summary["collision_geoms"] + summary["skirt_geoms"]
+    assert summary["skirt_geoms"] == 1   # under the table top; the legs and walls reach the floor
     ng = NavGrid.load(d / "scene" / "navgrid.npz")
     inner = (ROOM[0] - 0.2) * (ROOM[1] - 0.2)
     assert inner - 2.5 < ng.area(1) < inner - 0.6, ng.area(1)   # minus the table (+ clearance)
@@ -101,10 +102,11 @@ def test_doorway_and_table_legs_are_not_sealed(unseen):
     # Beside the doorway the wall blocks.
     hit = mujoco.mj_ray(model, data, np.array([1.0, 1.0, 1.0]), np.array([0, -1.0, 0]), coll, 1, -1, gid)
     assert 0.9 < hit < 1.1
-    # Under the table top, between the legs, there is free space (a low robot band sees it).
+    # Under the table top, between the legs, there is free space (a low robot band sees it):
+    # the collision parts, without the skirt that makes the robot meet the top as a wall.
     hulls = []
     for g in range(model.ngeom):
-        if model.geom_group[g] == 3:
+        if model.geom_group[g] == 3 and model.geom(g).name.startswith("c"):
             m = model.geom_dataid[g]
             v = model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]]
             hulls.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])  # mesh frame -> world
@@ -112,6 +114,35 @@ def test_doorway_and_table_legs_are_not_sealed(unseen):
     low = build_navgrid(floor, hulls, 0.0, robot_radius=0.1, height_band=(0.03, 0.5))
     assert low.is_navigable(TABLE)
     assert not low.is_navigable((TABLE[0] + 0.55, TABLE[1] + 0.35))  # a leg
+
+
+def test_the_robot_meets_a_table_top_where_the_grid_says_it_cannot_go(unseen, tmp_path):
+    """The grid counts the table's whole footprint as occupied; without the skirt under its top the
+    robot's chassis drives under it until the mast catches the edge and the base tips over, with
+    the skirt the chassis is blocked at the edge like at a wall. The grid is the same either way."""
+    import math
+
+    from omegaconf import OmegaConf
+
+    from suite.robot import DiffDrive, build_model, default_config
+
+    d, _, cfg = unseen
+    convert(d / "room.glb", tmp_path / "bare", None, OmegaConf.merge(cfg, {"collision": {"skirts": False}}))
+    grids = [np.load(p / "navgrid.npz") for p in (d / "scene", tmp_path / "bare")]
+    assert all(np.array_equal(grids[0][k], grids[1][k]) for k in grids[0].files)
+    edge = TABLE[1] - 0.4                      # the top's near edge, between two legs
+    ends = {}
+    for name, scene in (("skirts", d / "scene"), ("bare", tmp_path / "bare")):
+        rc = default_config()
+        model = build_model(scene / "scene.xml", rc, allow_sliding=True)
+        robot = DiffDrive(model, mujoco.MjData(model), rc, allow_sliding=True)
+        robot.reset(TABLE[0], edge - 0.12, math.pi / 2)   # chassis 2 cm from the edge, facing it
+        ends[name] = [robot.step(1) for _ in range(3)], robot.pose()
+    results, pose = ends["skirts"]
+    assert results[0].blocked and not any(r.failed for r in results)
+    assert edge - 0.1 - 0.01 < pose[1] <= edge - 0.1 + 0.005   # the chassis at the edge, not under it
+    results, pose = ends["bare"]
+    assert pose[1] > edge and results[0].failed and results[0].reason.startswith("tipped")
 
 
 def test_collision_parts_cover_the_concave_wall(unseen):

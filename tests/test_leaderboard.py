@@ -17,6 +17,7 @@ import pytest
 from core.config import compose_config
 from leaderboard import tables
 from leaderboard.bootstrap import bootstrap_mean, paired_difference
+from suite.build import FORMAT
 from suite.metrics import aggregate
 from suite.store import ResultsStore
 
@@ -49,11 +50,12 @@ def _rows(agent: str, split: str, n: int, seed: int) -> list[dict]:
 def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "default", n: int = 12,
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
              extra: dict | None = None, rule: str = "sliding", versions: dict | None = None,
-             trained: dict | None = None, checkpoint_hash: str | None = None) -> int:
+             trained: dict | None = None, checkpoint_hash: str | None = None,
+             dataset_format: int | None = FORMAT) -> int:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
                           checkpoint_hash=checkpoint_hash, code_revision=None, seed=seed,
                           config={"agent": agent, "episodes": episodes_limit, "versions": versions,
-                                  "trained": trained})
+                                  "trained": trained, "dataset_format": dataset_format})
     rows = _rows(agent, split, n, seed)
     for r in rows:
         r.update(extra or {})
@@ -248,6 +250,11 @@ def test_latest_finished_full_split_run_is_used(store, tmp_path):
     _add_run(store, "random", "val_seen", seed=7)                            # a newer full run
     after = _md_row(tables.run(cfg), "Table 1", "Random")
     assert after[1] != before[1] and after[6:] == before[6:]
+    # a newer run on another dataset format (or one from before formats were recorded) ran on
+    # other houses or episodes: not comparable, never shown
+    for old_format in (FORMAT - 1, None):
+        _add_run(store, "random", "val_seen", seed=8, dataset_format=old_format)
+        assert _md_row(tables.run(cfg), "Table 1", "Random") == after
 
 
 def test_ablation_rows_keyed_by_variant(store, tmp_path):
@@ -291,7 +298,8 @@ def test_teacher_forcing_only_study_rows(store, tmp_path):
 
 def _run_sr(store: ResultsStore, agent: str, variant: str, srs: list[float]) -> None:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
-                          checkpoint_hash=None, code_revision=None, seed=0, config={"agent": agent})
+                          checkpoint_hash=None, code_revision=None, seed=0,
+                          config={"agent": agent, "dataset_format": FORMAT})
     rows = _rows(agent, "val_unseen", len(srs), 0)
     for r, sr in zip(rows, srs):
         r["SR"] = sr
@@ -523,7 +531,7 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
     def run_with(agent: str, variant: str, successes: int, trained: dict | None = None) -> None:
         run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
                               checkpoint_hash=None, code_revision=None, seed=0,
-                              config={"agent": agent, "trained": trained})
+                              config={"agent": agent, "trained": trained, "dataset_format": FORMAT})
         rows = _rows(agent, "val_unseen", 12, 0)
         for i, r in enumerate(rows):
             r["SR"] = float(i < successes)

@@ -96,11 +96,15 @@ def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
     (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
     assert _shipped(tmp_path, "random", "-", "-").returncode == 1   # no file yet
 
-    trained = {"dataset": "r2r_fulltrain", "schedule": "session_cpu", "seed": 0, "unet": "unet_v4_r2r_mini"}
+    from suite.build import FORMAT
 
-    def run(agent, split, variant="default", rule="sliding", **training):
+    trained = {"dataset": "r2r_fulltrain", "dataset_format": FORMAT, "schedule": "session_cpu", "seed": 0,
+               "unet": "unet_v4_r2r_mini"}
+
+    def run(agent, split, variant="default", rule="sliding", dataset_format=FORMAT, **training):
         return {"agent": agent, "split": split, "variant": variant, "rule": rule,
-                "config": {"trained": {**trained, **training} if agent != "random" else None}}
+                "config": {"trained": {**trained, **training} if agent != "random" else None,
+                           "dataset_format": dataset_format}}
 
     def write(*runs):
         shipped.write_text("".join(json.dumps(r) + "\n" for r in runs))
@@ -108,15 +112,20 @@ def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
     write(run("random", "val_unseen"), run("random", "val_seen"), run("random", "test", rule="no_sliding"))
     assert _shipped(tmp_path, "random", "-", "-", "default:val_unseen", "default:val_seen").returncode == 0
     assert _shipped(tmp_path, "random", "-", "-").returncode == 1   # test only on the other rule
+    write(run("random", "val_unseen", dataset_format=FORMAT - 1), run("random", "val_seen"))
+    assert _shipped(tmp_path, "random", "-", "-", "default:val_unseen").returncode == 1   # an older dataset
 
     cma = [run("cma", s) for s in ("val_unseen", "val_seen", "test")]
     write(*cma)
     assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 1   # no released checkpoint
     checkpoint = tmp_path / "agents" / "checkpoints" / "cma_r2r_mini.pt"
-    config = {"dataset": "r2r_fulltrain", "schedule": {"name": "session_cpu"}, "seed": 0,
+    config = {"dataset": "r2r_fulltrain", "dataset_format": FORMAT, "schedule": {"name": "session_cpu"}, "seed": 0,
               "encoders": {"unet": "agents/checkpoints/unet_v4_r2r_mini.pt"}}
     torch.save({"config": config}, checkpoint)
     assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 0
+    torch.save({"config": {**config, "dataset_format": None}}, checkpoint)
+    assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 1   # released before formats: retrain
+    torch.save({"config": config}, checkpoint)
     assert _shipped(tmp_path, "cma", "vlnce_cpu", "0").returncode == 1   # another schedule's model
     torch.save({"config": {**config, "schedule": {"name": "mini"}}}, checkpoint)
     assert _shipped(tmp_path, "cma", "session_cpu", "0").returncode == 1   # the release is another training

@@ -6,6 +6,10 @@ collision:
   min_piece: 0.03       # pieces smaller than this (m) get no collision (knobs, handles)
   flat_height: 0.02     # pieces lying on the floor lower than this (rugs) get no collision
   flat_thickness: 0.02  # open flat surfaces are thickened to this to make a solid hull
+  skirts: true          # fill under every part inside nav.height_band down to the band's bottom (a
+                        # hidden prism of its footprint), as the nav grid counts it: the robot meets a
+                        # table top or shelf as a wall instead of driving under it until its mast
+                        # catches the edge and tips it over (false: the scenes before 2026-12-22)
   coacd:
     threshold: 0.08
     max_convex_hull: 16
