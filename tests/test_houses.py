@@ -82,7 +82,8 @@ def test_scene_loads_and_is_cheap_to_draw(house):
     visual = [g for g in range(model.ngeom) if model.geom_group[g] in (1, 2)]
     collision = [g for g in range(model.ngeom) if model.geom_group[g] == 3]
     assert len(visual) == meta["summary"]["visual_geoms"] <= 400
-    assert len(collision) == meta["summary"]["collision_geoms"] > 0
+    assert len(collision) == meta["summary"]["collision_geoms"] + meta["summary"]["skirt_geoms"]
+    assert meta["summary"]["collision_geoms"] > meta["summary"]["skirt_geoms"] > 0   # tables, shelves, sills
     assert all(model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0 for g in visual)
     assert all(model.geom_contype[g] == 1 for g in collision)
     assert model.vis.map.znear * model.stat.extent <= 0.05  # nothing near the camera is clipped
