@@ -388,7 +388,6 @@ def _record(cfg: Any, known: dict[str, Any], digest: str, metrics: dict, rows: l
     from omegaconf import OmegaConf
 
     from suite.build import FORMAT
-
     from suite.errors import RunError
     from suite.store import ResultsStore
 
@@ -428,8 +427,9 @@ def run(cfg: Any) -> dict:
     if not (root / f"{cfg.split}.json.gz").exists():
         raise DatasetError(f"{root / f'{cfg.split}.json.gz'}: missing (build the dataset with "
                            f"python -m suite.build dataset={cfg.dataset.name})")
-    if dataset_format(root) != FORMAT:
-        raise DatasetError(f"{root}: dataset format {dataset_format(root)}, this code scores format {FORMAT} "
+    found = dataset_format(root)
+    if found != FORMAT:
+        raise DatasetError(f"{root}: dataset format {found}, this code scores format {FORMAT} "
                            f"(rebuild it with python -m suite.build dataset={cfg.dataset.name})")
     limits = Limits(int(cfg.max_entries), float(cfg.bounds_margin), float(cfg.z_margin),
                     None if cfg.start_tolerance is None else float(cfg.start_tolerance),

@@ -238,8 +238,6 @@ def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None
                checkpoint_hash: str | None, training: dict[str, Any] | None) -> int:
     """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
     if previous is not None and previous["run_id"] is not None:
-        if "trained" not in previous:   # written before run.json recorded the training
-            atomic_write(out_dir / "run.json", json.dumps({**previous, "trained": training}, indent=1) + "\n")
         return previous["run_id"]
     versions, revision = package_versions(), _git_revision()
     run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
