@@ -10,7 +10,9 @@ ends on the house's nav grid:
   piece of furniture that the nav grid's robot-radius margin keeps the expert away from;
 - *under furniture*: deeper inside the blocked area than the robot's radius allows, which
   only happens where the chassis fits under something (a bench seat, a table) and the mast is
-  caught by it, with the obstacle below the camera's view.
+  caught by it, with the obstacle below the camera's view. Since dataset format 7 a hidden
+  skirt fills the space under every such part, so on a current build this count should be 0:
+  anything else is a hole in the skirts (``scenes.navgrid.footprint_skirts``) worth a bug report.
 
 Printed per run: episodes that reached the step limit, episodes with a stuck run, stuck runs
 and their steps by class. The numbers in docs/results.md "Where they get stuck" come from here.
