@@ -67,6 +67,20 @@ def check_archive(path: Path) -> None:
     raise ValueError(f"file={path}: no such archive (shipped with the suite: {shipped})")
 
 
+def missing_from(path: Path, store: ResultsStore) -> int:
+    """How many runs of an existing archive file the store does not hold. Exporting replaces the
+    file, so a store that never loaded it (a new machine) would silently drop what it ships."""
+    if not path.is_file():
+        return 0
+    held = set()
+    for rule in RULES:
+        df = store.runs(rule=rule)
+        held |= set(zip(df["agent"], df["variant"], df["split"], df["rule"], map(str, df["started_at"])))
+    lines = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+    return sum((r.get("agent"), r.get("variant"), r.get("split"), r.get("rule"), str(r.get("started_at")))
+               not in held for r in lines)
+
+
 def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
     """Import every run of the file; (runs added, runs the store already held). Every line is
     checked before the first is imported, so a bad line (one error naming the file, the line
@@ -103,6 +117,11 @@ def main() -> None:
                 check_archive(path)   # before the store is created
             store = ResultsStore(Path(str(cfg.results_store)), read_only=cfg.action == "export")
             if cfg.action == "export":
+                lacking = missing_from(path, store)
+                if lacking:
+                    raise ValueError(f"{path} holds {lacking} runs that results_store={store.path} lacks, and "
+                                     f"exporting would drop them; load it first (python -m leaderboard.archive), "
+                                     f"then export, or pass file=PATH to write elsewhere")
                 records = export_runs(store, str(cfg.dataset.name))
                 if not records:   # never replace a file with nothing
                     raise ValueError(f"results_store={store.path}: no finished whole-split run of "

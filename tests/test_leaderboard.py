@@ -799,3 +799,21 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
             f"README row {cells[0]!r} differs from python -m leaderboard.tables over the shipped runs"
         checked.append(cells[0])
     assert {"Random", "Hand-crafted", "Oracle (privileged)"} <= set(checked)
+
+
+def test_export_refuses_to_drop_shipped_runs_the_store_never_loaded(tmp_path):
+    """On a new machine the store holds only what it evaluated; exporting it over the shipped file
+    would drop every other shipped run. The export names what is missing until the file is loaded."""
+    from leaderboard import archive
+
+    lines = (archive.RELEASED_DIR / "r2r_mini.jsonl").read_text().splitlines()
+    shipped = tmp_path / "r2r_mini.jsonl"
+    shipped.write_text("\n".join(lines) + "\n")
+    one = tmp_path / "one.jsonl"
+    one.write_text(lines[0] + "\n")
+    store = ResultsStore(tmp_path / "new_machine.sqlite")
+    archive.load_archive(one, store)
+    assert archive.missing_from(shipped, store) == len(lines) - 1
+    archive.load_archive(shipped, store)
+    assert archive.missing_from(shipped, store) == 0
+    assert archive.missing_from(tmp_path / "absent.jsonl", store) == 0
