@@ -72,10 +72,8 @@ def missing_from(path: Path, store: ResultsStore) -> int:
     file, so a store that never loaded it (a new machine) would silently drop what it ships."""
     if not path.is_file():
         return 0
-    held = set()
-    for rule in RULES:
-        df = store.runs(rule=rule)
-        held |= set(zip(df["agent"], df["variant"], df["split"], df["rule"], map(str, df["started_at"])))
+    df = store.runs()
+    held = set(zip(df["agent"], df["variant"], df["split"], df["rule"], map(str, df["started_at"])))
     lines = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
     return sum((r.get("agent"), r.get("variant"), r.get("split"), r.get("rule"), str(r.get("started_at")))
                not in held for r in lines)
