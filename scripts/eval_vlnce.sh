@@ -14,17 +14,31 @@
 # and so is a model not trained through every stage (and, for seed 0, not released). Two lanes may
 # run this at once: a split one is evaluating ($out.lock) is left to it by the other.
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
+#   bash scripts/eval_vlnce.sh --rule no_sliding [random handcrafted oracle seq2seq cma law wsmgmap]
+# --rule no_sliding: the second track (env.allow_sliding=false: a blocked FORWARD stops at the
+# obstacle) for the agents without weights and the released models, on val_unseen only (the
+# README's second column), into outputs/runs/r2r_mini/no_sliding/...
 #   python -m leaderboard.tables tables=[orderings,seeds] ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
+rule=sliding
 known=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
+if [ "${1:-}" = --rule ]; then
+  case "${2:-}" in
+    sliding) ;;
+    no_sliding) known=(random handcrafted oracle seq2seq cma law wsmgmap) ;;
+    *) echo "error: --rule '${2:-}'; accepted: sliding, no_sliding" >&2; exit 2 ;;
+  esac
+  rule=$2
+  shift 2
+fi
 steps=("$@")
 [ ${#steps[@]} -gt 0 ] || steps=("${known[@]}")
 for step in "${steps[@]}"; do   # every step checked before any evaluation starts
   if [[ " ${known[*]} " != *" $step "* ]]; then
-    echo "error: unknown step '$step'; steps: ${known[*]}" >&2
+    echo "error: unknown step '$step' for rule $rule; steps: ${known[*]}" >&2
     exit 2
   fi
 done
@@ -63,12 +77,13 @@ for step in "${steps[@]}"; do
   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split.
   # The oracle is privileged: it needs the goals test holds out.
   if [ "$step" = oracle ]; then splits=(val_unseen val_seen); fi
+  if [ "$rule" = no_sliding ]; then splits=(val_unseen) model+=(env.allow_sliding=false); fi
   for split in "${splits[@]}"; do
-    if python scripts/shipped.py "$agent" "$sched" "$seed" "$variant:$split"; then
-      echo "== $step: $split already shipped"
+    if python scripts/shipped.py --rule "$rule" "$agent" "$sched" "$seed" "$variant:$split"; then
+      echo "== $step: $split ($rule) already shipped"
       continue
     fi
-    out=outputs/runs/r2r_mini/sliding/$split/$agent$tag
+    out=outputs/runs/r2r_mini/$rule/$split/$agent$tag
     mkdir -p "$(dirname "$out")"
     exec {lock}> "$out.lock"   # two lanes may evaluate at once: a split is one lane's while it runs
     if ! flock -n "$lock"; then
@@ -77,7 +92,7 @@ for step in "${steps[@]}"; do
       continue
     fi
     if [ "$split" != test ]; then
-      echo "== $step: evaluate $split"
+      echo "== $step: evaluate $split ($rule)"
       python -m suite.run agent=$agent split=$split "${model[@]}" "hydra.run.dir=$out"
     else
       echo "== $step: test (inference, then scored)"

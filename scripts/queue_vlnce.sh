@@ -12,11 +12,15 @@
 # agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its
 # second seed (copies WS-MGMap's teacher-forcing data). Both lanes end with the WS-MGMap ablation
 # study (scripts/ablations.sh, r2r_mini scale), which the two share run by run: the lane that
-# finishes first starts it and the other takes what is left. Each model is evaluated (and
+# finishes first starts it and the other takes what is left. Last, both lanes share the
+# no-sliding track (scripts/eval_vlnce.sh --rule no_sliding: val_unseen of every released model
+# and of the agents without weights). Each model is evaluated (and
 # released, scripts/eval_vlnce.sh) as soon as it is trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
 # restarting a lane after an interruption continues it (`python scripts/queue_status.py` says where each
 # run stands); a failing step stops its lane with that
-# step's message last in the log.
+# step's message last in the log. Edit the queue scripts by writing a copy and renaming it over
+# the old file, never in place: a running bash reads its script as it goes, and a lane in the
+# middle of one would go on reading the edited file at the old byte offset.
 # Disk: a trained run's trajectory cache is deleted once no later step copies from it (the
 # copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
 # them at once would not fit this machine's free disk. A freed run cannot take more DAgger
@@ -30,12 +34,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
+nosliding="eval --rule no_sliding random handcrafted oracle cma wsmgmap seq2seq law"
 case "${1:-}" in
   a) steps=(cma "eval wsmgmap wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
-            cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations) ;;
+            cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations "$nosliding") ;;
   b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_session_cpu" wsmgmap_seed1
-            "free wsmgmap_wsmgmap_session_cpu_seed1" ablations) ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations)" >&2
+            "free wsmgmap_wsmgmap_session_cpu_seed1" ablations "$nosliding") ;;
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations, the no-sliding track)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"

@@ -1,6 +1,6 @@
 """Exit 0 when the shipped runs already hold a queue step's evaluations, so the lanes skip it.
 
-    python scripts/shipped.py AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
+    python scripts/shipped.py [--rule RULE] AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
     python scripts/shipped.py --released AGENT SCHEDULE   # its seed-0 model is released
     python scripts/shipped.py --finished CHECKPOINT       # trained through every stage
     python scripts/shipped.py --ablation NAME VARIANT SCHEDULE   # an ablation's val_unseen is shipped
@@ -8,7 +8,8 @@
 A session's machine may be new, and then only what is committed is left: the released
 checkpoints and ``leaderboard/released_runs/r2r_mini.jsonl`` (``python -m leaderboard.archive
 action=export`` keeps only evaluations over a whole split). A model counts as done when that
-file holds its runs on the default (sliding) rule and the current dataset format (suite.build.FORMAT),
+file holds its runs on the contact rule asked (``--rule``: sliding, the default track, or
+no_sliding) and the current dataset format (suite.build.FORMAT),
 trained on dataset r2r_fulltrain of that format with this
 schedule and seed (the training the runner records with every result), on each VARIANT:SPLIT
 asked (default: ``default`` on val_unseen, val_seen and test for seed 0; ``seed=N`` on
@@ -64,10 +65,10 @@ def released(agent: str, schedule: str) -> bool:
 
 
 def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tuple[str, str]],
-            dataset: str = "r2r_fulltrain", release: str | None = None) -> bool:
-    """Whether every (variant, split) in ``wanted`` has a shipped run of this training (on
-    ``dataset``); for seed 0, of the training the released checkpoint (``release``, default
-    ``AGENT_r2r_mini.pt``) records."""
+            dataset: str = "r2r_fulltrain", release: str | None = None, rule: str = RULES[0]) -> bool:
+    """Whether every (variant, split) in ``wanted`` has a shipped run under ``rule`` of this
+    training (on ``dataset``); for seed 0, of the training the released checkpoint (``release``,
+    default ``AGENT_r2r_mini.pt``) records."""
     if not SHIPPED.exists():
         return False
     recorded = None
@@ -80,7 +81,7 @@ def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tup
     for line in SHIPPED.read_text().splitlines():
         run = json.loads(line)
         trained = run["config"].get("trained")
-        if run["agent"] != agent or run["rule"] != RULES[0] or run["config"].get("dataset_format") != FORMAT:
+        if run["agent"] != agent or run["rule"] != rule or run["config"].get("dataset_format") != FORMAT:
             continue
         if schedule is None and trained is not None:
             continue
@@ -101,6 +102,12 @@ def main(argv: list[str]) -> int:
         name, variant, schedule = argv[1:]
         return 0 if shipped("wsmgmap", schedule, 0, [(variant, "val_unseen")], "r2r_mini",
                             f"wsmgmap_{name}_r2r_mini.pt") else 1
+    rule = RULES[0]
+    if argv[:1] == ["--rule"]:
+        if len(argv) < 2 or argv[1] not in RULES:
+            print(f"error: --rule {argv[1] if len(argv) > 1 else ''!r}: accepted: {', '.join(RULES)}", file=sys.stderr)
+            return 2
+        rule, argv = argv[1], argv[2:]
     if len(argv) < 3 or argv[0].startswith("--"):
         print("usage:", "; ".join(line.split("#")[0].strip() for line in __doc__.strip().splitlines()[2:6]),
               file=sys.stderr)
@@ -120,7 +127,7 @@ def main(argv: list[str]) -> int:
         wanted = [(f"seed={seed}", "val_unseen"), (f"seed={seed}", "test")]
     else:
         wanted = [("default", s) for s in ("val_unseen", "val_seen", "test")]
-    return 0 if shipped(agent, None if schedule == "-" else schedule, seed, wanted) else 1
+    return 0 if shipped(agent, None if schedule == "-" else schedule, seed, wanted, rule=rule) else 1
 
 
 if __name__ == "__main__":

@@ -217,7 +217,7 @@ def test_eval_vlnce_checks_every_step_before_the_first_runs():
     r = subprocess.run(["bash", str(repo / "scripts" / "eval_vlnce.sh"), "cma", "bogus"],
                        capture_output=True, text=True, timeout=60, cwd=repo)
     assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == ("error: unknown step 'bogus'; steps: random handcrafted oracle seq2seq cma law "
+    assert r.stderr.strip() == ("error: unknown step 'bogus' for rule sliding; steps: random handcrafted oracle seq2seq cma law "
                                 "wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1")
 
 

@@ -112,6 +112,10 @@ def test_shipped_runs_decide_which_models_a_lane_skips(tmp_path):
     write(run("random", "val_unseen"), run("random", "val_seen"), run("random", "test", rule="no_sliding"))
     assert _shipped(tmp_path, "random", "-", "-", "default:val_unseen", "default:val_seen").returncode == 0
     assert _shipped(tmp_path, "random", "-", "-").returncode == 1   # test only on the other rule
+    assert _shipped(tmp_path, "--rule", "no_sliding", "random", "-", "-", "default:test").returncode == 0
+    assert _shipped(tmp_path, "--rule", "no_sliding", "random", "-", "-", "default:val_unseen").returncode == 1
+    bad_rule = _shipped(tmp_path, "--rule", "slide", "random", "-", "-")
+    assert bad_rule.returncode == 2 and bad_rule.stderr == "error: --rule 'slide': accepted: sliding, no_sliding\n"
     write(run("random", "val_unseen", dataset_format=FORMAT - 1), run("random", "val_seen"))
     assert _shipped(tmp_path, "random", "-", "-", "default:val_unseen").returncode == 1   # an older dataset
 
@@ -250,8 +254,8 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
 
     (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
     (tmp_path / "agents" / "checkpoints" / "wsmgmap_r2r_mini.pt").write_text("released")
-    shipped.write_text("scripts/shipped.py wsmgmap wsmgmap_session_cpu 0 default:val_unseen\n"
-                       "scripts/shipped.py random - - default:val_unseen\n")
+    shipped.write_text("scripts/shipped.py --rule sliding wsmgmap wsmgmap_session_cpu 0 default:val_unseen\n"
+                       "scripts/shipped.py --rule sliding random - - default:val_unseen\n")
     out, ran = evaluate("wsmgmap_tf_only", "wsmgmap", "cma", "random")
     assert "wsmgmap_tf_only_r2r_mini.pt is written when WS-MGMap's run ends teacher forcing" in out
     assert "cma: not trained to the end (and released) yet" in out
@@ -275,3 +279,13 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     assert ran == ["-m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "
                    f"+agent_args.checkpoint={tf_only.relative_to(tmp_path)} "
                    "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"]
+
+    # the no-sliding track: val_unseen only, env.allow_sliding=false, its own run folders and shipped runs
+    with open(shipped, "a") as f:
+        f.write("scripts/shipped.py --rule no_sliding random - - default:val_unseen\n")
+    out, ran = evaluate("--rule", "no_sliding", "random", "handcrafted", "wsmgmap")
+    assert "random: val_unseen (no_sliding) already shipped" in out
+    assert ran == ["-m suite.run agent=handcrafted split=val_unseen env.allow_sliding=false "
+                   "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/handcrafted",
+                   "-m suite.run agent=wsmgmap split=val_unseen env.allow_sliding=false "
+                   "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/wsmgmap_vlnce"]
