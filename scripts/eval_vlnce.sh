@@ -46,12 +46,12 @@ for step in "${steps[@]}"; do
   case $step in
     random|handcrafted|oracle) agent=$step sched=- seed=- ck= ;;
     seq2seq|cma|law) agent=$step sched=session_cpu seed=0 ck=agents/checkpoints/${step}_r2r_mini.pt ;;
-    wsmgmap) agent=wsmgmap sched=wsmgmap_session_cpu seed=0 ck=agents/checkpoints/wsmgmap_r2r_mini.pt ;;
-    wsmgmap_tf_only) agent=wsmgmap sched=wsmgmap_session_cpu seed=0
+    wsmgmap) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0 ck=agents/checkpoints/wsmgmap_r2r_mini.pt ;;
+    wsmgmap_tf_only) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0
                      ck=agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt ;;
     cma_seed1) agent=cma sched=session_cpu seed=1 ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt ;;
-    wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_session_cpu seed=1
-                   ck=$runs/wsmgmap_wsmgmap_session_cpu_seed1/wsmgmap_r2r_fulltrain.pt ;;
+    wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_cma_episodes seed=1
+                   ck=$runs/wsmgmap_wsmgmap_cma_episodes_seed1/wsmgmap_r2r_fulltrain.pt ;;
   esac
   case $step in   # the model must be trained (and a seed-0 one released, scripts/train_vlnce.sh)
     random|handcrafted|oracle) ready=1 ;;

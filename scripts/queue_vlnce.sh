@@ -22,12 +22,13 @@
 # the old file, never in place: a running bash reads its script as it goes, and a lane in the
 # middle of one would go on reading the edited file at the old byte offset.
 # Disk: a trained run's trajectory cache is deleted once no later step copies from it (the
-# copies are made first, with stop_after_epochs=0): WS-MGMap's cache alone is ~25 GB, and all of
-# them at once would not fit this machine's free disk. A freed run cannot take more DAgger
-# iterations without collecting again.
-# Each model is sized to train and be evaluated within one working session on one core
-# (schedules session_cpu, wsmgmap_session_cpu): a session's machine may be new, and then only what
-# is committed is left. A model whose evaluations are already shipped (scripts/shipped.py:
+# copies are made first, with stop_after_epochs=0), so the caches of finished runs do not pile up
+# on the disk (WS-MGMap's: ~2 MB per trajectory, ~5 GB for 2,400). A freed run cannot take more
+# DAgger iterations without collecting again.
+# The CMA family's models are sized to train and be evaluated within one working session on one
+# core (schedule session_cpu): a session's machine may be new, and then only what is committed is
+# left. WS-MGMap trains on the same episodes (wsmgmap_cma_episodes, ~6 h on one core), so its
+# runs resume across sessions and finish only on a machine that survives between them. A model whose evaluations are already shipped (scripts/shipped.py:
 # leaderboard/released_runs/r2r_mini.jsonl and, for seed 0, the released checkpoint) is skipped,
 # and a released one that is not yet fully evaluated is evaluated without training it again, so
 # on a new machine a lane starts where the work tree's releases and shipped runs stop.
@@ -38,8 +39,8 @@ nosliding="eval --rule no_sliding random handcrafted oracle cma wsmgmap seq2seq 
 case "${1:-}" in
   a) steps=(cma "eval wsmgmap wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
             cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations "$nosliding") ;;
-  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_session_cpu" wsmgmap_seed1
-            "free wsmgmap_wsmgmap_session_cpu_seed1" ablations "$nosliding") ;;
+  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_cma_episodes" wsmgmap_seed1
+            "free wsmgmap_wsmgmap_cma_episodes_seed1" ablations "$nosliding") ;;
   *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations, the no-sliding track)" >&2
      exit 2 ;;
 esac

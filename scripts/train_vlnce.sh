@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The retraining under the default (sliding) rule: dataset r2r_fulltrain (72 train houses, 11,301
-# train episodes; r2r_mini's val_unseen and test), the session-sized schedules session_cpu (the
-# CMA family) and wsmgmap_session_cpu (one model per core per working session: a new machine
-# keeps only what is committed), the training default U-Net (v4). Every run resumes where it
+# train episodes; r2r_mini's val_unseen and test), the schedules session_cpu (the CMA family: one
+# model per core per working session, since a new machine keeps only what is committed) and
+# wsmgmap_cma_episodes (WS-MGMap on session_cpu's episodes, so the two are compared at equal data:
+# ~6 h on one core, resumed across sessions), the training default U-Net (v4). Every run resumes where it
 # stopped, so re-running a step after an interruption continues it. A seed-0 model is released
 # (agents/checkpoints/AGENT_r2r_mini.pt) the moment it is trained, and a released one is not
 # trained again (delete it to retrain). One step per core. `--shipped STEP` only asks whether the
@@ -24,9 +25,9 @@ shipped=()   # what scripts/shipped.py must find of the step's evaluations (empt
 case "$step" in
   cma|seq2seq|law) agent=$step sched=session_cpu seed=0 ;;
   cma_seed1) agent=cma sched=session_cpu seed=1 ;;
-  wsmgmap) agent=wsmgmap sched=wsmgmap_session_cpu seed=0
+  wsmgmap) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0
            shipped=(default:val_unseen default:val_seen default:test dagger=false:val_unseen) ;;
-  wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_session_cpu seed=1 ;;
+  wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_cma_episodes seed=1 ;;
   *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
 esac
 if [ -n "$check" ]; then exec python scripts/shipped.py "$agent" "$sched" "$seed" "${shipped[@]}"; fi

@@ -207,9 +207,9 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
     assert f"cache.tf_from={runs}/seq2seq_session_cpu" in train("cma_seed1")   # the same episodes and features
     assert "cache.tf_from" not in train("wsmgmap_seed1")
     assert train("--shipped", "wsmgmap").split()[1:] == [
-        "wsmgmap", "wsmgmap_session_cpu", "0", "default:val_unseen", "default:val_seen", "default:test",
+        "wsmgmap", "wsmgmap_cma_episodes", "0", "default:val_unseen", "default:val_seen", "default:test",
         "dagger=false:val_unseen"]
-    assert train("--shipped", "wsmgmap_seed1").split()[1:] == ["wsmgmap", "wsmgmap_session_cpu", "1"]
+    assert train("--shipped", "wsmgmap_seed1").split()[1:] == ["wsmgmap", "wsmgmap_cma_episodes", "1"]
 
     # a seed-0 model is released the moment it is trained, and a released one is not trained again
     released = tmp_path / "agents" / "checkpoints" / "cma_r2r_mini.pt"
@@ -254,7 +254,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
 
     (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
     (tmp_path / "agents" / "checkpoints" / "wsmgmap_r2r_mini.pt").write_text("released")
-    shipped.write_text("scripts/shipped.py --rule sliding wsmgmap wsmgmap_session_cpu 0 default:val_unseen\n"
+    shipped.write_text("scripts/shipped.py --rule sliding wsmgmap wsmgmap_cma_episodes 0 default:val_unseen\n"
                        "scripts/shipped.py --rule sliding random - - default:val_unseen\n")
     out, ran = evaluate("wsmgmap_tf_only", "wsmgmap", "cma", "random")
     assert "wsmgmap_tf_only_r2r_mini.pt is written when WS-MGMap's run ends teacher forcing" in out
