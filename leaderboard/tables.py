@@ -560,6 +560,26 @@ def localisation_table(results: Results) -> Table:
     return t
 
 
+def seed_srs(results: Results, split: str = "val_unseen") -> dict[tuple[str, str], dict[int, float]]:
+    """SR (%) per training seed of each learned (agent, variant) on ``split`` (variant "seed=N";
+    seed 0 is the released run), keeping only seeds trained like seed 0 (dataset, schedule,
+    U-Net): a seed trained otherwise measures a change of setup, not of seed."""
+    found: dict[tuple[str, str], dict[int, tuple[float, str | None]]] = {}
+    for agent, variant, s in results.run_keys():
+        base, seed = variant_seed(variant)
+        run = results.latest(agent, variant, split) if s == split and agent in LEARNED_AGENTS else None
+        if run is None or is_ablation_variant(base) or Entry(agent, base, "").privileged:
+            continue
+        iv = results.interval(run, "SR")
+        if iv is not None:
+            found.setdefault((agent, base), {})[seed] = (100.0 * iv.mean, results.trained(run))
+    out = {}
+    for key, by_seed in found.items():
+        ref = by_seed[0][1] if 0 in by_seed else None
+        out[key] = {k: sr for k, (sr, trained) in by_seed.items() if 0 not in by_seed or trained == ref}
+    return out
+
+
 def seeds_table(results: Results, split: str = "val_unseen") -> Table:
     """Training seeds: each learned model's SR over the seeds evaluated (variant "seed=N"; seed
     0 is the released run), their mean and spread, so a difference between agents can be told
@@ -571,19 +591,7 @@ def seeds_table(results: Results, split: str = "val_unseen") -> Table:
               note="Spread = max - min over seeds; a difference between two agents' means smaller than "
                    "their spreads is a difference between seeds, not between agents; a seed trained otherwise "
                    "than seed 0 (dataset, schedule or U-Net) is left out")
-    by_model: dict[tuple[str, str], dict[int, tuple[float, str | None]]] = {}
-    for agent, variant, s in results.run_keys():
-        base, seed = variant_seed(variant)
-        run = results.latest(agent, variant, split) if s == split and agent in LEARNED_AGENTS else None
-        if run is None or is_ablation_variant(base) or Entry(agent, base, "").privileged:
-            continue
-        iv = results.interval(run, "SR")
-        if iv is not None:
-            by_model.setdefault((agent, base), {})[seed] = (100.0 * iv.mean, results.trained(run))
-    for (agent, base), found in sorted(by_model.items(), key=lambda kv: (_agent_rank(kv[0][0]), kv[0][1])):
-        # only seeds trained like seed 0 (dataset, schedule, U-Net): else the spread is a change of setup
-        ref = found[0][1] if 0 in found else None
-        srs = {k: sr for k, (sr, trained) in found.items() if 0 not in found or trained == ref}
+    for (agent, base), srs in sorted(seed_srs(results, split).items(), key=lambda kv: (_agent_rank(kv[0][0]), kv[0][1])):
         v = [srs[k] for k in sorted(srs)]
         listed = ", ".join(f"{k}: {srs[k]:.1f}" for k in sorted(srs))
         t.rows.append(Row((agent_label(agent, base), listed),
@@ -636,7 +644,9 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
               ("Ordering", "Training", "Holds here?"), [("", cols)],
               note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
-                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0; the "
+                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0 and, where "
+                   "an agent has several training seeds (the seeds table), the difference exceeds their "
+                   "spread: else 'within seed spread', a difference two seeds of one agent also make; the "
                    "Random / Hand-crafted rows are the benchmark's floor, not a claim of the paper")
     methods = ("methods", "cma_wsmgmap", "floor")
     pairs = {k: list(zip(c, c[1:])) for k, c in ORDERINGS.items()}
@@ -645,6 +655,7 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     # An ablation compares runs trained alike: the released model's training, or the TF-only study's.
     reference = {False: results.trained(results.latest(WSMGMAP, DEFAULT_VARIANT, split)),
                  True: _study_training(results, split)}
+    spreads = {key: max(v.values()) - min(v.values()) for key, v in seed_srs(results, split).items() if len(v) > 1}
     for key, tf_only in chains:
         ref = None if key in methods else reference[tf_only]
         for (a1, v1), (a2, v2) in pairs[key]:
@@ -671,6 +682,11 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             verdict = ("yes" if iv.lo is not None and iv.lo > 0 else
                        "reversed" if iv.hi is not None and iv.hi < 0 else
                        f"not resolved ({'higher' if iv.mean > 0 else 'lower' if iv.mean < 0 else 'equal'})")
+            seeded = [(AGENT_LABELS.get(a, a), spreads[(a, v)]) for a, v in ((a1, v1), (a2, v2)) if (a, v) in spreads]
+            if not verdict.startswith("not") and seeded and abs(iv.mean) <= max(sp for _, sp in seeded) + 1e-9:
+                widest = max(seeded, key=lambda x: x[1])
+                verdict = (f"within seed spread ({'higher' if iv.mean > 0 else 'lower'}; "
+                           f"{widest[0]}'s seeds differ by {widest[1]:.1f})")
             training = "TF only" if tf_only else "released"
             if key in methods and a1 in LEARNED_AGENTS and a2 in LEARNED_AGENTS and t1 != t2:
                 # two released models trained differently (a retraining half done): say so beside the verdict

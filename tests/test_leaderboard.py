@@ -330,6 +330,17 @@ def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
     assert tf and "not resolved (equal)" in tf[0] and "0.0 [" in tf[0]
     assert "| aux=none < aux=hard | TF only |" not in part   # aux=none,dagger=false was not run
 
+    # a resolved difference no larger than an agent's spread between training seeds is no result:
+    # CMA's second seed scores 75% (seed 0: 0%), so WS-MGMap's +50 over its seed 0 is within it,
+    # and Seq2Seq's lead of 100 is not
+    _run_sr(store, "cma", "seed=1", [1.0] * 9 + [0.0] * 3)
+    text = tables.run(_cfg(store, tmp_path, "tables=[orderings,seeds]", "ci=interval"))
+    assert _md_row(text, "The paper's orderings", "CMA < WS-MGMap")[2] == \
+        "within seed spread (higher; CMA's seeds differ by 75.0)"
+    assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[2] == "reversed"
+    assert _md_row(text, "The paper's orderings", "Random < CMA")[2] == "not resolved (equal)"
+    assert _md_row(text, "Training seeds", "CMA")[1] == "0: 0.0, 1: 75.0"
+
 
 def test_localisation_metrics_when_present(store, tmp_path):
     _add_run(store, "wsmgmap", "val_unseen", extra={"loc_iou": 0.25, "waypoint_in_path": 0.5})
