@@ -679,14 +679,16 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
             iv = paired_difference(sr(r1), sr(r2), resamples=results.resamples, seed=results.seed, level=results.level)
-            verdict = ("yes" if iv.lo is not None and iv.lo > 0 else
-                       "reversed" if iv.hi is not None and iv.hi < 0 else
-                       f"not resolved ({'higher' if iv.mean > 0 else 'lower' if iv.mean < 0 else 'equal'})")
-            seeded = [(AGENT_LABELS.get(a, a), spreads[(a, v)]) for a, v in ((a1, v1), (a2, v2)) if (a, v) in spreads]
-            if not verdict.startswith("not") and seeded and abs(iv.mean) <= max(sp for _, sp in seeded) + 1e-9:
-                widest = max(seeded, key=lambda x: x[1])
-                verdict = (f"within seed spread ({'higher' if iv.mean > 0 else 'lower'}; "
-                           f"{widest[0]}'s seeds differ by {widest[1]:.1f})")
+            direction = "higher" if iv.mean > 0 else "lower" if iv.mean < 0 else "equal"
+            resolved = (iv.lo is not None and iv.lo > 0) or (iv.hi is not None and iv.hi < 0)
+            widest = max(((AGENT_LABELS.get(a, a), spreads[(a, v)]) for a, v in ((a1, v1), (a2, v2))
+                          if (a, v) in spreads), key=lambda x: x[1], default=None)
+            if not resolved:
+                verdict = f"not resolved ({direction})"
+            elif widest is not None and abs(iv.mean) <= widest[1] + 1e-9:
+                verdict = f"within seed spread ({direction}; {widest[0]}'s seeds differ by {widest[1]:.1f})"
+            else:
+                verdict = "yes" if iv.mean > 0 else "reversed"
             training = "TF only" if tf_only else "released"
             if key in methods and a1 in LEARNED_AGENTS and a2 in LEARNED_AGENTS and t1 != t2:
                 # two released models trained differently (a retraining half done): say so beside the verdict
