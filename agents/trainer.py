@@ -26,7 +26,9 @@ Read top to bottom (CleanRL style), :func:`train` does:
    the recorded count (plus the finished episodes of an interrupted collection, which it does
    not collect again) and continues; every random draw is seeded by (seed, stage, epoch /
    episode, batch), so the resumed run ends with the same weights as an uninterrupted one
-   (tested).
+   (tested). A cache shorter than the count (lost with its machine, or freed to save disk)
+   is collected again first, each DAgger stage with the weights that collected it (kept in
+   state.pt), so only state.pt has to outlive a machine.
 5. **Output.** ``out`` is ``{"state_dict", "config", "metrics"}`` (plain types only, so
    ``torch.load(weights_only=True)`` reads it) after every stage; ``log.csv`` (and TensorBoard
    when installed) in the run dir.
@@ -371,13 +373,16 @@ def _read_partial(path: Path) -> dict[str, Any]:
 
 
 def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: dict[str, Any], learner: Learner,
-                   optim: torch.optim.Optimizer, device: torch.device) -> dict[str, Any]:
+                   optim: torch.optim.Optimizer, device: torch.device) -> tuple[dict[str, Any], dict[str, Any]]:
     """The run's position (stage, epoch, cache count, history): a fresh one, or the saved one
-    with the model and optimizer restored from state.pt. A saved run of another configuration
-    (beyond TRAINING_ONLY settings) or another network is refused."""
+    with the model and optimizer restored from state.pt; and the weights that collected each
+    DAgger stage so far (stage number as a string -> state_dict), which a lost cache is
+    collected again with. A saved run of another configuration (beyond TRAINING_ONLY settings)
+    or another network is refused."""
     policy, ocfg = learner.policy, cfg.optim
     state: dict[str, Any] = {"stage": 0, "collected": False, "epoch": 0, "cache_count": 0, "history": [],
                              "collect": [], "config": json.loads(json.dumps(ck_config))}
+    collectors: dict[str, Any] = {}
     if cfg.resume and state_path.exists():
         saved = _read_state(state_path, device)
         state = json.loads(saved["state"])
@@ -395,6 +400,7 @@ def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: 
                              f"(or another run_dir)")
         policy.load_state_dict(saved["policy"])
         optim.load_state_dict(saved["optim"])
+        collectors = dict(saved.get("collectors", {}))
         if changed:
             # The cached trajectories do not depend on these; later epochs use the new values.
             print(f"resuming with changed training settings: {', '.join(changed)}")
@@ -405,7 +411,7 @@ def _resumed_state(cfg: DictConfig, run_dir: Path, state_path: Path, ck_config: 
                 g["lr"] = float(ocfg.lr)
         print(f"resuming {run_dir}: stage {state['stage']}, epoch {state['epoch']}, "
               f"{state['cache_count']} cached trajectories")
-    return state
+    return state, collectors
 
 
 def _metrics(state: dict[str, Any], stages_done: int, stages: int, trajectories: int) -> dict[str, Any]:
@@ -503,6 +509,52 @@ def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[st
                              "trajectory_steps_per_s": n_steps / max(wall, 1e-9)})
 
 
+def _recollect_lost(cfg: DictConfig, learner: Learner, cache: Any, state: dict[str, Any], stages: list[Stage],
+                    collectors: dict[str, Any], pool: list[Any], gt: dict[str, dict], root: Path, partial_path: Path,
+                    local_env: Callable[[], Any]) -> None:
+    """Collect again the trajectories a resumed run's cache has lost (a new machine, a freed
+    cache): stage by stage, each with the weights that collected it and the same seeds, so the
+    cache is rebuilt as it was and the run resumes where its state says. A teacher-forcing stage
+    copied from another run is copied again while that run's cache holds it. Each stage's
+    steps and expert share are checked against the lost collection's record."""
+    policy = learner.policy
+    current = {k: v.detach().clone() for k, v in policy.state_dict().items()}
+    first = 0   # the cache index of the stage's first trajectory
+    for rec in state["collect"]:
+        sj, n = int(rec["stage"]), int(rec["episodes"])
+        if len(cache) >= first + n:
+            first += n
+            continue
+        st = stages[sj]
+        print(f"the cache holds {len(cache)} of the run's {state['cache_count']} trajectories: "
+              f"collecting stage {sj} ({st['kind']}) again")
+        source = Path(rec["copied_from"]) / "cache.lmdb" if rec.get("copied_from") else None
+        if source is not None and source.exists() and len(cache) == first:
+            reuse_teacher_data(learner, state["config"], source.parent, cache)
+            first += n
+            continue
+        if st["beta"] < 1:
+            if str(sj) not in collectors:
+                raise SystemExit(f"error: {cfg.run_dir}: its cache lost stage {sj}'s trajectories and its state.pt "
+                                 f"does not hold the weights that collected them (saved by an older trainer); "
+                                 f"start over with resume=false")
+            policy.load_state_dict(collectors[str(sj)])
+        scratch = {"cache_count": first, "collect": [], "config": state["config"]}
+        _collect_stage(cfg, learner, cache, scratch, st, sj, pool, gt, root, partial_path, local_env)
+        again = scratch["collect"][0]
+        for key in ("steps", "expert_share"):
+            if key in rec and not np.isclose(again[key], rec[key], rtol=0, atol=1e-12):
+                raise SystemExit(f"error: {cfg.run_dir}: stage {sj} collected again has {key} {again[key]} where "
+                                 f"the lost cache had {rec[key]} (another code version or build?); start over "
+                                 f"with resume=false")
+        first += n
+    policy.load_state_dict(current)
+    partial_path.unlink(missing_ok=True)   # its episodes were lost with the cache
+    if len(cache) != int(state["cache_count"]):
+        raise SystemExit(f"error: {cfg.run_dir}: collected the lost cache again but it holds {len(cache)} "
+                         f"trajectories where state.json counts {state['cache_count']}; start over with resume=false")
+
+
 def _shared_paths(episodes: list[Any]) -> list[int | None]:
     """Per episode, the index of an earlier episode on the same path (:func:`agents.learners.path_key`),
     whose teacher-forcing trajectory it shares; None for the first episode of each path."""
@@ -560,7 +612,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
 
     # Resume: state.pt is the truth (model, optimizer, position); the cache is cut back to it.
     state_path = run_dir / "state.pt"
-    state = _resumed_state(cfg, run_dir, state_path, ck_config, learner, optim, device)
+    state, collectors = _resumed_state(cfg, run_dir, state_path, ck_config, learner, optim, device)
     cache = TrajectoryCache(run_dir / "cache.lmdb", map_size=int(cfg.cache.map_size))
     # A stage interrupted while collecting keeps the episodes it finished (collect.json, written
     # after each one): they do not depend on when the run stopped.
@@ -573,6 +625,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         dropped = cache.truncate(int(state["cache_count"]) + (int(partial["done"]) if partial else 0))
         if dropped:
             print(f"dropped {dropped} trajectories collected after the last saved state")
+    lost = len(cache) < int(state["cache_count"])   # e.g. a new machine: collected again below
     log_path = run_dir / "log.csv"
     if lead and not (cfg.resume and state_path.exists()) and log_path.exists():
         log_path.unlink()  # a fresh run starts a fresh log
@@ -587,8 +640,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         state["cache_count"] = len(cache)
         if not lead:
             return
-        _save_atomic({"policy": policy.state_dict(), "optim": optim.state_dict(), "state": json.dumps(state)},
-                     state_path)
+        _save_atomic({"policy": policy.state_dict(), "optim": optim.state_dict(), "state": json.dumps(state),
+                      "collectors": collectors}, state_path)
         _write_atomic(run_dir / "state.json", json.dumps({k: v for k, v in state.items() if k != "history"},
                                                          indent=1) + "\n")
 
@@ -609,6 +662,10 @@ def train(cfg: DictConfig) -> dict[str, Any]:
             env = VLNEnv(pool, root / "scenes", env_config(cfg, seed), gt=gt)
         return env
 
+    if lost and lead:
+        _recollect_lost(cfg, learner, cache, state, stages, collectors, pool, gt, root, partial_path, local_env)
+    if lost and world > 1:
+        dist.barrier()
     epochs_this_run = 0
     stop_after = None if cfg.stop_after_epochs is None else int(cfg.stop_after_epochs)
     metrics: dict[str, Any] = {}
@@ -630,6 +687,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 if world > 1:
                     dist.barrier()
             if not state["collected"]:
+                if st["beta"] < 1:   # these weights act in the episodes: kept to collect them again
+                    collectors[str(si)] = {k: v.detach().clone() for k, v in policy.state_dict().items()}
                 _collect_stage(cfg, learner, cache, state, st, si, pool, gt, root, partial_path, local_env)
                 state["collected"], state["epoch"] = True, 0
                 save_state()

@@ -228,6 +228,43 @@ def test_killed_run_resumes_to_the_same_result(tiny_data, tiny_encoders, tmp_pat
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
 
 
+@pytest.mark.parametrize("cut", [1, 3])
+def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupted_one(tiny_data, tiny_encoders,
+                                                                                        tmp_path, cut):
+    """Only state.pt outlives a machine: a resumed run whose cache.lmdb is gone collects the
+    teacher-forcing stage and (cut 3, stopped inside DAgger) the DAgger stage again, the latter
+    with the weights that collected it, and ends with the weights of an uninterrupted run."""
+    from agents.trainer import train
+
+    common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=1",
+              "schedule.dagger.episodes=2", "schedule.dagger.epochs=2", "schedule.dagger.p=0.5",
+              "schedule.collect_max_steps=20"]
+    full = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *common))
+    assert train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common, f"stop_after_epochs={cut}"))["stopped"]
+    shutil.rmtree(tmp_path / "cut" / "cache.lmdb")
+    resumed = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert resumed["trajectories"] == full["trajectories"] == 4
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
+def test_a_lost_dagger_cache_without_the_weights_that_collected_it_is_one_line(tiny_data, tiny_encoders, tmp_path):
+    """A state.pt of an older trainer does not hold the DAgger stage's collecting weights."""
+    from agents.trainer import train
+
+    common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=1",
+              "schedule.dagger.episodes=2", "schedule.dagger.epochs=2", "schedule.collect_max_steps=20"]
+    train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common, "stop_after_epochs=2"))
+    saved = torch.load(tmp_path / "state.pt", weights_only=True)
+    del saved["collectors"]
+    torch.save(saved, tmp_path / "state.pt")
+    shutil.rmtree(tmp_path / "cache.lmdb")
+    with pytest.raises(SystemExit, match=r"lost stage 1's trajectories .*does not hold the weights .*resume=false"):
+        train(train_cfg(tiny_data, tiny_encoders, tmp_path, *common))
+
+
 def test_a_run_killed_inside_an_epoch_resumes_at_the_batch_it_reached(tiny_data, tiny_encoders, tmp_path, monkeypatch):
     """checkpoint_every_s=0 saves after every batch; a run killed in its third batch resumes
     there (the batches before are not trained again) and ends with the uninterrupted weights."""
