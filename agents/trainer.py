@@ -625,7 +625,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         dropped = cache.truncate(int(state["cache_count"]) + (int(partial["done"]) if partial else 0))
         if dropped:
             print(f"dropped {dropped} trajectories collected after the last saved state")
-    lost = len(cache) < int(state["cache_count"])   # e.g. a new machine: collected again below
+    lost = len(cache) < int(state["cache_count"])   # e.g. a new machine: collected again below, unless finished
     log_path = run_dir / "log.csv"
     if lead and not (cfg.resume and state_path.exists()) and log_path.exists():
         log_path.unlink()  # a fresh run starts a fresh log
@@ -653,6 +653,7 @@ def train(cfg: DictConfig) -> dict[str, Any]:
         tb = SummaryWriter(str(run_dir / "tb"))
 
     stages = plan_stages(sched, **learner.stage_options(cfg))
+    lost = lost and state["stage"] < len(stages)
     env = None
 
     def local_env() -> Any:

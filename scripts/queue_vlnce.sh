@@ -23,8 +23,8 @@
 # middle of one would go on reading the edited file at the old byte offset.
 # Disk: a trained run's trajectory cache is deleted once no later step copies from it (the
 # copies are made first, with stop_after_epochs=0), so the caches of finished runs do not pile up
-# on the disk (WS-MGMap's: ~2 MB per trajectory, ~5 GB for 2,400). A freed run cannot take more
-# DAgger iterations without collecting again.
+# on the disk (WS-MGMap's: ~2 MB per trajectory, ~5 GB for 2,400). A freed run that is resumed
+# (more DAgger iterations, say) collects its cache again first (agents/trainer.py).
 # The CMA family's models are sized to train and be evaluated within one working session on one
 # core (schedule session_cpu): a session's machine may be new, and then only what is committed is
 # left. WS-MGMap trains on the same episodes (wsmgmap_cma_episodes, ~6 h on one core), so its

@@ -234,6 +234,7 @@ def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupt
     """Only state.pt outlives a machine: a resumed run whose cache.lmdb is gone collects the
     teacher-forcing stage and (cut 3, stopped inside DAgger) the DAgger stage again, the latter
     with the weights that collected it, and ends with the weights of an uninterrupted run."""
+    from agents.cache import TrajectoryCache
     from agents.trainer import train
 
     common = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=1",
@@ -248,6 +249,13 @@ def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupt
     w_full = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
     w_cut = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+    # A finished run has nothing left to train: its freed cache is not collected again.
+    shutil.rmtree(tmp_path / "cut" / "cache.lmdb")
+    again = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *common))
+    assert not again["stopped"] and again["stages_done"] == again["stages"]
+    cache = TrajectoryCache(tmp_path / "cut" / "cache.lmdb", readonly=True)
+    assert len(cache) == 0
+    cache.close()
 
 
 def test_a_lost_dagger_cache_without_the_weights_that_collected_it_is_one_line(tiny_data, tiny_encoders, tmp_path):
