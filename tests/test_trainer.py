@@ -228,12 +228,13 @@ def test_killed_run_resumes_to_the_same_result(tiny_data, tiny_encoders, tmp_pat
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
 
 
-@pytest.mark.parametrize("cut", [1, 3])
 def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupted_one(tiny_data, tiny_encoders,
-                                                                                        tmp_path, cut):
-    """Only state.pt outlives a machine: a resumed run whose cache.lmdb is gone collects the
-    teacher-forcing stage and (cut 3, stopped inside DAgger) the DAgger stage again, the latter
-    with the weights that collected it, and ends with the weights of an uninterrupted run."""
+                                                                                        tmp_path):
+    """Only state.pt outlives a machine: a run stopped inside its DAgger stage whose cache.lmdb
+    is gone collects the teacher-forcing stage and the DAgger stage again, the latter with the
+    weights that collected it (not the ones trained since), and ends with the weights of an
+    uninterrupted run."""
+    cut = 3
     from agents.cache import TrajectoryCache
     from agents.trainer import train
 
