@@ -56,11 +56,12 @@ for step in "${steps[@]}"; do
   case $step in   # the model must be trained (and a seed-0 one released, scripts/train_vlnce.sh)
     random|handcrafted|oracle) ready=1 ;;
     seq2seq|cma|law|wsmgmap) ready=$(python scripts/shipped.py --released "$agent" "$sched" && echo 1 || true) ;;
+    wsmgmap_tf_only) ready=$(python scripts/shipped.py --released "$agent" "$sched" "${ck##*/}" && echo 1 || true) ;;
     *) ready=$(python scripts/shipped.py --finished "$ck" && echo 1 || true) ;;
   esac
   if [ -z "$ready" ]; then
-    if [ "$step" = wsmgmap_tf_only ] && [ ! -e "$ck" ]; then
-      echo "== $step: $ck is written when WS-MGMap's run ends teacher forcing (bash scripts/train_vlnce.sh wsmgmap)"
+    if [ "$step" = wsmgmap_tf_only ]; then
+      echo "== $step: $ck is (re)written when WS-MGMap's run of $sched ends teacher forcing (bash scripts/train_vlnce.sh wsmgmap)"
     else
       echo "== $step: not trained to the end (and released) yet ($ck); run: bash scripts/train_vlnce.sh ${step%_tf_only}"
     fi

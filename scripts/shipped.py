@@ -1,7 +1,7 @@
 """Exit 0 when the shipped runs already hold a queue step's evaluations, so the lanes skip it.
 
     python scripts/shipped.py [--rule RULE] AGENT SCHEDULE SEED [VARIANT:SPLIT ...]
-    python scripts/shipped.py --released AGENT SCHEDULE   # its seed-0 model is released
+    python scripts/shipped.py --released AGENT SCHEDULE [CHECKPOINT]   # its seed-0 model is released
     python scripts/shipped.py --finished CHECKPOINT       # trained through every stage
     python scripts/shipped.py --ablation NAME VARIANT SCHEDULE   # an ablation's val_unseen is shipped
 
@@ -18,7 +18,8 @@ the released checkpoint must also record that training (dataset, schedule, seed,
 agent without weights (random, hand-crafted, oracle) pass SCHEDULE and SEED as ``-``.
 
 ``--released``: ``agents/checkpoints/AGENT_r2r_mini.pt`` is trained through every stage and records
-this training (r2r_fulltrain, SCHEDULE, seed 0). scripts/train_vlnce.sh releases a model the moment
+this training (r2r_fulltrain, SCHEDULE, seed 0); CHECKPOINT names another file of agents/checkpoints/
+(WS-MGMap's model after teacher forcing, say). scripts/train_vlnce.sh releases a model the moment
 it is trained, so a model released in one session is evaluated in the next one, not trained again.
 ``--ablation``: scripts/ablations.sh's run NAME (released as ``wsmgmap_NAME_r2r_mini.pt``, trained
 on r2r_mini with SCHEDULE, seed 0) has its val_unseen run of VARIANT shipped.
@@ -57,9 +58,10 @@ def finished(checkpoint: Path) -> bool:
     return _finished(_load(checkpoint))
 
 
-def released(agent: str, schedule: str) -> bool:
-    """Whether the agent's released checkpoint is the finished seed-0 model of this schedule."""
-    saved = _load(CHECKPOINTS / f"{agent}_r2r_mini.pt")
+def released(agent: str, schedule: str, release: str | None = None) -> bool:
+    """Whether the agent's released checkpoint (``release``, default ``AGENT_r2r_mini.pt``) is
+    the finished seed-0 model of this schedule."""
+    saved = _load(CHECKPOINTS / (release or f"{agent}_r2r_mini.pt"))
     return _finished(saved) and [checkpoint_training(saved["config"]).get(k) for k in
                                  ("dataset", "dataset_format", "schedule", "seed")] == ["r2r_fulltrain", FORMAT, schedule, 0]
 
@@ -96,8 +98,8 @@ def shipped(agent: str, schedule: str | None, seed: int | None, wanted: list[tup
 def main(argv: list[str]) -> int:
     if argv[:1] == ["--finished"] and len(argv) == 2:
         return 0 if finished(Path(argv[1])) else 1
-    if argv[:1] == ["--released"] and len(argv) == 3:
-        return 0 if released(argv[1], argv[2]) else 1
+    if argv[:1] == ["--released"] and len(argv) in (3, 4):
+        return 0 if released(*argv[1:]) else 1
     if argv[:1] == ["--ablation"] and len(argv) == 4:
         name, variant, schedule = argv[1:]
         return 0 if shipped("wsmgmap", schedule, 0, [(variant, "val_unseen")], "r2r_mini",

@@ -224,7 +224,7 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
 
 FAKE_EVAL_PYTHON = """#!/usr/bin/env bash
 case "$1 $2" in
-  "scripts/shipped.py --released") [ -e "agents/checkpoints/$3_r2r_mini.pt" ]; exit ;;
+  "scripts/shipped.py --released") grep -qs "$4" "agents/checkpoints/${5:-$3_r2r_mini.pt}"; exit ;;   # of that schedule
   "scripts/shipped.py --finished") [ -e "$3" ]; exit ;;
   scripts/shipped.py*) grep -qxF "$*" "$SHIPPED"; exit ;;   # the shipped runs: one query per line
   "-c "*) exit 1 ;;   # no test predictions scored yet
@@ -253,11 +253,12 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
         return done.stdout, calls.read_text().splitlines() if calls.exists() else []
 
     (tmp_path / "agents" / "checkpoints").mkdir(parents=True)
-    (tmp_path / "agents" / "checkpoints" / "wsmgmap_r2r_mini.pt").write_text("released")
+    (tmp_path / "agents" / "checkpoints" / "wsmgmap_r2r_mini.pt").write_text("released: wsmgmap_cma_episodes")
     shipped.write_text("scripts/shipped.py --rule sliding wsmgmap wsmgmap_cma_episodes 0 default:val_unseen\n"
                        "scripts/shipped.py --rule sliding random - - default:val_unseen\n")
     out, ran = evaluate("wsmgmap_tf_only", "wsmgmap", "cma", "random")
-    assert "wsmgmap_tf_only_r2r_mini.pt is written when WS-MGMap's run ends teacher forcing" in out
+    tf_only_later = "wsmgmap_tf_only_r2r_mini.pt is (re)written when WS-MGMap's run of wsmgmap_cma_episodes ends"
+    assert tf_only_later in out
     assert "cma: not trained to the end (and released) yet" in out
     runs = [line for line in ran if line.startswith("-m suite.run")]
     assert [r.split()[2:4] for r in runs] == [["agent=wsmgmap", "split=val_seen"], ["agent=wsmgmap", "split=test"],
@@ -268,7 +269,10 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
         "predictions=outputs/runs/r2r_mini/sliding/test/random/predictions.json"]
 
     tf_only = tmp_path / "agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"
-    tf_only.write_text("after teacher forcing")
+    tf_only.write_text("after teacher forcing: wsmgmap_session_cpu")   # the earlier release's: not evaluated again
+    out, ran = evaluate("wsmgmap_tf_only")
+    assert ran == [] and tf_only_later in out
+    tf_only.write_text("after teacher forcing: wsmgmap_cma_episodes")
     held = tmp_path / "outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false.lock"
     held.parent.mkdir(parents=True)
     with open(held, "w") as lock:   # the other lane is evaluating it
