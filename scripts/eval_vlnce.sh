@@ -9,8 +9,9 @@
 # at this scale) on val_unseen only. The agents without weights (random,
 # hand-crafted, the privileged oracle: not on test, whose goals it would need) are evaluated the
 # same way, so the tables pair every learned agent with them on the same episodes.
-# Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_vlnce[_seed1]),
-# so re-running resumes it; a split whose run is already shipped (scripts/shipped.py) is skipped,
+# Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_SCHEDULE[_seed1],
+# named by the training, so a model of a new release schedule never meets its predecessor's
+# episodes there, which suite.run would refuse to resume), so re-running resumes it; a split whose run is already shipped (scripts/shipped.py) is skipped,
 # and so is a model not trained through every stage (and, for seed 0, not released). Two lanes may
 # run this at once: a split one is evaluating ($out.lock) is left to it by the other.
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
@@ -69,10 +70,10 @@ for step in "${steps[@]}"; do
   fi
   model=() tag= variant=default splits=(val_unseen val_seen test)   # the agents without weights: their own run folders
   case $step in
-    wsmgmap_tf_only) model=(wsmgmap.dagger=false "+agent_args.checkpoint=$ck") tag=_vlnce_dagger-false variant=dagger=false
+    wsmgmap_tf_only) model=(wsmgmap.dagger=false "+agent_args.checkpoint=$ck") tag=_${sched}_dagger-false variant=dagger=false
                      splits=(val_unseen) ;;   # an ablation row, not a release
-    seq2seq|cma|law|wsmgmap) tag=_vlnce ;;
-    *_seed1) model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_vlnce_seed$seed variant=seed=$seed
+    seq2seq|cma|law|wsmgmap) tag=_$sched ;;
+    *_seed1) model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_${sched}_seed$seed variant=seed=$seed
              splits=(val_unseen test) ;;
   esac
   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split.

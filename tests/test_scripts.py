@@ -265,7 +265,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
                                               ["agent=random", "split=val_seen"], ["agent=random", "split=test"]]
     assert all("agent_args.checkpoint" not in r for r in runs)   # the released checkpoint, the agent's default
     assert [line.split()[2] for line in ran if "leaderboard.evaluate" in line] == [
-        "predictions=outputs/runs/r2r_mini/sliding/test/wsmgmap_vlnce/predictions.json",
+        "predictions=outputs/runs/r2r_mini/sliding/test/wsmgmap_wsmgmap_cma_episodes/predictions.json",
         "predictions=outputs/runs/r2r_mini/sliding/test/random/predictions.json"]
 
     tf_only = tmp_path / "agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"
@@ -273,7 +273,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     out, ran = evaluate("wsmgmap_tf_only")
     assert ran == [] and tf_only_later in out
     tf_only.write_text("after teacher forcing: wsmgmap_cma_episodes")
-    held = tmp_path / "outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false.lock"
+    held = tmp_path / "outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_wsmgmap_cma_episodes_dagger-false.lock"
     held.parent.mkdir(parents=True)
     with open(held, "w") as lock:   # the other lane is evaluating it
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -282,7 +282,7 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     _, ran = evaluate("wsmgmap_tf_only")
     assert ran == ["-m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "
                    f"+agent_args.checkpoint={tf_only.relative_to(tmp_path)} "
-                   "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_vlnce_dagger-false"]
+                   "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_wsmgmap_cma_episodes_dagger-false"]
 
     # the no-sliding track: val_unseen only, env.allow_sliding=false, its own run folders and shipped runs
     with open(shipped, "a") as f:
@@ -292,4 +292,4 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     assert ran == ["-m suite.run agent=handcrafted split=val_unseen env.allow_sliding=false "
                    "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/handcrafted",
                    "-m suite.run agent=wsmgmap split=val_unseen env.allow_sliding=false "
-                   "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/wsmgmap_vlnce"]
+                   "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/wsmgmap_wsmgmap_cma_episodes"]
