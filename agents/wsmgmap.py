@@ -496,8 +496,12 @@ def collate(trajs: list[dict[str, np.ndarray]], device: torch.device, layer: str
         first = trajs[0][src]
         integer = first.dtype == np.uint8
         if k in _MAPS:
-            packed = np.stack([trajs[b][src][t] for t, b in rows])
-            out[k] = torch.from_numpy(packed) if integer else torch.from_numpy(packed).float()
+            packed = torch.from_numpy(np.stack([trajs[b][src][t] for t, b in rows]))
+            # fine goes straight to the channels-last layout of the map stack's convolutions: one
+            # copy of the batch's largest array instead of three (fp32, then a layout change in
+            # the forward pass and another in the backward one); the same numbers
+            out[k] = packed if integer else packed.to(torch.float32, memory_format=torch.channels_last
+                                                      if packed.ndim == 4 else torch.preserve_format)
             continue
         buf = np.zeros((T, B, *first.shape[1:]), np.uint8 if integer else np.float32)
         for b, t in enumerate(trajs):

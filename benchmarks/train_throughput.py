@@ -11,8 +11,8 @@ the configs' (model=seq2seq, cma, wsmgmap_mini and the released-code wsmgmap). A
 "step" is one real decision row, i.e. 3 env steps.
 
 WS-MGMap is measured twice in the same run: as trained now (the map stack on the real rows
-only, channels-last convolutions) and the previous path (every trajectory padded to the
-longest through the map stack, channels-first), with the ratio.
+only, channels-last convolutions fed channels-last maps by the collate) and the previous path
+(every trajectory padded to the longest through the map stack, channels-first), with the ratio.
 """
 
 from __future__ import annotations
@@ -87,6 +87,8 @@ def measure(agent: str, device: str, batches: int, size: str = "mini", previous:
 
         def step_loss():
             b = ws_collate(trajs, dev)
+            if previous:   # the previous collate handed the map stack channels-first maps
+                b["fine"] = b["fine"].contiguous()
             loss, info = wsmgmap_loss(net, net.encode_instruction(b["tokens"]), b, weights)
             return loss, {**info, "steps": real}
     else:
