@@ -201,6 +201,37 @@ def test_a_packed_batch_gives_the_padded_batchs_outputs_on_every_real_row(option
     assert torch.equal(batch["fine"][1], torch.from_numpy(trajs[1]["fine"][0]).float())
 
 
+def test_the_collated_channels_last_map_trains_to_the_channels_first_weights():
+    """collate hands the map stack its fine map channels-last (one copy, no layout change inside
+    the convolutions); three Adam steps end with the weights a channels-first input gives."""
+    from agents.wsmgmap import collate
+    from agents.wsmgmap_model import wsmgmap_loss
+
+    rng = np.random.default_rng(1)
+    trajs = [{"fine": rng.random((n, 8, 100, 100)).astype(np.float16), "rgb": rng.random((n, 12), np.float32),
+              "depth": rng.random((n, 10), np.float32), "waypoint": rng.random((n, 2), np.float32),
+              "progress": rng.random(n).astype(np.float32),
+              "sem_gt": rng.integers(0, 27, (n, 100, 100)).astype(np.uint8),
+              "path_dist": rng.random((n, 100, 100)).astype(np.float16),
+              "tokens": rng.integers(2, 40, 12).astype(np.int16)} for n in (4, 2)]
+    weights = dict(compose_config("train", ["agent=wsmgmap"]).wsmgmap.loss)
+    batch = collate(trajs, torch.device("cpu"))
+    assert batch["fine"].dtype == torch.float32 and batch["fine"].is_contiguous(memory_format=torch.channels_last)
+
+    def trained(fine: torch.Tensor) -> dict[str, torch.Tensor]:
+        net = _net(map="multi", aux="soft", hallucination=True).train()
+        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+        for _ in range(3):
+            loss, _ = wsmgmap_loss(net, net.encode_instruction(batch["tokens"]), {**batch, "fine": fine}, weights)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        return net.state_dict()
+
+    a, b = trained(batch["fine"]), trained(batch["fine"].contiguous())
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
 def test_bad_options_name_the_key_and_the_choices():
     from agents.wsmgmap_model import WSMGMapNet
 
