@@ -11,8 +11,9 @@
 # same way, so the tables pair every learned agent with them on the same episodes.
 # Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_SCHEDULE[_seed1],
 # named by the training, so a model of a new release schedule never meets its predecessor's
-# episodes there, which suite.run would refuse to resume), so re-running resumes it; a split whose run is already shipped (scripts/shipped.py) is skipped,
-# and so is a model not trained through every stage (and, for seed 0, not released). Two lanes may
+# episodes there, which suite.run would refuse to resume), so re-running resumes it; a split
+# whose run is already shipped (scripts/shipped.py) is skipped, and so is a model not trained
+# through every stage (and, for seed 0, not released). Two lanes may
 # run this at once: a split one is evaluating ($out.lock) is left to it by the other.
 #   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
 #   bash scripts/eval_vlnce.sh --rule no_sliding [random handcrafted oracle seq2seq cma law wsmgmap]
