@@ -528,9 +528,9 @@ def _recollect_lost(cfg: DictConfig, learner: Learner, cache: Any, state: dict[s
         st = stages[sj]
         print(f"the cache holds {len(cache)} of the run's {state['cache_count']} trajectories: "
               f"collecting stage {sj} ({st['kind']}) again")
-        source = Path(rec["copied_from"]) / "cache.lmdb" if rec.get("copied_from") else None
-        if source is not None and source.exists() and len(cache) == first:
-            reuse_teacher_data(learner, state["config"], source.parent, cache)
+        source = Path(rec["copied_from"]) if rec.get("copied_from") else None
+        if source is not None and (source / "cache.lmdb").exists() and len(cache) == first:
+            reuse_teacher_data(learner, state["config"], source, cache)
             first += n
             continue
         if st["beta"] < 1:

@@ -259,6 +259,31 @@ def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupt
     cache.close()
 
 
+def test_a_lost_cache_copied_from_another_run_is_copied_again(tiny_data, tiny_encoders, tmp_path, monkeypatch):
+    """A run whose teacher-forcing stage was copied from another run's cache copies it again
+    from there (nothing is simulated) and ends with the weights of an uninterrupted run."""
+    import agents.trainer as trainer
+
+    same = ["schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=0",
+            "schedule.collect_max_steps=20"]
+    cma_dir = tmp_path / "cma"
+    trainer.train(train_cfg(tiny_data, tiny_encoders, cma_dir, "agent=cma", *same))
+    copy = ["agent=seq2seq", *same, f"cache.tf_from={cma_dir}"]
+    full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *copy))
+    assert trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *copy, "stop_after_epochs=1"))["stopped"]
+    shutil.rmtree(tmp_path / "cut" / "cache.lmdb")
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("the copied stage was simulated instead of copied")
+
+    monkeypatch.setattr(trainer, "_collect_stage", no_simulation)
+    resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *copy))
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    w_full = torch.load(tmp_path / "full" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_cut = torch.load(tmp_path / "cut" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+
 def test_a_lost_dagger_cache_without_the_weights_that_collected_it_is_one_line(tiny_data, tiny_encoders, tmp_path):
     """A state.pt of an older trainer does not hold the DAgger stage's collecting weights."""
     from agents.trainer import train
