@@ -237,8 +237,9 @@ class WSMGMapAgent(Agent):
 
     config_group = "wsmgmap"
     variant_name = staticmethod(variant_name)
-    #: localisation IoU of the top 10% cells, share of predicted waypoints in the path area
-    diagnostics = ("loc_iou", "waypoint_in_path")
+    #: localisation IoU of the top 10% cells, share of predicted waypoints in the path area, the
+    #: progress head's mean signed error and the true progress where the agent chose to STOP
+    diagnostics = ("loc_iou", "waypoint_in_path", "progress_error", "progress_at_stop")
 
     @classmethod
     def config_arguments(cls, cfg: Any) -> dict[str, Any]:
@@ -356,14 +357,16 @@ class WSMGMapAgent(Agent):
 
     def score_episode(self, env: Any) -> dict[str, float]:
         """Diagnostics after the episode ended (the GT is read only now, never while acting):
-        localisation IoU of the top 10% cells of P^ vs. P, and the share of predicted waypoints
-        within ``path_area`` m of the reference path."""
+        localisation IoU of the top 10% cells of P^ vs. P, the share of predicted waypoints
+        within ``path_area`` m of the reference path, the progress head's mean signed error
+        (predicted - true, over decisions) and, where the agent stopped by its progress, the
+        true progress there: together they tell a premature STOP from a lost agent."""
         try:
             orc = env.oracle()
         except ValueError:
             return {}
         x0, y0, yaw0 = env.task._start
-        ious, inside = [], []
+        ious, inside, progress = [], [], []
         radius = float(self.control.get("path_area", 1.0))
         for d in self.log:
             px, py, pyaw = d["pose"]
@@ -374,11 +377,15 @@ class WSMGMapAgent(Agent):
                 ious.append(localisation_iou(torch.from_numpy(d["loc_logits"]), dist))
             txy = np.array([x0, y0]) + _rotate(yaw0, np.asarray(d["target"]))
             inside.append(float(np.min(_segment_distances(txy, orc.ref)) <= radius))
+            progress.append((float(d["progress"]), orc.progress(wxy)))
         out: dict[str, float] = {}
         if ious:
             out["loc_iou"] = float(np.mean(ious))
         if inside:
             out["waypoint_in_path"] = float(np.mean(inside))
+            out["progress_error"] = float(np.mean([p - q for p, q in progress]))
+            if progress[-1][0] > float(self.control["stop_progress"]):   # its last decision was STOP
+                out["progress_at_stop"] = progress[-1][1]
         return out
 
 

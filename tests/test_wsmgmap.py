@@ -320,8 +320,30 @@ def test_agent_evaluates_from_its_checkpoint_and_reports_localisation(ws_run, tm
 
     row = json.loads((tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()[0])
     assert 0.0 <= row["loc_iou"] <= 1.0 and 0.0 <= row["waypoint_in_path"] <= 1.0
+    assert -1.0 <= row["progress_error"] <= 1.0
     # The first 24 actions are the look-around (LEFT).
     assert row["steps"] >= 24
+
+
+def test_a_premature_stop_is_scored_by_the_true_progress_where_it_stopped(ws_run, tmp_path):
+    """With a stop threshold below any prediction the agent stops at its first decision, after
+    turning in place: the true progress there is the start's, 0, and the signed error is the
+    prediction itself."""
+    import json
+
+    from suite.run import evaluate
+
+    cfg, _, data = ws_run
+    ck = torch.load(cfg.out, weights_only=True)
+    ck["config"]["control"]["stop_progress"] = -1.0
+    torch.save(ck, tmp_path / "eager.pt")
+    run = compose_config("run", ["dataset=r2r_tiny", f"data_dir={data}", "agent=wsmgmap", "split=val_unseen",
+                                 "episodes=1", "env.max_steps=45", f"+agent_args.checkpoint={tmp_path / 'eager.pt'}",
+                                 f"results_store={tmp_path / 'r.sqlite'}"])
+    m = evaluate(run, tmp_path / "eval")
+    row = json.loads((tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()[0])
+    assert row["steps"] == 25 and row["progress_at_stop"] == pytest.approx(0.0, abs=0.02)
+    assert m["progress_at_stop"] == row["progress_at_stop"] and -1.0 <= row["progress_error"] <= 1.0
 
 
 def test_missing_variant_checkpoint_is_one_clear_error(tmp_path):
