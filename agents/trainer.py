@@ -310,12 +310,30 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
     if diff:
         raise SystemExit(f"error: cache.tf_from={source}: its teacher-forcing data differs from this run's in "
                          + "; ".join(f"{k} ({theirs.get(k)!r} there, {mine[k]!r} here)" for k in diff))
+    n = int(done[0]["episodes"])
+    if _cached_count(source) < n:
+        raise SystemExit(f"error: cache.tf_from={source}: its cache holds {_cached_count(source)} of the {n} "
+                         f"teacher-forcing trajectories it recorded (freed, or being collected again); wait "
+                         f"for that run, or drop cache.tf_from to collect them here")
     src_cache = TrajectoryCache(source / "cache.lmdb", readonly=True)
     try:
-        cache.extend_from(src_cache, int(done[0]["episodes"]), drop=learner.unneeded(theirs, mine))
+        cache.extend_from(src_cache, n, drop=learner.unneeded(theirs, mine))
     finally:
         src_cache.close()
     return {**done[0], "copied_from": str(source)}
+
+
+def _cached_count(run_dir: Path) -> int:
+    """How many trajectories a run folder's cache holds (0 without one)."""
+    from agents.cache import TrajectoryCache
+
+    if not (run_dir / "cache.lmdb").exists():
+        return 0
+    c = TrajectoryCache(run_dir / "cache.lmdb", readonly=True)
+    try:
+        return len(c)
+    finally:
+        c.close()
 
 
 def _join_ranks(cfg: DictConfig) -> tuple[torch.device, int, int, bool]:
@@ -529,7 +547,7 @@ def _recollect_lost(cfg: DictConfig, learner: Learner, cache: Any, state: dict[s
         print(f"the cache holds {len(cache)} of the run's {state['cache_count']} trajectories: "
               f"collecting stage {sj} ({st['kind']}) again")
         source = Path(rec["copied_from"]) if rec.get("copied_from") else None
-        if source is not None and (source / "cache.lmdb").exists() and len(cache) == first:
+        if source is not None and len(cache) == first and _cached_count(source) >= n:
             reuse_teacher_data(learner, state["config"], source, cache)
             first += n
             continue

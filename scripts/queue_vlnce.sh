@@ -7,10 +7,11 @@
 # Lane a: CMA; then WS-MGMap and its model after teacher forcing evaluated beside lane b, split by
 # split, if lane b has trained them by then (scripts/train_vlnce.sh releases both into
 # agents/checkpoints/ as they are trained, about when CMA's evaluation ends); Seq2Seq and the second CMA seed (both copy CMA's
-# teacher-forcing data), LAW.
+# teacher-forcing data), LAW, WS-MGMap's second seed (copies lane b's WS-MGMap's teacher-forcing
+# data as soon as it is collected, so the two seeds train side by side).
 # Lane b: the agents without weights evaluated (random, hand-crafted, oracle: what every learned
-# agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation), its
-# second seed (copies WS-MGMap's teacher-forcing data). Both lanes end with the WS-MGMap ablation
+# agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation); its
+# cache is freed once the second seed holds its copy. Both lanes end with the WS-MGMap ablation
 # study (scripts/ablations.sh, r2r_mini scale), which the two share run by run: the lane that
 # finishes first starts it and the other takes what is left. Last, both lanes share the
 # no-sliding track (scripts/eval_vlnce.sh --rule no_sliding: val_unseen of every released model
@@ -38,10 +39,11 @@ runs=outputs/train/r2r_fulltrain
 nosliding="eval --rule no_sliding random handcrafted oracle cma wsmgmap seq2seq law"
 case "${1:-}" in
   a) steps=(cma "eval wsmgmap wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
-            cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" ablations "$nosliding") ;;
-  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_cma_episodes" wsmgmap_seed1
+            cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" "copy wsmgmap_seed1" wsmgmap_seed1
             "free wsmgmap_wsmgmap_cma_episodes_seed1" ablations "$nosliding") ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, ablations, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, wsmgmap_seed1, ablations, the no-sliding track)" >&2
+  b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_cma_episodes"
+            ablations "$nosliding") ;;
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, wsmgmap_seed1, ablations, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, ablations, the no-sliding track)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
@@ -61,7 +63,7 @@ for step in "${steps[@]}"; do
     ablations) bash scripts/ablations.sh ;;
     "eval "*) bash scripts/eval_vlnce.sh ${step#eval } ;;   # shipped splits skipped, one not yet trained named
     "copy "*) if bash scripts/train_vlnce.sh --shipped "${step#copy }"; then echo "   shipped; skipped"
-              else bash scripts/train_vlnce.sh "${step#copy }" stop_after_epochs=0; fi ;;   # its teacher-forcing data only
+              else bash scripts/train_vlnce.sh --copy "${step#copy }"; fi ;;   # its teacher-forcing data only
     "free "*) rm -rf "$runs/${step#free }/cache.lmdb" ;;
     *) if bash scripts/train_vlnce.sh --shipped "$step"; then echo "   shipped; skipped"; continue; fi
        bash scripts/train_vlnce.sh "$step"   # trains and releases it (a released one: nothing to do)

@@ -8,15 +8,20 @@
 # (agents/checkpoints/AGENT_r2r_mini.pt) the moment it is trained, and a released one is not
 # trained again (delete it to retrain). One step per core. `--shipped STEP` only asks whether the
 # step's evaluations are already shipped (scripts/shipped.py), which the lanes use to skip it.
+# `--copy STEP` only gives the run its teacher-forcing data (copied from its source, else
+# collected; stop_after_epochs=0), so that the source's cache can be freed, and does nothing
+# where the run already has it (its state.json is written: say, it is being trained).
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
 #   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1 [OVERRIDE ...]
 # e.g. `bash scripts/train_vlnce.sh seq2seq stop_after_epochs=0` only copies CMA's data.
 #   bash scripts/train_vlnce.sh --shipped cma && echo released
+#   bash scripts/train_vlnce.sh --copy wsmgmap_seed1
 set -euo pipefail
 cd "$(dirname "$0")/.."
-check=
+check= copy=
 if [ "${1:-}" = --shipped ]; then check=1; shift; fi   # only ask: exit 0 when scripts/shipped.py says so
+if [ "${1:-}" = --copy ]; then copy=1; shift; fi
 step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
 shift
 runs=outputs/train/r2r_fulltrain
@@ -42,7 +47,12 @@ tf_from=() run_dir=()
 for source in "${sources[@]}"; do
   if [ -d "$runs/$source/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/$source"); break; fi
 done
-if [ "$seed" != 0 ]; then run_dir=("run_dir=$runs/${agent}_${sched}_seed$seed"); fi
+dir=$runs/${agent}_$sched
+if [ "$seed" != 0 ]; then dir=${dir}_seed$seed run_dir=("run_dir=$dir"); fi
+if [ -n "$copy" ]; then
+  if [ -f "$dir/state.json" ]; then echo "== $step: has its teacher-forcing data already"; exit 0; fi
+  common+=(stop_after_epochs=0)
+fi
 # WS-MGMap's model after teacher forcing (the DAgger ablation) is released into the work tree the
 # moment teacher forcing ends, so a machine lost during DAgger still leaves it to evaluate
 if [ "$step" = wsmgmap ]; then common+=("tf_only_out=$PWD/agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt"); fi
@@ -53,7 +63,7 @@ fi
 python -m suite.build dataset=r2r_fulltrain
 python -m suite.train agent=$agent schedule=$sched seed=$seed "${common[@]}" "${run_dir[@]}" "${tf_from[@]}"
 # A finished seed-0 model is released at once: the work tree keeps it when the machine does not
-ck=$runs/${agent}_$sched/${agent}_r2r_fulltrain.pt
+ck=$dir/${agent}_r2r_fulltrain.pt
 if [ "$seed" = 0 ] && python scripts/shipped.py --finished "$ck"; then
   cp "$ck" "agents/checkpoints/${agent}_r2r_mini.pt"
   echo "== $step: released as agents/checkpoints/${agent}_r2r_mini.pt (commit it)"

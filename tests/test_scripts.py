@@ -206,6 +206,18 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
     assert "cache.tf_from" not in train("seq2seq")
     assert f"cache.tf_from={runs}/seq2seq_session_cpu" in train("cma_seed1")   # the same episodes and features
     assert "cache.tf_from" not in train("wsmgmap_seed1")
+    # --copy: only the teacher-forcing data, and nothing where the run has it (the other lane trains it)
+    (tmp_path / runs / "wsmgmap_wsmgmap_cma_episodes" / "cache.lmdb").mkdir(parents=True)
+    line = train("--copy", "wsmgmap_seed1")
+    assert line.endswith(f"run_dir={runs}/wsmgmap_wsmgmap_cma_episodes_seed1 "
+                         f"cache.tf_from={runs}/wsmgmap_wsmgmap_cma_episodes") and " stop_after_epochs=0 " in line
+    (tmp_path / runs / "wsmgmap_wsmgmap_cma_episodes_seed1").mkdir()
+    (tmp_path / runs / "wsmgmap_wsmgmap_cma_episodes_seed1" / "state.json").write_text("{}")
+    calls.unlink()
+    done = subprocess.run(["bash", "scripts/train_vlnce.sh", "--copy", "wsmgmap_seed1"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "has its teacher-forcing data already" in done.stdout, done.stderr
+    assert not calls.exists()
     assert train("--shipped", "wsmgmap").split()[1:] == [
         "wsmgmap", "wsmgmap_cma_episodes", "0", "default:val_unseen", "default:val_seen", "default:test",
         "dagger=false:val_unseen"]

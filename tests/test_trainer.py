@@ -261,7 +261,9 @@ def test_a_run_whose_cache_was_lost_collects_it_again_and_ends_as_an_uninterrupt
 
 def test_a_lost_cache_copied_from_another_run_is_copied_again(tiny_data, tiny_encoders, tmp_path, monkeypatch):
     """A run whose teacher-forcing stage was copied from another run's cache copies it again
-    from there (nothing is simulated) and ends with the weights of an uninterrupted run."""
+    from there (nothing is simulated) and ends with the weights of an uninterrupted run; where
+    the source has lost its cache too, the run collects the same trajectories itself, and a new
+    run cannot copy from it (one line)."""
     import agents.trainer as trainer
 
     same = ["schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=0",
@@ -270,8 +272,9 @@ def test_a_lost_cache_copied_from_another_run_is_copied_again(tiny_data, tiny_en
     trainer.train(train_cfg(tiny_data, tiny_encoders, cma_dir, "agent=cma", *same))
     copy = ["agent=seq2seq", *same, f"cache.tf_from={cma_dir}"]
     full = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *copy))
-    assert trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *copy, "stop_after_epochs=1"))["stopped"]
-    shutil.rmtree(tmp_path / "cut" / "cache.lmdb")
+    for cut in ("cut", "cut2"):
+        assert trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / cut, *copy, "stop_after_epochs=1"))["stopped"]
+        shutil.rmtree(tmp_path / cut / "cache.lmdb")
 
     def no_simulation(*args, **kwargs):
         raise AssertionError("the copied stage was simulated instead of copied")
@@ -282,6 +285,14 @@ def test_a_lost_cache_copied_from_another_run_is_copied_again(tiny_data, tiny_en
     w_full = torch.load(tmp_path / "full" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
     w_cut = torch.load(tmp_path / "cut" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+
+    monkeypatch.undo()
+    shutil.rmtree(cma_dir / "cache.lmdb")
+    resumed = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut2", *copy))
+    w_cut = torch.load(tmp_path / "cut2" / "seq2seq_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
+    with pytest.raises(SystemExit, match=r"cache.tf_from=.*cma: its cache holds 0 of the 2 .*recorded"):
+        trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "new", *copy))
 
 
 def test_a_lost_dagger_cache_without_the_weights_that_collected_it_is_one_line(tiny_data, tiny_encoders, tmp_path):
