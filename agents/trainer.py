@@ -310,9 +310,9 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
     if diff:
         raise SystemExit(f"error: cache.tf_from={source}: its teacher-forcing data differs from this run's in "
                          + "; ".join(f"{k} ({theirs.get(k)!r} there, {mine[k]!r} here)" for k in diff))
-    n = int(done[0]["episodes"])
-    if _cached_count(source) < n:
-        raise SystemExit(f"error: cache.tf_from={source}: its cache holds {_cached_count(source)} of the {n} "
+    n, held = int(done[0]["episodes"]), _cached_count(source)
+    if held < n:
+        raise SystemExit(f"error: cache.tf_from={source}: its cache holds {held} of the {n} "
                          f"teacher-forcing trajectories it recorded (freed, or being collected again); wait "
                          f"for that run, or drop cache.tf_from to collect them here")
     src_cache = TrajectoryCache(source / "cache.lmdb", readonly=True)

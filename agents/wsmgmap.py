@@ -322,7 +322,7 @@ class WSMGMapAgent(Agent):
         self.target = pose[:2] + _rotate(pose[2], out["waypoint"])
         self.log.append({"pose": pose.tolist(), "target": self.target.tolist(), "progress": out["progress"],
                          "loc_logits": out.get("loc_logits")})
-        return STOP if out["progress"] > float(self.control["stop_progress"]) else None
+        return STOP if stops(out["progress"], self.control) else None
 
     @torch.no_grad()
     def act(self, observation: dict) -> int:
@@ -384,9 +384,14 @@ class WSMGMapAgent(Agent):
         if inside:
             out["waypoint_in_path"] = float(np.mean(inside))
             out["progress_error"] = float(np.mean([p - q for p, q in progress]))
-            if progress[-1][0] > float(self.control["stop_progress"]):   # its last decision was STOP
+            if stops(progress[-1][0], self.control):   # its last decision was STOP
                 out["progress_at_stop"] = progress[-1][1]
         return out
+
+
+def stops(progress: float, control: dict[str, Any]) -> bool:
+    """The paper's STOP rule: the predicted progress exceeds ``stop_progress`` (lambda_p, 0.8)."""
+    return progress > float(control["stop_progress"])
 
 
 def _segment_distances(p: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -450,7 +455,7 @@ def collect_episode(env: Any, episode: Any, perception: Perception, control: dic
                     a = STOP
                 w = gt_w
             else:
-                if pred["progress"] > float(control["stop_progress"]):
+                if stops(pred["progress"], control):
                     a = STOP
                 w = pred["waypoint"]
             target_w = np.asarray(wpose[:2]) + _rotate(wpose[2], w)
