@@ -21,7 +21,6 @@ and their steps by class. The numbers in docs/results.md "Where they get stuck" 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -97,12 +96,10 @@ def _row_problem(row: Any) -> str | None:
     return None
 
 
-def read_rows(path: Path, problem: Callable[[Any], str | None] = _row_problem,
-              expected: str = ROW) -> list[dict[str, Any]]:
+def read_rows(path: Path) -> list[dict[str, Any]]:
     """The rows of a run's episodes.jsonl. A line that is not such a row (garbage, a row without
     its trajectory, an inference run's rows, which carry no steps) is one ValueError naming the
-    file, the line and the key: a traceback from deep inside the analysis would name none.
-    ``problem`` is the row check of the analysis that reads them, ``expected`` what it reads."""
+    file, the line and the key: a traceback from deep inside the analysis would name none."""
     rows = []
     for n, line in enumerate(path.read_text().splitlines(), 1):
         if not line.strip():
@@ -110,10 +107,10 @@ def read_rows(path: Path, problem: Callable[[Any], str | None] = _row_problem,
         try:
             row = json.loads(line)
         except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
-            raise ValueError(f"{path}, line {n}: not JSON ({e}); expected {expected}") from None
-        fault = problem(row)
-        if fault:
-            raise ValueError(f"{path}, line {n}: {fault}; expected {expected}")
+            raise ValueError(f"{path}, line {n}: not JSON ({e}); expected {ROW}") from None
+        problem = _row_problem(row)
+        if problem:
+            raise ValueError(f"{path}, line {n}: {problem}; expected {ROW}")
         rows.append(row)
     return rows
 

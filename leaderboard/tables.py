@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 
 from core.rules import RULES
-from leaderboard import paper, plots
+from leaderboard import endings, paper, plots
 from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
 from suite.agents import variant_seed
 from suite.errors import RunError
@@ -332,6 +332,11 @@ class Results:
         rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
         return trained_text(rows.iloc[0]) if len(rows) else None
 
+    def config(self, run_id: int) -> dict[str, Any]:
+        """The configuration the run recorded ({} where it recorded none)."""
+        rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
+        return rows.iloc[0] if len(rows) and isinstance(rows.iloc[0], dict) else {}
+
     def started(self, run_id: int) -> tuple[str, int]:
         """A run's place in time, (start time, id): what "latest" orders by, also in a store that
         loaded runs made elsewhere (``leaderboard.archive``), whose ids are not in start order."""
@@ -601,6 +606,45 @@ def seeds_table(results: Results, split: str = "val_unseen") -> Table:
     return t
 
 
+def endings_table(results: Results, split: str = "val_unseen") -> Table:
+    """How each method's episodes end (leaderboard.endings): a premature STOP, a lost agent and
+    one that never stops all score 0 SR, and tell different stories about what to fix. Beside
+    the methods, WS-MGMap's model after teacher forcing (the DAgger ablation at the released
+    model's training), since that is where its STOP moved."""
+    cols = [Column(c, c[0].upper() + c[1:], 1, None, False) for c in endings.CLASSES]
+    cols += [Column("tl_ratio", "TL / oracle TL (median)", 2, None, False),
+             Column("progress_at_stop", "True progress at its STOP", 2, None, False)]
+    t = Table("endings", f"How episodes end ({split.replace('_', '-')}, % of episodes)", ("Method",), [("", cols)],
+              note=f"classes in this order: success; passed the goal (came within the success distance, ended "
+                   f"elsewhere); ran out of steps; stopped short (never within the success distance, stopped under "
+                   f"{endings.SHORT_M:g} m from the goal); stopped far. TL / oracle TL: median over the episodes, "
+                   f"against the oracle's run. True progress at its STOP: WS-MGMap's mean over the episodes its "
+                   f"progress head stopped (its STOP rule is predicted progress > 0.8)")
+    oracle = results.latest("oracle", DEFAULT_VARIANT, split)
+    reference = results.episodes(oracle).to_dict("records") if oracle is not None else None
+    entries = [e for e in method_entries(results, (split,)) if e.agent != "oracle"]
+    released = results.latest(WSMGMAP, DEFAULT_VARIANT, split)
+    if released is not None:
+        entries.append(Entry(WSMGMAP, TF_ONLY, agent_label(WSMGMAP, TF_ONLY)))
+    for e in entries:
+        run = results.latest(e.agent, e.variant, split,
+                             results.trained(released) if e.variant == TF_ONLY else None)
+        if e.variant == TF_ONLY and run is not None and results.trained(run) != results.trained(released):
+            continue   # only the r2r_mini study's: the ablation tables show it
+        max_steps = results.config(run).get("env", {}).get("max_steps") if run is not None else None
+        if run is None or max_steps is None:   # not run, or a run from before it recorded its step limit
+            t.rows.append(Row((e.label,), [Cell() for _ in cols], compete=False))
+            continue
+        eps = results.episodes(run)
+        s = endings.summarise(eps.to_dict("records"), int(max_steps), reference=reference)
+        cells = [Cell(100.0 * s[c] / s["episodes"], run_id=run) for c in endings.CLASSES]
+        cells.append(Cell(s.get("tl_ratio_median"), run_id=run))
+        at_stop = eps["progress_at_stop"].dropna() if "progress_at_stop" in eps else []
+        cells.append(Cell(float(np.mean(at_stop)) if len(at_stop) else None, run_id=run))
+        t.rows.append(Row((e.label,), cells, compete=False))
+    return t
+
+
 #: The paper's orderings (worse first), as chains of (agent, variant); the numbers are in leaderboard/paper.py.
 ORDERINGS: dict[str, list[tuple[str, str]]] = {
     "methods": [("seq2seq", DEFAULT_VARIANT), ("cma", DEFAULT_VARIANT), ("law", DEFAULT_VARIANT),
@@ -797,7 +841,7 @@ def _breakdown_table(key: str, title: str, records: Sequence[plots.Breakdown],
 
 TABLE_KEYS = ("table1", "test", "ablation_map", "ablation_aux", "ablation_feature_layer",
               "ablation_hallucination", "ablation_dagger", "rxr", "localisation", "orderings", "seeds",
-              "ambiguity", "path_length", "houses")
+              "endings", "ambiguity", "path_length", "houses")
 
 
 @dataclass
@@ -820,7 +864,8 @@ def build_tables(results: Results, *, data_dir: str | Path | None = None,
     """Every table (in paper order) and, if ``figures``, the breakdown PNGs."""
     tables = [table1(results), test_table(results)]
     tables += [ablation_table(results, k) for k in ABLATION_KEYS]
-    tables += [rxr_table(results), localisation_table(results), orderings_table(results), seeds_table(results)]
+    tables += [rxr_table(results), localisation_table(results), orderings_table(results), seeds_table(results),
+               endings_table(results)]
     b = breakdowns(results, splits, data_dir, length_edges, length_key)
     tables += [
         _breakdown_table("ambiguity", "SR by instruction ambiguity (attribute needed to pick "

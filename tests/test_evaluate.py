@@ -328,19 +328,21 @@ def test_cli_refuses_a_bad_argument_in_one_line_naming_it(tiny_lb, tmp_path, arg
     assert [p.name for p in tmp_path.rglob("*")] == ["afolder"]
 
 
+
 def test_endings_of_real_runs_match_their_metrics(tiny_lb):
-    """leaderboard.endings on real run folders: the oracle is all success and walks its own path
-    (ratio 1); the random agent's episodes all fall in a class, and its successes are its SR."""
-    from leaderboard.endings import CLASSES, ROW, _row_problem, summarise
-    from leaderboard.failures import read_rows
+    """leaderboard.endings on real runs: the oracle is all success and walks its own path (ratio
+    1); the random agent's episodes all fall in a class, and its successes are its SR."""
+    from leaderboard.endings import CLASSES, summarise
+
+    def rows(name):
+        return [json.loads(l) for l in (tiny_lb / "runs" / name / "episodes.jsonl").read_text().splitlines()]
 
     max_steps = int(compose_config("run", [f"dataset={DATASET}"]).env.max_steps)
-    oracle = read_rows(tiny_lb / "runs" / "oracle_eval" / "episodes.jsonl", _row_problem, ROW)
-    rand = read_rows(tiny_lb / "runs" / "random_eval" / "episodes.jsonl", _row_problem, ROW)
-    s = summarise(oracle, max_steps, 5.0, reference=oracle)
+    oracle, rand = rows("oracle_eval"), rows("random_eval")
+    s = summarise(oracle, max_steps, reference=oracle)
     assert (s["episodes"], s["success"], s["tl_ratio_median"]) == (N, N, 1.0)
-    r = summarise(rand, max_steps, 5.0, reference=oracle)
+    r = summarise(rand, max_steps, reference=oracle)
     sr = json.loads((tiny_lb / "runs" / "random_eval" / "metrics.json").read_text())["SR"]
     assert sum(r[c] for c in CLASSES) == N and r["success"] == round(sr * N)
-    assert r["tl_ratio_median"] == pytest.approx(float(np.median([a["TL"] / b["TL"] for a, b in zip(
-        sorted(rand, key=lambda x: x["episode_id"]), sorted(oracle, key=lambda x: x["episode_id"]))])))
+    tl = {x["episode_id"]: x["TL"] for x in oracle}
+    assert r["tl_ratio_median"] == pytest.approx(float(np.median([x["TL"] / tl[x["episode_id"]] for x in rand])))

@@ -51,11 +51,12 @@ def _add_run(store: ResultsStore, agent: str, split: str, *, variant: str = "def
              seed: int = 0, finish: bool = True, episodes_limit: int | None = None,
              extra: dict | None = None, rule: str = "sliding", versions: dict | None = None,
              trained: dict | None = None, checkpoint_hash: str | None = None,
-             dataset_format: int | None = FORMAT) -> int:
+             dataset_format: int | None = FORMAT, max_steps: int | None = 500) -> int:
     run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule=rule,
                           checkpoint_hash=checkpoint_hash, code_revision=None, seed=seed,
                           config={"agent": agent, "episodes": episodes_limit, "versions": versions,
-                                  "trained": trained, "dataset_format": dataset_format})
+                                  "trained": trained, "dataset_format": dataset_format,
+                                  **({"env": {"max_steps": max_steps}} if max_steps else {})})
     rows = _rows(agent, split, n, seed)
     for r in rows:
         r.update(extra or {})
@@ -540,48 +541,34 @@ def test_endings_tell_a_premature_stop_from_a_lost_agent_and_one_that_never_stop
     """Each episode falls in exactly one class, by SR, OS, the step limit and NE (in that order)."""
     from leaderboard.endings import CLASSES, classify, summarise
 
-    def row(i, sr=0.0, os_=0.0, steps=40, ne=7.0, tl=4.0, **extra):
-        return {"episode_id": str(i), "SR": sr, "OS": os_, "steps": steps, "NE": ne, "TL": tl, **extra}
+    def row(i, sr=0.0, os_=0.0, steps=40, ne=7.0, tl=4.0):
+        return {"episode_id": str(i), "SR": sr, "OS": os_, "steps": steps, "NE": ne, "TL": tl}
 
     rows = [row(1, sr=1.0, os_=1.0, ne=1.0), row(2, os_=1.0, ne=6.0, steps=500),   # passed it, then ran out
-            row(3, steps=500, ne=4.0), row(4, ne=3.5, progress_at_stop=0.4), row(5, ne=9.0, progress_at_stop=0.2)]
+            row(3, steps=500, ne=4.0), row(4, ne=3.5), row(5, ne=9.0)]
     assert [classify(r, 500, 5.0) for r in rows] == list(CLASSES)
-    ref = [row(i, tl=8.0) for i in range(1, 6)]
-    s = summarise(rows, 500, 5.0, reference=ref)
+    s = summarise(rows, 500, 5.0, reference=[row(i, tl=8.0) for i in range(1, 6)])
     assert [s[c] for c in CLASSES] == [1] * 5 and s["tl_ratio_median"] == 0.5
-    assert s["progress_at_stop"] == (pytest.approx(0.3), 2)
-    with pytest.raises(ValueError, match="episode.s. 5 not in the reference run"):
-        summarise(rows, 500, 5.0, reference=ref[:4])
+    # only the episodes the reference holds are paired
+    assert summarise(rows, 500, reference=[row(1, tl=2.0), row(9, tl=1.0)])["tl_ratio_median"] == 2.0
 
 
-def _endings_cli(cwd: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "leaderboard.endings", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=120)
-
-
-@pytest.mark.parametrize("rows, args, says", [
-    (['{"episode_id": "1", "steps": 3, "SR": 0, "OS": 0, "NE": 4.0}'], [],
-     "{f}, line 1: key 'TL' missing or not a finite number; expected {row}"),
-    (["GOOD"], ["reference={ref}"], "{run}: episode(s) 1 not in the reference run (pass a run of the same split); "
-                                    "reference={ref}"),
-    (["GOOD"], ["short_m=-1"], "short_m=-1: expected a number > 0"),
-])
-def test_endings_cli_refuses_bad_input_in_one_line(tmp_path, rows, args, says):
-    from leaderboard.endings import ROW
-
-    good = '{"episode_id": "1", "steps": 3, "SR": 0, "OS": 0, "NE": 4.0, "TL": 2.0}'
-    run, ref = tmp_path / "run", tmp_path / "ref"
-    for d, lines in ((run, rows), (ref, ['{"episode_id": "2", "steps": 3, "SR": 1, "OS": 1, "NE": 0.5, "TL": 4}'])):
-        d.mkdir()
-        (d / "episodes.jsonl").write_text("".join((good if x == "GOOD" else x) + "\n" for x in lines))
-    r = _endings_cli(tmp_path, f"runs=[{run}]", *[a.format(ref=ref) for a in args])
-    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
-    assert r.stderr.strip().splitlines() == [
-        "error: " + says.format(f=run / "episodes.jsonl", row=ROW, run=run, ref=ref)]
-    (run / "episodes.jsonl").write_text(good + "\n")
-    ok = _endings_cli(tmp_path, f"runs={run}")
-    assert ok.returncode == 0, ok.stderr
-    assert ok.stdout.startswith(f"{run}: 1 episodes; success 0 (0%)") and "stopped short 1 (100%)" in ok.stdout
+def test_endings_table_shows_each_method_and_wsmgmaps_model_after_teacher_forcing(store, tmp_path):
+    """From the store alone: each method's classes add up to 100%, the oracle is the yardstick
+    (not a row), WS-MGMap's TF-only model shows beside it when trained alike, with the true
+    progress where its progress head stopped it; a run that recorded no step limit is blank."""
+    trained = {"dataset": "r2r_fulltrain", "schedule": "s", "seed": 0, "unet": "u"}
+    _add_run(store, "cma", "val_unseen", seed=3, max_steps=None)
+    _add_run(store, "wsmgmap", "val_unseen", seed=4, trained=trained, extra={"progress_at_stop": 0.5})
+    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=5, trained=trained)
+    text = tables.run(_cfg(store, tmp_path, "tables=endings"))
+    assert "| Oracle" not in text
+    for label in ("Random", "Hand-crafted", "WS-MGMap", "WS-MGMap (dagger=false)"):
+        cells = _md_row(text, "How episodes end", label)
+        assert sum(float(c) for c in cells[1:6]) == pytest.approx(100.0, abs=0.3)
+    assert _md_row(text, "How episodes end", "WS-MGMap")[7] == "0.50"
+    assert _md_row(text, "How episodes end", "WS-MGMap (dagger=false)")[7] == ""
+    assert _md_row(text, "How episodes end", "CMA")[1:] == [""] * 7
 
 
 def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one(store, tmp_path):

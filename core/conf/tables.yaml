@@ -10,7 +10,7 @@ format: md              # md | latex | csv | html (html embeds the plots as base
 out: null               # a file to write; null prints to stdout
 tables: all             # all, or one / a list of: table1 test ablation_map ablation_aux
                         # ablation_feature_layer ablation_hallucination ablation_dagger rxr
-                        # localisation ambiguity path_length houses
+                        # localisation orderings seeds endings ambiguity path_length houses
 full_split_only: true   # skip runs limited with episodes=N (a prefix of the split)
 ci: pm                  # pm ("38.9 ±2.1", half-width) | interval ("[36.8, 41.0]") | none
 bootstrap:
