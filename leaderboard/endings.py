@@ -2,8 +2,10 @@
 early and one that never stops both score 0. Every episode of a run falls in one class:
 
 - *success*: it stopped within the success distance (SR);
-- *passed the goal*: it came within the success distance but ended elsewhere (OS without SR);
-- *ran out of steps*: never within the success distance, and it reached the step limit;
+- *passed the goal*: it came within the success distance but did not succeed (OS without SR);
+- *ran out of steps*: never within the success distance, and it reached the step limit (a STOP
+  that is the limit's last action counts here: the store does not record which ended it);
+- *robot failed*: never within the success distance, and the robot failed (``failed``);
 - *stopped short*: never within the success distance, and it stopped within ``SHORT_M`` of the
   goal (a STOP that fired too early, or on the wrong side of a wall);
 - *stopped far*: never within the success distance, and it stopped ``SHORT_M`` or more away (lost).
@@ -23,17 +25,21 @@ import numpy as np
 #: m: a STOP never within the success distance but nearer the goal than this "stopped short".
 SHORT_M = 5.0
 
-CLASSES = ("success", "passed the goal", "ran out of steps", "stopped short", "stopped far")
+CLASSES = ("success", "passed the goal", "ran out of steps", "robot failed", "stopped short", "stopped far")
+#: The per-episode metrics a classification reads.
+NEEDS = ("SR", "OS", "steps", "NE")
 
 
 def classify(row: Mapping[str, Any], max_steps: int, short_m: float = SHORT_M) -> str:
-    """The class of one episode (one of CLASSES) from its SR, OS, steps and NE."""
+    """The class of one episode (one of CLASSES) from its SR, OS, steps, failure and NE."""
     if row["SR"] > 0:
         return "success"
     if row["OS"] > 0:
         return "passed the goal"
     if row["steps"] >= max_steps:
         return "ran out of steps"
+    if isinstance(row.get("failed"), str) and row["failed"]:
+        return "robot failed"
     return "stopped short" if row["NE"] < short_m else "stopped far"
 
 

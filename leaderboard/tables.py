@@ -615,11 +615,12 @@ def endings_table(results: Results, split: str = "val_unseen") -> Table:
     cols += [Column("tl_ratio", "TL / oracle TL (median)", 2, None, False),
              Column("progress_at_stop", "True progress at its STOP", 2, None, False)]
     t = Table("endings", f"How episodes end ({split.replace('_', '-')}, % of episodes)", ("Method",), [("", cols)],
-              note=f"classes in this order: success; passed the goal (came within the success distance, ended "
-                   f"elsewhere); ran out of steps; stopped short (never within the success distance, stopped under "
-                   f"{endings.SHORT_M:g} m from the goal); stopped far. TL / oracle TL: median over the episodes, "
-                   f"against the oracle's run. True progress at its STOP: WS-MGMap's mean over the episodes its "
-                   f"progress head stopped (its STOP rule is predicted progress > 0.8)")
+              note=f"classes in this order: success; passed the goal (came within the success distance, did not "
+                   f"succeed); ran out of steps; robot failed; stopped short (never within the success distance, "
+                   f"stopped under {endings.SHORT_M:g} m from the goal); stopped far. TL / oracle TL: median over "
+                   f"the episodes, against the oracle's run. True progress at its STOP: WS-MGMap's mean over the "
+                   f"episodes its progress head stopped (its STOP rule is predicted progress > 0.8), where its run "
+                   f"records it")
     oracle = results.latest("oracle", DEFAULT_VARIANT, split)
     reference = results.episodes(oracle).to_dict("records") if oracle is not None else None
     entries = [e for e in method_entries(results, (split,)) if e.agent != "oracle"]
@@ -632,10 +633,11 @@ def endings_table(results: Results, split: str = "val_unseen") -> Table:
         if e.variant == TF_ONLY and run is not None and results.trained(run) != results.trained(released):
             continue   # only the r2r_mini study's: the ablation tables show it
         max_steps = results.config(run).get("env", {}).get("max_steps") if run is not None else None
-        if run is None or max_steps is None:   # not run, or a run from before it recorded its step limit
+        eps = results.episodes(run) if run is not None else pd.DataFrame()
+        # not run, a run from before it recorded its step limit, or one whose episodes lack a metric
+        if max_steps is None or eps.empty or not all(k in eps and eps[k].notna().all() for k in endings.NEEDS):
             t.rows.append(Row((e.label,), [Cell() for _ in cols], compete=False))
             continue
-        eps = results.episodes(run)
         s = endings.summarise(eps.to_dict("records"), int(max_steps), reference=reference)
         cells = [Cell(100.0 * s[c] / s["episodes"], run_id=run) for c in endings.CLASSES]
         cells.append(Cell(s.get("tl_ratio_median"), run_id=run))

@@ -342,7 +342,7 @@ def test_endings_of_real_runs_match_their_metrics(tiny_lb):
     s = summarise(oracle, max_steps, reference=oracle)
     assert (s["episodes"], s["success"], s["tl_ratio_median"]) == (N, N, 1.0)
     r = summarise(rand, max_steps, reference=oracle)
-    sr = json.loads((tiny_lb / "runs" / "random_eval" / "metrics.json").read_text())["SR"]
-    assert sum(r[c] for c in CLASSES) == N and r["success"] == round(sr * N)
-    tl = {x["episode_id"]: x["TL"] for x in oracle}
-    assert r["tl_ratio_median"] == pytest.approx(float(np.median([x["TL"] / tl[x["episode_id"]] for x in rand])))
+    m = json.loads((tiny_lb / "runs" / "random_eval" / "metrics.json").read_text())
+    assert sum(r[c] for c in CLASSES) == N
+    assert (r["success"], r["passed the goal"]) == (round(m["SR"] * N), round((m["OS"] - m["SR"]) * N))
+    assert r["tl_ratio_median"] is not None and r["tl_ratio_median"] > 0

@@ -537,38 +537,64 @@ def test_failures_finds_stuck_runs_and_tells_under_furniture_from_at_an_obstacle
     assert (s["step_limit"], s["with_stuck_run"], s["under_furniture_runs"], s["under_furniture_steps"]) == (1, 2, 1, 59)
 
 
+def _ending(i, sr=0.0, os_=0.0, steps=40, ne=7.0, tl=4.0, **extra):
+    """One episode's metrics as suite.run records them (OS is 1 wherever NE < 3)."""
+    return {"episode_id": str(i), "SR": sr, "OS": max(os_, float(ne < 3.0)), "steps": steps, "NE": ne, "TL": tl,
+            "SPL": 0.0, "nDTW": 0.5, "SDTW": 0.0, "failed": None, "scene_id": "house_0200",
+            "attribute_needed": False, "geodesic_distance": 8.0, **extra}
+
+
+#: one episode of each class, in CLASSES order: success, passed the goal (then ran out), ran out of
+#: steps, robot failed, stopped short, stopped far
+_ONE_OF_EACH = [dict(sr=1.0, ne=1.0), dict(os_=1.0, ne=6.0, steps=500), dict(steps=500, ne=4.0),
+                dict(steps=30, ne=4.0, failed="tipped over"), dict(ne=3.5), dict(ne=9.0)]
+
+
 def test_endings_tell_a_premature_stop_from_a_lost_agent_and_one_that_never_stops():
-    """Each episode falls in exactly one class, by SR, OS, the step limit and NE (in that order)."""
+    """Each episode falls in exactly one class, by SR, OS, the step limit, a robot failure and
+    NE (in that order); the path ratio pairs episodes by id, over those the reference holds."""
     from leaderboard.endings import CLASSES, classify, summarise
 
-    def row(i, sr=0.0, os_=0.0, steps=40, ne=7.0, tl=4.0):
-        return {"episode_id": str(i), "SR": sr, "OS": os_, "steps": steps, "NE": ne, "TL": tl}
-
-    rows = [row(1, sr=1.0, os_=1.0, ne=1.0), row(2, os_=1.0, ne=6.0, steps=500),   # passed it, then ran out
-            row(3, steps=500, ne=4.0), row(4, ne=3.5), row(5, ne=9.0)]
+    rows = [_ending(i, **kw) for i, kw in enumerate(_ONE_OF_EACH, 1)]
     assert [classify(r, 500, 5.0) for r in rows] == list(CLASSES)
-    s = summarise(rows, 500, 5.0, reference=[row(i, tl=8.0) for i in range(1, 6)])
-    assert [s[c] for c in CLASSES] == [1] * 5 and s["tl_ratio_median"] == 0.5
-    # only the episodes the reference holds are paired
-    assert summarise(rows, 500, reference=[row(1, tl=2.0), row(9, tl=1.0)])["tl_ratio_median"] == 2.0
+    assert classify(_ending(1, ne=4.0), 500, short_m=3.9) == "stopped far"
+    ref = [_ending(i, tl=4.0 * i) for i in range(1, 7)]   # ratios 1, 1/2, ..., 1/6: median (1/3 + 1/4) / 2
+    s = summarise(rows, 500, 5.0, reference=ref[::-1])
+    assert [s[c] for c in CLASSES] == [1] * 6 and s["tl_ratio_median"] == pytest.approx((1 / 3 + 1 / 4) / 2)
+    assert summarise(rows, 500, reference=[_ending(2, tl=2.0), _ending(9, tl=1.0)])["tl_ratio_median"] == 2.0
+    assert summarise(rows, 500, reference=[_ending(9, tl=1.0)])["tl_ratio_median"] is None
 
 
 def test_endings_table_shows_each_method_and_wsmgmaps_model_after_teacher_forcing(store, tmp_path):
-    """From the store alone: each method's classes add up to 100%, the oracle is the yardstick
-    (not a row), WS-MGMap's TF-only model shows beside it when trained alike, with the true
-    progress where its progress head stopped it; a run that recorded no step limit is blank."""
+    """From the store alone: a method's classes, its path ratio against the oracle's run (the
+    yardstick, not a row) and WS-MGMap's true progress where its progress head stopped it (over the
+    episodes that record it); the TF-only model shows only when trained like the release; a run
+    that recorded no step limit, or whose episodes lack a metric, is a blank row."""
+    def add(agent, rows, variant="default", trained=None, max_steps=500):
+        run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split="val_unseen", rule="sliding",
+                              checkpoint_hash=None, code_revision=None, seed=0,
+                              config={"agent": agent, "trained": trained, "dataset_format": FORMAT,
+                                      **({"env": {"max_steps": max_steps}} if max_steps else {})})
+        store.add_episodes(run, rows)
+        store.finish_run(run, aggregate(rows))
+
+    add("oracle", [_ending(i, sr=1.0, ne=0.2, tl=8.0) for i in range(1, 7)])
+    ws = [_ending(i, **kw, tl=2.0 * i) for i, kw in enumerate(_ONE_OF_EACH, 1)]
+    ws[0]["progress_at_stop"], ws[4]["progress_at_stop"] = 0.9, 0.5   # the others did not stop by progress
     trained = {"dataset": "r2r_fulltrain", "schedule": "s", "seed": 0, "unet": "u"}
-    _add_run(store, "cma", "val_unseen", seed=3, max_steps=None)
-    _add_run(store, "wsmgmap", "val_unseen", seed=4, trained=trained, extra={"progress_at_stop": 0.5})
-    _add_run(store, "wsmgmap", "val_unseen", variant="dagger=false", seed=5, trained=trained)
+    add("wsmgmap", ws, trained=trained)
+    add("wsmgmap", [_ending(i, steps=500) for i in range(1, 7)], "dagger=false", trained={**trained, "schedule": "x"})
+    add("cma", [_ending(i) for i in range(1, 7)], max_steps=None)
+    add("law", [{k: v for k, v in _ending(i).items() if k != "NE"} for i in range(1, 7)])
     text = tables.run(_cfg(store, tmp_path, "tables=endings"))
-    assert "| Oracle" not in text
-    for label in ("Random", "Hand-crafted", "WS-MGMap", "WS-MGMap (dagger=false)"):
-        cells = _md_row(text, "How episodes end", label)
-        assert sum(float(c) for c in cells[1:6]) == pytest.approx(100.0, abs=0.3)
-    assert _md_row(text, "How episodes end", "WS-MGMap")[7] == "0.50"
-    assert _md_row(text, "How episodes end", "WS-MGMap (dagger=false)")[7] == ""
-    assert _md_row(text, "How episodes end", "CMA")[1:] == [""] * 7
+    assert "| Oracle" not in text and "WS-MGMap (dagger=false)" not in text
+    assert _md_row(text, "How episodes end", "WS-MGMap")[1:] == ["16.7"] * 6 + [f"{(6 + 8) / 2 / 8:.2f}", "0.70"]
+    for label in ("CMA", "LAW"):
+        assert _md_row(text, "How episodes end", label)[1:] == [""] * 8
+    add("wsmgmap", [_ending(i, steps=500) for i in range(1, 7)], "dagger=false", trained=trained)
+    text = tables.run(_cfg(store, tmp_path, "tables=endings"))
+    assert _md_row(text, "How episodes end", "WS-MGMap (dagger=false)")[1:] == \
+        ["0.0", "0.0", "100.0", "0.0", "0.0", "0.0", "0.50", ""]
 
 
 def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one(store, tmp_path):
