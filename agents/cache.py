@@ -58,8 +58,10 @@ class TrajectoryCache:
     def __init__(self, path: str | Path, map_size: int = 2 ** 36, readonly: bool = False) -> None:
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
+        # locking on for readers too: a run copies another's cache while that run may be appending
+        # (its DAgger stage), and an unregistered reader's pages may be reused under it
         self.env = lmdb.open(str(self.path), map_size=int(map_size), subdir=True, readonly=readonly,
-                             lock=not readonly, readahead=False, meminit=False, max_dbs=0)
+                             lock=True, readahead=False, meminit=False, max_dbs=0)
 
     def __len__(self) -> int:
         with self.env.begin() as txn:

@@ -243,14 +243,23 @@ def pick_episodes(pool: list[Any], n: int | None, seed: int, stage: int, by_path
     return sorted(chosen, key=lambda e: e.scene_id)  # stable: keeps the seeded order within a house
 
 
-def stage_episodes(cfg: DictConfig, pool: list[Any], kind: str, n: int | None, stage: int) -> list[Any]:
+def draw_seed(config: Any) -> int:
+    """The seed teacher forcing draws its episodes with: ``schedule.tf.episode_seed``, or the
+    run's seed where it is null (a run config or a checkpoint config)."""
+    pick = (config.get("schedule") or {}).get("tf", {}).get("episode_seed")
+    return int(config.get("seed", 0) if pick is None else pick)
+
+
+def stage_episodes(cfg: DictConfig, pool: list[Any], kind: str, n: int | None, stage: int,
+                   seed: int | None = None) -> list[Any]:
     """The episodes stage ``stage`` of a run collects: teacher forcing ("tf") draws whole paths
-    seeded by ``schedule.tf.episode_seed`` (the run's seed where it is null), so every agent and
-    seed of a schedule is taught the same episodes; a DAgger stage draws single episodes seeded
-    by the run's seed."""
+    seeded by :func:`draw_seed` (or ``seed``: that of the run its data was copied from), so every
+    agent and seed of a schedule is taught the same episodes; a DAgger stage draws single
+    episodes seeded by the run's seed."""
     tf = kind == "tf"
-    pick_seed = cfg.schedule.tf.get("episode_seed") if tf else None
-    return pick_episodes(pool, n, int(cfg.seed) if pick_seed is None else int(pick_seed), stage, by_path=tf)
+    if not tf:
+        seed = int(cfg.seed)
+    return pick_episodes(pool, n, draw_seed(cfg) if seed is None else int(seed), stage, by_path=tf)
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -320,7 +329,9 @@ def reuse_teacher_data(learner: Learner, config: dict[str, Any], source: Path, c
         cache.extend_from(src_cache, n, drop=learner.unneeded(theirs, mine))
     finally:
         src_cache.close()
-    return {**done[0], "copied_from": str(source)}
+    # their order is the source's draw: a lost copy simulated again draws with the same seed
+    return {**done[0], "copied_from": str(source),
+            "drawn_with": int(done[0].get("drawn_with", draw_seed(src.get("config", {}))))}
 
 
 def _cached_count(run_dir: Path) -> int:
@@ -454,15 +465,30 @@ def _log_epoch(log_path: Path | None, fields: list[str], row: dict[str, Any], tb
                 tb.add_scalar(f"train/{k}", m[k], step)
 
 
+def _match_log(log_path: Path, fields: list[str], history: list[dict[str, Any]]) -> None:
+    """Make log.csv one row per epoch of the saved history: a run killed after logging an epoch
+    but before saving its state trains and logs that epoch again when it resumes."""
+    with open(log_path, newline="") as f:
+        logged = sum(1 for _ in csv.DictReader(f))
+    if logged != len(history):
+        tmp = log_path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(history)
+        os.replace(tmp, log_path)
+
+
 def _collect_stage(cfg: DictConfig, learner: Learner, cache: Any, state: dict[str, Any], st: Stage, si: int,
                    pool: list[Any], gt: dict[str, dict], root: Path, partial_path: Path,
-                   local_env: Callable[[], Any]) -> None:
+                   local_env: Callable[[], Any], seed_drawn: int | None = None) -> None:
     """Collect stage ``si``'s trajectories into the cache (locally in ``local_env()`` or on Ray),
-    from where an interrupted collection stopped, and record the collection in ``state``."""
+    from where an interrupted collection stopped, and record the collection in ``state``
+    (``seed_drawn``: teacher forcing's draw, where it was copied from a run of another seed)."""
     from tqdm import tqdm
 
     seed, policy = int(cfg.seed), learner.policy
-    episodes = stage_episodes(cfg, pool, st["kind"], st["episodes"], si)
+    episodes = stage_episodes(cfg, pool, st["kind"], st["episodes"], si, seed_drawn)
     base = _shared_paths(episodes) if (st["beta"] >= 1.0 and learner.teacher_path_only
                                        and bool(cfg.collect.get("share_paths", True))) else [None] * len(episodes)
     policy.eval()
@@ -558,7 +584,8 @@ def _recollect_lost(cfg: DictConfig, learner: Learner, cache: Any, state: dict[s
                                  f"start over with resume=false")
             policy.load_state_dict(collectors[str(sj)])
         scratch = {"cache_count": first, "collect": [], "config": state["config"]}
-        _collect_stage(cfg, learner, cache, scratch, st, sj, pool, gt, root, partial_path, local_env)
+        _collect_stage(cfg, learner, cache, scratch, st, sj, pool, gt, root, partial_path, local_env,
+                       rec.get("drawn_with"))
         again = scratch["collect"][0]
         for key in ("steps", "expert_share"):
             if key in rec and not np.isclose(again[key], rec[key], rtol=0, atol=1e-12):
@@ -636,8 +663,11 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     # after each one): they do not depend on when the run stopped.
     partial_path = run_dir / "collect.json"
     partial = _read_partial(partial_path) if cfg.resume and partial_path.exists() else None
+    # its episodes do not depend on TRAINING_ONLY settings, which a resumed run may change
     if not (partial and not state["collected"] and partial["stage"] == state["stage"]
-            and partial["start"] == state["cache_count"] and partial.get("config") == state["config"]):
+            and partial["start"] == state["cache_count"]
+            and isinstance(partial.get("config"), dict)
+            and _training_only_changes(partial["config"], state["config"]) is not None):
         partial = None
     if lead:
         dropped = cache.truncate(int(state["cache_count"]) + (int(partial["done"]) if partial else 0))
@@ -665,6 +695,8 @@ def train(cfg: DictConfig) -> dict[str, Any]:
 
     fields = ["stage", "kind", "n", "beta", "epoch", "loss", "action_loss", "progress_loss", *learner.log_fields,
               "steps", "steps_per_s", "train_steps_per_s", "wall_s", "trajectories"]
+    if lead and cfg.resume and state_path.exists() and log_path.exists():
+        _match_log(log_path, fields, state["history"])
     tb = None
     if lead and cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
         from torch.utils.tensorboard import SummaryWriter
@@ -697,7 +729,9 @@ def train(cfg: DictConfig) -> dict[str, Any]:
                 dist.barrier()  # rank 0 is collecting
                 state["collected"], state["epoch"] = True, 0
             if not state["collected"] and si == 0 and st["kind"] == "tf" and cfg.cache.get("tf_from"):
-                if lead:
+                if lead:   # what an interrupted collection of this stage had cached is replaced by the copy
+                    cache.truncate(int(state["cache_count"]))
+                    partial_path.unlink(missing_ok=True)
                     rec = reuse_teacher_data(learner, ck_config, Path(str(cfg.cache.tf_from)), cache)
                     state["collect"].append(rec)
                     print(f"teacher-forcing stage: {rec['episodes']} trajectories copied from {rec['copied_from']}")

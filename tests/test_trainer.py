@@ -701,6 +701,96 @@ def test_a_run_killed_while_collecting_keeps_the_finished_episodes(tiny_data, ti
     assert all(torch.equal(w_full[k], w_cut[k]) for k in w_full)
 
 
+def test_a_copy_replaces_an_interrupted_collection_and_a_changed_learning_rate_keeps_it(
+        tiny_data, tiny_encoders, tmp_path, monkeypatch):
+    """A run killed while collecting its teacher-forcing stage keeps the finished episodes when
+    resumed with a changed training-only setting (nothing collected twice); resumed instead with
+    cache.tf_from, the copy replaces them: the cache holds the source's trajectories once and
+    the run ends with the weights of a run that copied them from the start."""
+    import agents.trainer as trainer
+    import baselines.imitation as imitation
+
+    same = ["schedule.tf.episodes=2", "schedule.tf.epochs=1", "schedule.dagger.iterations=0",
+            "schedule.collect_max_steps=20", "collect.share_paths=false"]
+    src = tmp_path / "src"
+    trainer.train(train_cfg(tiny_data, tiny_encoders, src, "agent=cma", *same))
+    copied = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "copied", "agent=cma", *same,
+                                     f"cache.tf_from={src}"))
+    real, calls = imitation.collect_episode, []
+
+    def dies_after_one(*args, **kwargs):
+        if calls:
+            raise KeyboardInterrupt("killed")
+        calls.append(args[1].episode_id)
+        return real(*args, **kwargs)
+
+    for cut in ("lr", "copy"):
+        calls.clear()
+        monkeypatch.setattr(imitation, "collect_episode", dies_after_one)
+        with pytest.raises(KeyboardInterrupt):
+            trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / cut, "agent=cma", *same))
+        assert (tmp_path / cut / "collect.json").exists()
+    monkeypatch.setattr(imitation, "collect_episode", lambda *a, **k: (calls.append(a[1].episode_id), real(*a, **k))[1])
+    calls.clear()
+    trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "lr", "agent=cma", *same, "optim.lr=3e-3"))
+    assert len(calls) == 1   # only the episode the kill cut short
+    calls.clear()
+    m = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path / "copy", "agent=cma", *same,
+                                f"cache.tf_from={src}"))
+    assert not calls and m["trajectories"] == copied["trajectories"] == 2
+    assert not (tmp_path / "copy" / "collect.json").exists()
+    w_a = torch.load(tmp_path / "copied" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_b = torch.load(tmp_path / "copy" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_a[k], w_b[k]) for k in w_a)
+
+
+def test_a_lost_copy_of_another_seeds_whole_pool_is_drawn_in_the_sources_order(tiny_data, tiny_encoders, tmp_path):
+    """Teacher forcing on the whole pool (tf.episodes null) is the same episodes under any seed, so
+    a seed-1 run may copy a seed-0 run's data, in seed 0's order; when both caches are lost the
+    seed-1 run simulates them again in that order and ends as the uninterrupted copy did."""
+    from agents.trainer import train
+
+    same = ["agent=cma", "schedule.tf.episodes=null", "schedule.tf.epochs=2",
+            "schedule.dagger.iterations=0", "schedule.collect_max_steps=10", "optim.batch_size=4"]
+    src = tmp_path / "seed0"
+    train(train_cfg(tiny_data, tiny_encoders, src, *same, "seed=0"))
+    copy = [*same, "seed=1", f"cache.tf_from={src}"]
+    full = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "full", *copy))
+    assert full["collect"][0]["drawn_with"] == 0
+    assert train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *copy, "stop_after_epochs=1"))["stopped"]
+    shutil.rmtree(src / "cache.lmdb")
+    shutil.rmtree(tmp_path / "cut" / "cache.lmdb")
+    resumed = train(train_cfg(tiny_data, tiny_encoders, tmp_path / "cut", *copy))
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    w_a = torch.load(tmp_path / "full" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    w_b = torch.load(tmp_path / "cut" / "cma_r2r_tiny.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(w_a[k], w_b[k]) for k in w_a)
+
+
+def test_an_epoch_logged_but_not_saved_is_logged_once_when_trained_again(tiny_data, tiny_encoders, tmp_path,
+                                                                         monkeypatch):
+    """A kill between an epoch's log.csv row and its saved state trains that epoch again on
+    resume: log.csv then holds one row per epoch, as an uninterrupted run's does."""
+    import agents.trainer as trainer
+
+    same = ["agent=cma", "schedule.tf.episodes=2", "schedule.tf.epochs=2", "schedule.dagger.iterations=0",
+            "schedule.collect_max_steps=10"]
+    real = trainer._log_epoch
+
+    def then_killed(*args, **kwargs):
+        real(*args, **kwargs)
+        if args[5] == 1:   # the first epoch's row written, its state not yet saved
+            raise KeyboardInterrupt("killed")
+
+    monkeypatch.setattr(trainer, "_log_epoch", then_killed)
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path, *same))
+    monkeypatch.undo()
+    m = trainer.train(train_cfg(tiny_data, tiny_encoders, tmp_path, *same))
+    rows = (tmp_path / "log.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(m["history"]) == 3 and [r.split(",")[4] for r in rows[1:]] == ["1", "2"]
+
+
 def test_eval_tf_episodes_replays_the_episodes_a_run_was_taught(tiny_data, tiny_encoders, tmp_path):
     """A policy fitted to its two teacher-forcing trajectories follows them closed loop: the
     script picks exactly the taught episodes, and features, controller and policy agree."""
