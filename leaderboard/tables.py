@@ -327,10 +327,7 @@ class Results:
     def trained(self, run_id: int | None) -> str | None:
         """'DATASET/SCHEDULE/UNET' the run's model was trained with (recorded by suite.run), or None
         (an older run, a submission, an agent that is not trained)."""
-        if run_id is None:
-            return None
-        rows = self._runs.loc[self._runs["run_id"] == run_id, "config"]
-        return trained_text(rows.iloc[0]) if len(rows) else None
+        return None if run_id is None else trained_text(self.config(run_id))
 
     def config(self, run_id: int) -> dict[str, Any]:
         """The configuration the run recorded ({} where it recorded none)."""
