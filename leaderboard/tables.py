@@ -433,7 +433,9 @@ def _single_split_table(results: Results, key: str, title: str, split: str, grou
                         header: str = "Method") -> Table:
     t = Table(key, title, (header,), [(group, nav_columns())], lead_spacer=key == "test")
     for e in method_entries(results, (split,), expected):
-        run = results.latest(e.agent, e.variant, split)
+        # the model of Table 1's row: a retrained agent's earlier model is not shown as its score
+        unseen = results.latest(e.agent, e.variant, "val_unseen")
+        run = results.latest(e.agent, e.variant, split) if unseen is None else results.same_model(unseen, split)
         t.rows.append(Row((e.label,), [results.cell(run, c) for c in nav_columns()],
                           compete=not e.privileged))
     for name, vals in refs.items():

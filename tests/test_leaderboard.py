@@ -664,6 +664,18 @@ def test_table1_never_puts_two_models_in_one_row(store, tmp_path):
     assert row[4].startswith("0.0")   # SR of the new model's val-seen run (the old one: 100)
 
 
+def test_the_test_table_shows_the_model_table1_shows(store, tmp_path):
+    """A retrained agent whose new model has not finished the test split: its test row is blank,
+    not the previous model's score under the new model's name."""
+    _add_run(store, "cma", "test", checkpoint_hash="old", extra={"SR": 1.0})
+    _add_run(store, "cma", "val_unseen", checkpoint_hash="new")
+    row = _md_row(tables.run(_cfg(store, tmp_path, "tables=[test]")), "Test split", "CMA")
+    assert row[1:] == [""] * 5
+    _add_run(store, "cma", "test", checkpoint_hash="new")
+    row = _md_row(tables.run(_cfg(store, tmp_path, "tables=[test]")), "Test split", "CMA")
+    assert row[4].strip("*").startswith("0.0")   # SR of the new model's test run (the old one: 100)
+
+
 def test_a_run_without_a_training_record_is_compared_with_none_that_has_one(store, tmp_path):
     """An old released model (no training record) and a recorded study base are not one setup."""
     mini = {"dataset": "r2r_mini", "schedule": "wsmgmap_mini", "seed": 0, "unet": "unet_v4_r2r_mini"}
