@@ -3,7 +3,7 @@
 # train houses: the same episode_seed, count and draw) for the same 5 epochs, then one DAgger
 # iteration of 300 episodes at the paper's expert probability 0.5 and 2 epochs over the aggregate,
 # so WS-MGMap and CMA are compared at equal data, as the paper compares them. The session-sized
-# schedule before it (wsmgmap_session_cpu: 900 + 100 episodes) left WS-MGMap under-fit and below
+# schedule before it (900 + 100 episodes, since removed) left WS-MGMap under-fit and below
 # CMA (docs/results.md, session 26); this one was chosen before any of its results were seen.
 # It does not fit one working session: measured rates on one core beside another lane (~30
 # decision rows/s training, ~27 rows per episode; collection ~10 paths/min) give collection
