@@ -291,6 +291,15 @@ class Results:
             return df
         return df.loc[np.array([not limited(c) for c in df["config"]], dtype=bool)]
 
+    def shown(self, agent: str, variant: str, split: str) -> int | None:
+        """The run a method's row shows on ``split``: its latest val-unseen run, and on any other
+        split a run of the model that one evaluated (blank until it has run there), so a retrained
+        agent's earlier model never stands in for it."""
+        unseen = self.latest(agent, variant, "val_unseen")
+        if unseen is None or split == "val_unseen":
+            return self.latest(agent, variant, split)
+        return self.same_model(unseen, split)
+
     def same_model(self, run_id: int, split: str) -> int | None:
         """The latest full run on ``split`` of the model ``run_id`` evaluated (same agent, variant
         and checkpoint hash), or None: a row must not put one model's val-seen beside another's
@@ -414,9 +423,7 @@ def table1(results: Results) -> Table:
     t = Table("table1", "Table 1: comparison on val-seen and val-unseen", ("Method",),
               [("Val-Seen", nav_columns()), ("Val-Unseen", nav_columns())])
     for e in method_entries(results, splits):
-        unseen = results.latest(e.agent, e.variant, "val_unseen")
-        runs = {s: results.latest(e.agent, e.variant, s) if unseen is None or s == "val_unseen"
-                else results.same_model(unseen, s) for s in splits}
+        runs = {s: results.shown(e.agent, e.variant, s) for s in splits}
         cells = [results.cell(runs[s], c) for s, (_, cols) in zip(splits, t.groups) for c in cols]
         t.rows.append(Row((e.label,), cells, compete=not e.privileged))
     for name, by_split in paper.TABLE1.items():
@@ -433,9 +440,7 @@ def _single_split_table(results: Results, key: str, title: str, split: str, grou
                         header: str = "Method") -> Table:
     t = Table(key, title, (header,), [(group, nav_columns())], lead_spacer=key == "test")
     for e in method_entries(results, (split,), expected):
-        # the model of Table 1's row: a retrained agent's earlier model is not shown as its score
-        unseen = results.latest(e.agent, e.variant, "val_unseen")
-        run = results.latest(e.agent, e.variant, split) if unseen is None else results.same_model(unseen, split)
+        run = results.shown(e.agent, e.variant, split)
         t.rows.append(Row((e.label,), [results.cell(run, c) for c in nav_columns()],
                           compete=not e.privileged))
     for name, vals in refs.items():
@@ -787,7 +792,7 @@ def breakdowns(results: Results, splits: Sequence[str], data_dir: str | Path | N
     series = []
     for e in method_entries(results, splits, expected=()):
         for s in splits:
-            run = results.latest(e.agent, e.variant, s)
+            run = results.shown(e.agent, e.variant, s)
             if run is not None:
                 series.append(plots.Series(e.label, s, results.episodes(run)))
     kw = {"resamples": results.resamples, "seed": results.seed}
