@@ -5,17 +5,24 @@ agents can be noise. Each table number can therefore carry a percentile bootstra
 resample the run's episodes with replacement, recompute the mean, take the 2.5th and 97.5th
 percentiles. The generator is seeded, so the interval (and every table that prints it) is
 reproducible from the results store alone.
+
+Episodes are not independent: an R2R path carries three instructions, and an agent that reaches
+(or misses) the goal on one mostly does on all three (79-87% of r2r_mini's val_unseen paths for
+the released agents). Resampling episodes one by one then counts one path's outcome three times
+and gives too narrow an interval. With ``groups`` (the episodes' paths) whole groups are
+resampled instead: a cluster bootstrap, the mean of each resample the sum over its groups over
+their episode count.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean", "paired_difference"]
+__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean", "paired_difference", "path_labels"]
 
 DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
@@ -48,40 +55,65 @@ class Interval:
         return Interval(self.mean * factor, s(self.lo), s(self.hi), self.n)
 
 
-def bootstrap_mean(values: Sequence[float] | np.ndarray, *, resamples: int = DEFAULT_RESAMPLES,
-                   seed: int = DEFAULT_SEED, level: float = 0.95) -> Interval:
+def path_labels(episode_ids: Sequence[object], trajectory_ids: Sequence[object] | None) -> list[Hashable]:
+    """The group of each episode for :func:`bootstrap_mean`: its path (``trajectory_id``, which
+    every run records per episode) or, where a run did not record it, the episode alone."""
+    if trajectory_ids is None:
+        trajectory_ids = [None] * len(episode_ids)
+    missing = lambda t: t is None or (isinstance(t, float) and math.isnan(t))
+    return [("episode", str(e)) if missing(t) else ("path", int(t)) for e, t in zip(episode_ids, trajectory_ids)]
+
+
+def bootstrap_mean(values: Sequence[float] | np.ndarray, *, groups: Sequence[Hashable] | None = None,
+                   resamples: int = DEFAULT_RESAMPLES, seed: int = DEFAULT_SEED,
+                   level: float = 0.95) -> Interval:
     """Mean of ``values`` with a percentile bootstrap interval at ``level``.
 
-    No interval is given for fewer than two values (nothing to resample) or when a value is
-    not finite (an unreachable goal makes NE infinite, and an interval around an infinite
-    mean means nothing); the mean is still returned so the table shows it.
+    ``groups`` (one label per value, e.g. the episode's path) resamples whole groups rather than
+    single values; ``None`` makes each value its own group. No interval is given for fewer than
+    two groups (nothing to resample) or when a value is not finite (an unreachable goal makes NE
+    infinite, and an interval around an infinite mean means nothing); the mean is still
+    returned so the table shows it.
     """
     x = np.asarray(values, dtype=np.float64).ravel()
+    if groups is not None and len(groups) != x.size:
+        raise ValueError(f"bootstrap_mean: {len(groups)} group labels for {x.size} values")
     if x.size == 0:
         return Interval(math.nan, None, None, 0)
     mean = float(x.mean())
-    if x.size < 2 or resamples < 1 or not np.all(np.isfinite(x)):
+    if groups is None:
+        sums, counts = x, None
+    else:
+        index: dict[Hashable, int] = {}
+        codes = np.array([index.setdefault(g, len(index)) for g in groups], dtype=np.int64)
+        sums, counts = np.bincount(codes, weights=x), np.bincount(codes).astype(np.float64)
+    if sums.size < 2 or resamples < 1 or not np.all(np.isfinite(x)):
         return Interval(mean, None, None, int(x.size))
     if not 0 < level < 1:
         raise ValueError(f"bootstrap_mean: level must be in (0, 1), got {level}")
     rng = np.random.default_rng(seed)
     # Chunked so a large split never allocates resamples x n indices at once.
     means = np.empty(resamples, dtype=np.float64)
-    chunk = max(1, 2_000_000 // x.size)
+    chunk = max(1, 2_000_000 // sums.size)
     for start in range(0, resamples, chunk):
         k = min(chunk, resamples - start)
-        idx = rng.integers(0, x.size, size=(k, x.size))
-        means[start:start + k] = x[idx].mean(axis=1)
+        idx = rng.integers(0, sums.size, size=(k, sums.size))
+        means[start:start + k] = (sums[idx].mean(axis=1) if counts is None
+                                  else sums[idx].sum(axis=1) / counts[idx].sum(axis=1))
     alpha = (1 - level) / 2
     lo, hi = np.quantile(means, [alpha, 1 - alpha])
     return Interval(mean, float(lo), float(hi), int(x.size))
 
 
-def paired_difference(a: Mapping[str, float], b: Mapping[str, float], *, resamples: int = DEFAULT_RESAMPLES,
+def paired_difference(a: Mapping[str, float], b: Mapping[str, float], *,
+                      groups: Mapping[str, Hashable] | None = None, resamples: int = DEFAULT_RESAMPLES,
                       seed: int = DEFAULT_SEED, level: float = 0.95) -> Interval:
     """Mean of b - a over the episodes both runs hold (keys: episode ids), with its bootstrap
     interval. Pairing removes the episodes' shared difficulty from the comparison, so it
-    resolves differences two separate intervals cannot. The episodes are taken in sorted id
-    order, so every tool that pairs the same two runs prints the same interval."""
+    resolves differences two separate intervals cannot. ``groups`` (episode id -> its path)
+    resamples whole paths; an episode it lacks is a group of its own. The episodes are taken in
+    sorted id order, so every tool that pairs the same two runs prints the same interval."""
     shared = sorted(set(a) & set(b))
-    return bootstrap_mean([float(b[e]) - float(a[e]) for e in shared], resamples=resamples, seed=seed, level=level)
+    labels = None if groups is None else [groups.get(e, ("episode", e)) for e in shared]
+    return bootstrap_mean([float(b[e]) - float(a[e]) for e in shared], groups=labels,
+                          resamples=resamples, seed=seed, level=level)

@@ -147,6 +147,7 @@ class Target:
     d0: float | None
     reference: list[list[float]]
     attribute_needed: bool | None
+    trajectory_id: int
 
 
 def load_targets(root: Path, split: str, episodes: int | None = None) -> list[Target]:
@@ -180,7 +181,7 @@ def load_targets(root: Path, split: str, episodes: int | None = None) -> list[Ta
         attr = e.info.get("attribute_needed", g.get("attribute_needed"))
         out.append(Target(e.episode_id, e.scene_id, tuple(float(v) for v in e.start_position),
                           tuple(float(v) for v in goal), None if d0 is None else float(d0),
-                          [list(map(float, p)) for p in ref], attr))
+                          [list(map(float, p)) for p in ref], attr, e.trajectory_id))
     return out
 
 
@@ -350,7 +351,8 @@ def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
     rows = []
     for t in targets:
         pos, stopped = checked[t.episode_id]
-        row: dict[str, Any] = {"episode_id": t.episode_id, "scene_id": t.scene_id}
+        row: dict[str, Any] = {"episode_id": t.episode_id, "scene_id": t.scene_id,
+                               "trajectory_id": t.trajectory_id}
         row.update(score_episode(pos, stopped, t, geo[t.scene_id], success_distance))
         row["attribute_needed"] = t.attribute_needed
         rows.append(row)

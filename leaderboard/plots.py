@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from leaderboard.bootstrap import Interval, bootstrap_mean
+from leaderboard.bootstrap import Interval, bootstrap_mean, path_labels
 
 __all__ = [
     "Breakdown",
@@ -62,8 +62,10 @@ def _metric(df: pd.DataFrame, name: str, resamples: int, seed: int) -> Interval:
     if name not in df.columns or len(df) == 0:
         return Interval(math.nan, None, None, 0)
     vals = pd.to_numeric(df[name], errors="coerce").to_numpy(dtype=np.float64)
+    tids = df["trajectory_id"].tolist() if "trajectory_id" in df.columns else None
+    groups = [g for g, v in zip(path_labels(df["episode_id"].tolist(), tids), vals) if not np.isnan(v)]
     vals = vals[~np.isnan(vals)]
-    return bootstrap_mean(vals, resamples=resamples, seed=seed)
+    return bootstrap_mean(vals, groups=groups, resamples=resamples, seed=seed)
 
 
 def _bucket(s: Series, bucket: str, df: pd.DataFrame, names: Sequence[str], resamples: int,

@@ -16,7 +16,8 @@ Rules that make the tables trustworthy:
   there.
 - A missing run is an empty cell, never an error: the layout is fixed by the paper, not by
   what happens to be in the store.
-- Our numbers carry a seeded bootstrap 95% interval over episodes.
+- Our numbers carry a seeded bootstrap 95% interval that resamples paths (an R2R path's three
+  instructions together: their outcomes go together), not single episodes.
 - The paper's numbers are reference rows labelled "paper: ...", kept in their own block and
   never compared with ours (they were measured on Matterport3D, not on our houses). Bold marks
   the best of *our* rows per column (lower is better for TL and NE), leaving out privileged
@@ -32,7 +33,7 @@ import io
 import math
 import os
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +43,7 @@ import pandas as pd
 
 from core.rules import RULES
 from leaderboard import endings, paper, plots
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
 from suite.agents import variant_seed
 from suite.errors import RunError
 from scenes.fileio import atomic_write
@@ -354,6 +355,13 @@ class Results:
             self._episodes[run_id] = self.store.episodes(run_id)
         return self._episodes[run_id]
 
+    def paths(self, run_id: int) -> dict[str, Hashable]:
+        """Each episode's path, the unit the intervals resample (``bootstrap.path_labels``)."""
+        eps = self.episodes(run_id)
+        ids = [str(e) for e in eps["episode_id"]]
+        tids = eps["trajectory_id"].tolist() if "trajectory_id" in eps.columns else None
+        return dict(zip(ids, path_labels(ids, tids)))
+
     def aggregate(self, run_id: int, metric: str) -> float | None:
         if metric not in self._runs.columns:
             return None
@@ -372,9 +380,11 @@ class Results:
         reported = self.aggregate(run_id, metric)
         if metric in eps.columns:
             vals = pd.to_numeric(eps[metric], errors="coerce").to_numpy(np.float64)
+            paths = self.paths(run_id)
+            groups = [paths[str(e)] for e, v in zip(eps["episode_id"], vals) if not np.isnan(v)]
             vals = vals[~np.isnan(vals)]
             if vals.size:
-                iv = bootstrap_mean(vals, resamples=self.resamples, seed=self.seed,
+                iv = bootstrap_mean(vals, groups=groups, resamples=self.resamples, seed=self.seed,
                                     level=self.level)
                 return iv if reported is None else Interval(reported, iv.lo, iv.hi, iv.n)
         if reported is None:
@@ -694,7 +704,7 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
               ("Ordering", "Training", "Holds here?"), [("", cols)],
               note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
-                   "bootstrap interval; 'yes' / 'reversed' only when the interval excludes 0 and, where "
+                   "bootstrap interval that resamples their paths; 'yes' / 'reversed' only when the interval excludes 0 and, where "
                    "an agent has several training seeds (the seeds table), the difference exceeds their "
                    "spread: else 'within seed spread', a difference two seeds of one agent also make; the "
                    "Random / Hand-crafted rows are the benchmark's floor, not a claim of the paper")
@@ -728,7 +738,8 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                                   [paper_cell, Cell(), Cell()]))
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
-            iv = paired_difference(sr(r1), sr(r2), resamples=results.resamples, seed=results.seed, level=results.level)
+            iv = paired_difference(sr(r1), sr(r2), groups=results.paths(r1), resamples=results.resamples,
+                                   seed=results.seed, level=results.level)
             direction = "higher" if iv.mean > 0 else "lower" if iv.mean < 0 else "equal"
             resolved = (iv.lo is not None and iv.lo > 0) or (iv.hi is not None and iv.hi < 0)
             widest = max(((AGENT_LABELS.get(a, a), spreads[(a, v)]) for a, v in ((a1, v1), (a2, v2))
@@ -933,8 +944,8 @@ def _describe(report: Report) -> str:
     if report.ci == "none":
         return "no intervals"
     form = "±: half-width of" if report.ci == "pm" else "[lo, hi]:"
-    return (f"{form} the {report.level:.0%} bootstrap interval over episodes "
-            f"({report.resamples} resamples, fixed seed)")
+    return (f"{form} the {report.level:.0%} bootstrap interval over paths (a path's instructions "
+            f"resampled together; {report.resamples} resamples, fixed seed)")
 
 
 def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> str:

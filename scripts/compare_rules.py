@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
 from leaderboard.failures import stuck_runs, summarise
 from scenes.navgrid import NavGrid
 from core.rules import RULES
@@ -35,9 +35,16 @@ def _rows(folder: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
 
 
-def _ci(values: list[float] | Interval) -> str:
+def _paths(rows: list[dict[str, Any]]) -> list[Any]:
+    """Each episode's path, the unit the intervals resample (runs before paths were recorded: none)."""
+    return path_labels([r["episode_id"] for r in rows], [r.get("trajectory_id") for r in rows])
+
+
+def _ci(values: list[float] | Interval, groups: list[Any] | None = None) -> str:
     """Percent points with their bootstrap interval; an Interval is already in points."""
-    return (values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)).text()
+    if isinstance(values, Interval):
+        return values.text()
+    return bootstrap_mean(np.asarray(values, float) * 100, groups=groups).text()
 
 
 def main() -> None:
@@ -67,11 +74,12 @@ def main() -> None:
             by_rule[rule] = {str(r["episode_id"]): r for r in rows}
             s = summarise(rows, stuck_runs(rows, navgrid), MAX_STEPS, 0.12)
             mean = lambda k: float(np.mean([float(r[k]) for r in rows]))
-            print(f"| {agent} | {rule} | {len(rows)} | {_ci([r['SR'] for r in rows])} | {100 * mean('OS'):.1f} "
+            print(f"| {agent} | {rule} | {len(rows)} | {_ci([r['SR'] for r in rows], _paths(rows))} | {100 * mean('OS'):.1f} "
                   f"| {mean('NE'):.2f} | {mean('TL'):.2f} | {mean('collisions'):.1f} | {mean('slid_moves'):.1f} "
                   f"| {mean('blocked_moves'):.1f} | {s['step_limit']} | {100 * s['stuck_steps'] / max(1, s['steps']):.0f} |")
         sr = lambda rule: {e: 100.0 * float(r["SR"]) for e, r in by_rule[rule].items()}
-        iv = paired_difference(sr(RULES[1]), sr(RULES[0]))
+        rows = list(by_rule[RULES[1]].values())
+        iv = paired_difference(sr(RULES[1]), sr(RULES[0]), groups=dict(zip(by_rule[RULES[1]], _paths(rows))))
         deltas.append((agent, iv.n, _ci(iv)))
     print()
     print("| Agent | Episodes | SR(sliding) - SR(no_sliding), points [paired 95% CI] |")

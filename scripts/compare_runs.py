@@ -5,7 +5,8 @@
 Each RUN_DIR is a `python -m suite.run ... hydra.run.dir=RUN_DIR` folder (its episodes.jsonl).
 Prints one Markdown row per run (SR, OS, SPL with bootstrap 95% intervals, NE, TL), then the
 paired difference of each later run minus the first over the episodes both hold, in points,
-with its paired 95% interval. Used for the diagnostics the tables never rank (for example
+with its paired 95% interval. The intervals resample paths (a path's instructions together), as
+the tables do; a run folder written before runs recorded `trajectory_id` is resampled by episode. Used for the diagnostics the tables never rank (for example
 scripts/diagnose_perception.sh: WS-MGMap on the simulator's segmentation vs. on the U-Net).
 """
 
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference
+from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
 
 
 def _rows(folder: Path) -> dict[str, dict[str, Any]]:
@@ -29,9 +30,16 @@ def _rows(folder: Path) -> dict[str, dict[str, Any]]:
     return {str(r["episode_id"]): r for r in rows}
 
 
-def _ci(values: list[float] | Interval) -> str:
+def _paths(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Each episode's path, the unit the intervals resample (runs before paths were recorded: none)."""
+    return dict(zip(rows, path_labels(list(rows), [r.get("trajectory_id") for r in rows.values()])))
+
+
+def _ci(values: list[float] | Interval, groups: list[Any] | None = None) -> str:
     """Percent points with their bootstrap interval; an Interval is already in points."""
-    return (values if isinstance(values, Interval) else bootstrap_mean(np.asarray(values, float) * 100)).text()
+    if isinstance(values, Interval):
+        return values.text()
+    return bootstrap_mean(np.asarray(values, float) * 100, groups=groups).text()
 
 
 def main() -> None:
@@ -51,7 +59,8 @@ def main() -> None:
     print("|:--|--:|--:|--:|--:|--:|--:|")
     for name, rows in runs:
         col = lambda k: [float(r[k]) for r in rows.values()]
-        print(f"| {name} | {len(rows)} | {_ci(col('SR'))} | {_ci(col('OS'))} | {_ci(col('SPL'))} "
+        paths = list(_paths(rows).values())
+        print(f"| {name} | {len(rows)} | {_ci(col('SR'), paths)} | {_ci(col('OS'), paths)} | {_ci(col('SPL'), paths)} "
               f"| {np.mean(col('NE')):.2f} | {np.mean(col('TL')):.2f} |")
     print()
     print("| Pair | Episodes | SR difference, points [paired 95% CI] |")
@@ -59,7 +68,7 @@ def main() -> None:
     base_name, base = runs[0]
     for name, rows in runs[1:]:
         sr = lambda rs: {e: 100.0 * float(r["SR"]) for e, r in rs.items()}
-        iv = paired_difference(sr(base), sr(rows))
+        iv = paired_difference(sr(base), sr(rows), groups=_paths(base))
         print(f"| {name} - {base_name} | {iv.n} | {_ci(iv) if iv.n else 'no shared episodes'} |")
 
 

@@ -42,7 +42,9 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
                     video.add(ts.observation["rgb"], env.trajectory)
             if video is not None:
                 video.write(Path(video_dir) / f"{ep.episode_id}.mp4")
-            row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id}
+            # the path: its instructions' outcomes go together (leaderboard.bootstrap resamples paths)
+            row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id,
+                                   "trajectory_id": ep.trajectory_id}
             if mode == "inference":
                 row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
                                       for p, h in zip(env.trajectory, headings)]

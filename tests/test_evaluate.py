@@ -61,6 +61,8 @@ def test_scores_match_suite_run(tiny_lb, agent):
     rows = {json.loads(l)["episode_id"]: json.loads(l) for l in
             (tiny_lb / "runs" / f"{agent}_eval" / "episodes.jsonl").read_text().splitlines()}
     assert result["metrics"]["num_episodes"] == reported["num_episodes"] == N
+    with gzip.open(tiny_lb / "datasets" / DATASET / "val_seen.json.gz", "rt") as f:
+        paths = {str(e["episode_id"]): e["trajectory_id"] for e in json.load(f)["episodes"]}
     for k in ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps"):
         assert abs(result["metrics"][k] - reported[k]) < 1e-6, k
     for row in result["episodes"]:
@@ -69,6 +71,8 @@ def test_scores_match_suite_run(tiny_lb, agent):
             assert abs(row[k] - ref[k]) < 1e-6, (row["episode_id"], k)
         assert row["scene_id"] == ref["scene_id"]
         assert row["attribute_needed"] == ref["attribute_needed"]
+        # the path, which the intervals resample: the dataset's, recorded by both
+        assert row["trajectory_id"] == ref["trajectory_id"] == paths[row["episode_id"]]
     assert "collisions" not in result["metrics"]
     if agent == "oracle":
         assert result["metrics"]["SR"] == 1.0 and result["metrics"]["SPL"] > 0.8

@@ -385,6 +385,49 @@ def test_bootstrap_interval():
     assert bootstrap_mean([], seed=0).n == 0
 
 
+def test_an_interval_resamples_paths_whose_instructions_go_together():
+    """Three instructions of one path that succeed or fail together are one observation, not
+    three: resampling paths widens the interval; one path per episode is the plain bootstrap."""
+    rng = np.random.default_rng(2)
+    per_path = (rng.random(40) < 0.3).astype(float)
+    x = np.repeat(per_path, 3)
+    paths = np.repeat(np.arange(40), 3).tolist()
+    episodes, clustered = bootstrap_mean(x, seed=0), bootstrap_mean(x, groups=paths, seed=0)
+    assert clustered.mean == episodes.mean and clustered.n == episodes.n == 120
+    assert clustered.hi - clustered.lo > 1.4 * (episodes.hi - episodes.lo)
+    assert bootstrap_mean(x, groups=list(range(120)), seed=0) == episodes
+    ids = [f"ep{i:03d}" for i in range(120)]
+    a, b = dict(zip(ids, np.zeros(120))), dict(zip(ids, x))
+    by_path = paired_difference(a, b, groups=dict(zip(ids, paths)), seed=0)
+    assert (by_path.lo, by_path.hi) == (clustered.lo, clustered.hi)
+    with pytest.raises(ValueError, match="2 group labels for 120 values"):
+        bootstrap_mean(x, groups=[0, 1])
+
+
+def test_tables_resample_the_paths_their_runs_record(store, tmp_path):
+    """A run that recorded each episode's path gets the path bootstrap's wider interval, both
+    for its own SR and for a paired ordering; a run from before paths were recorded, the
+    episode bootstrap."""
+    def add(agent: str, paths: bool) -> None:
+        run = store.start_run(agent=agent, variant="default", dataset=DATASET, split="val_unseen",
+                              rule="sliding", checkpoint_hash=None, code_revision=None, seed=0,
+                              config={"agent": agent, "episodes": None, "dataset_format": FORMAT})
+        success = np.repeat((np.random.default_rng(3).random(30) < 0.4).astype(float), 3)
+        rows = [{"episode_id": str(i), "SR": s, "OS": s, "SPL": s, "NE": 1.0, "TL": 1.0,
+                 **({"trajectory_id": i // 3} if paths else {})} for i, s in enumerate(success)]
+        store.add_episodes(run, rows)
+        store.finish_run(run, aggregate(rows))
+
+    add("cma", paths=True)
+    add("law", paths=False)
+    text = tables.run(_cfg(store, tmp_path, "tables=[table1,orderings]", "ci=interval"))
+    width = lambda cell: float(cell.split("[")[1].split(",")[1].rstrip("]")) - float(cell.split("[")[1].split(",")[0])
+    cma, law = _md_row(text, "Table 1", "CMA")[9], _md_row(text, "Table 1", "LAW")[9]
+    assert cma.split(" ")[0].strip("*") == law.split(" ")[0].strip("*")   # the same successes
+    assert width(cma) > 1.4 * width(law)
+    assert "interval over paths" in text
+
+
 def test_paired_difference_is_over_shared_episodes_and_independent_of_their_order():
     rng = np.random.default_rng(1)
     ids = [f"ep{i:03d}" for i in range(200)]
