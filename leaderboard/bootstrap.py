@@ -22,7 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean", "paired_difference", "path_labels"]
+__all__ = ["DEFAULT_RESAMPLES", "DEFAULT_SEED", "Interval", "bootstrap_mean", "merge_paths", "paired_difference",
+           "path_labels"]
 
 DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
@@ -55,13 +56,40 @@ class Interval:
         return Interval(self.mean * factor, s(self.lo), s(self.hi), self.n)
 
 
+def _path_id(t: object) -> int | None:
+    """A recorded trajectory id, or None where there is none (missing, NaN, pandas' NA, or the
+    -1 an episode file without ids is read with)."""
+    try:
+        v = float(t)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return None if math.isnan(v) or v < 0 else int(v)
+
+
 def path_labels(episode_ids: Sequence[object], trajectory_ids: Sequence[object] | None) -> list[Hashable]:
     """The group of each episode for :func:`bootstrap_mean`: its path (``trajectory_id``, which
     every run records per episode) or, where a run did not record it, the episode alone."""
     if trajectory_ids is None:
         trajectory_ids = [None] * len(episode_ids)
-    missing = lambda t: t is None or (isinstance(t, float) and math.isnan(t))
-    return [("episode", str(e)) if missing(t) else ("path", int(t)) for e, t in zip(episode_ids, trajectory_ids)]
+    ids = [_path_id(t) for t in trajectory_ids]
+    return [("episode", str(e)) if t is None else ("path", t) for e, t in zip(episode_ids, ids)]
+
+
+def merge_paths(a: Mapping[str, Hashable], b: Mapping[str, Hashable]) -> dict[str, Hashable]:
+    """The paths of two runs' episodes for :func:`paired_difference`: an episode's path from
+    whichever run recorded it (one run from before paths were recorded must not make the pair
+    fall back to the narrower episode bootstrap). Two runs that give one episode two paths ran
+    on different splits, and pairing them would be wrong."""
+    out = dict(b)
+    for e, g in a.items():
+        if isinstance(g, tuple) and g[0] == "path":
+            other = out.get(e)
+            if isinstance(other, tuple) and other[0] == "path" and other != g:
+                raise ValueError(f"episode {e!r} is on path {g[1]} in one run and {other[1]} in the other")
+            out[e] = g
+        else:
+            out.setdefault(e, g)
+    return out
 
 
 def bootstrap_mean(values: Sequence[float] | np.ndarray, *, groups: Sequence[Hashable] | None = None,

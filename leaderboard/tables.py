@@ -9,7 +9,8 @@ Rules that make the tables trustworthy:
 
 - Every number comes from the store alone: the latest *finished* run of each
   (agent, variant, dataset, split, rule) (``ResultsStore.latest_run``), so re-rendering gives
-  identical text, and a crashed run never shadows the last good one.
+  identical text, and a crashed run never shadows the last good one; a method's row on
+  val-seen, test or RxR shows the model its val-unseen run evaluated (``Results.shown``).
 - One contact rule per report (``rule=sliding``, the R2R-CE default track, or
   ``rule=no_sliding``): rows of different rules are different tracks and never share a table.
   The paper's reference rows belong to the sliding track (VLN-CE's R2R-CE rule) and appear only
@@ -43,7 +44,7 @@ import pandas as pd
 
 from core.rules import RULES
 from leaderboard import endings, paper, plots
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
+from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_difference, path_labels
 from suite.agents import variant_seed
 from suite.errors import RunError
 from scenes.fileio import atomic_write
@@ -738,7 +739,8 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                                   [paper_cell, Cell(), Cell()]))
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
-            iv = paired_difference(sr(r1), sr(r2), groups=results.paths(r1), resamples=results.resamples,
+            iv = paired_difference(sr(r1), sr(r2), groups=merge_paths(results.paths(r1), results.paths(r2)),
+                                   resamples=results.resamples,
                                    seed=results.seed, level=results.level)
             direction = "higher" if iv.mean > 0 else "lower" if iv.mean < 0 else "equal"
             resolved = (iv.lo is not None and iv.lo > 0) or (iv.hi is not None and iv.hi < 0)
@@ -945,7 +947,8 @@ def _describe(report: Report) -> str:
         return "no intervals"
     form = "±: half-width of" if report.ci == "pm" else "[lo, hi]:"
     return (f"{form} the {report.level:.0%} bootstrap interval over paths (a path's instructions "
-            f"resampled together; {report.resamples} resamples, fixed seed)")
+            f"resampled together; a run that recorded no paths, by episode; {report.resamples} "
+            f"resamples, fixed seed)")
 
 
 def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> str:
@@ -953,7 +956,7 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
         return s.replace("|", "\\|")
 
     out = [f"# Results: dataset {report.dataset}, {_track(report)}", "",
-           (f"Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+           (f"Latest finished val-unseen run per (agent, variant), and that model's runs on the other splits; rates in %, TL/NE in m; "
             f"{_describe(report)}. Bold: best of our rows (privileged rows excluded). "
             + ("Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
                "(Matterport3D), for reference only." if report.rule == RULES[0] else
@@ -1094,7 +1097,7 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
             "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
             ".ci{color:#888;font-size:80%}</style></head><body>"),
            f"<h1>Results: dataset {e(report.dataset)}, {e(_track(report))}</h1>",
-           (f"<p>Latest finished run per (agent, variant, split); rates in %, TL/NE in m; "
+           (f"<p>Latest finished val-unseen run per (agent, variant), and that model's runs on the other splits; rates in %, TL/NE in m; "
             f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
             f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>")]
     for t in report.tables:

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
+from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_difference, path_labels
 from leaderboard.failures import stuck_runs, summarise
 from scenes.navgrid import NavGrid
 from core.rules import RULES
@@ -78,8 +78,8 @@ def main() -> None:
                   f"| {mean('NE'):.2f} | {mean('TL'):.2f} | {mean('collisions'):.1f} | {mean('slid_moves'):.1f} "
                   f"| {mean('blocked_moves'):.1f} | {s['step_limit']} | {100 * s['stuck_steps'] / max(1, s['steps']):.0f} |")
         sr = lambda rule: {e: 100.0 * float(r["SR"]) for e, r in by_rule[rule].items()}
-        rows = list(by_rule[RULES[1]].values())
-        iv = paired_difference(sr(RULES[1]), sr(RULES[0]), groups=dict(zip(by_rule[RULES[1]], _paths(rows))))
+        paths = [dict(zip(by_rule[r], _paths(list(by_rule[r].values())))) for r in RULES]
+        iv = paired_difference(sr(RULES[1]), sr(RULES[0]), groups=merge_paths(*paths))
         deltas.append((agent, iv.n, _ci(iv)))
     print()
     print("| Agent | Episodes | SR(sliding) - SR(no_sliding), points [paired 95% CI] |")

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from leaderboard.bootstrap import Interval, bootstrap_mean, paired_difference, path_labels
+from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_difference, path_labels
 
 
 def _rows(folder: Path) -> dict[str, dict[str, Any]]:
@@ -68,7 +68,7 @@ def main() -> None:
     base_name, base = runs[0]
     for name, rows in runs[1:]:
         sr = lambda rs: {e: 100.0 * float(r["SR"]) for e, r in rs.items()}
-        iv = paired_difference(sr(base), sr(rows), groups=_paths(base))
+        iv = paired_difference(sr(base), sr(rows), groups=merge_paths(_paths(base), _paths(rows)))
         print(f"| {name} - {base_name} | {iv.n} | {_ci(iv) if iv.n else 'no shared episodes'} |")
 
 

@@ -12,11 +12,12 @@ from contextlib import closing
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from core.config import compose_config
 from leaderboard import tables
-from leaderboard.bootstrap import bootstrap_mean, paired_difference
+from leaderboard.bootstrap import merge_paths, path_labels, bootstrap_mean, paired_difference
 from suite.build import FORMAT
 from suite.metrics import aggregate
 from suite.store import ResultsStore
@@ -402,6 +403,14 @@ def test_an_interval_resamples_paths_whose_instructions_go_together():
     assert (by_path.lo, by_path.hi) == (clustered.lo, clustered.hi)
     with pytest.raises(ValueError, match="2 group labels for 120 values"):
         bootstrap_mean(x, groups=[0, 1])
+    # no path recorded (None, NaN, pandas' NA, the -1 of a file without ids): the episode alone
+    assert path_labels(["a", "b", "c", "d", "e"], [None, float("nan"), pd.NA, -1, 4.0]) == \
+        [("episode", "a"), ("episode", "b"), ("episode", "c"), ("episode", "d"), ("path", 4)]
+    # a pair takes the paths from whichever run recorded them, and refuses two different ones
+    old, new = dict(zip(ids, path_labels(ids, None))), dict(zip(ids, path_labels(ids, paths)))
+    assert merge_paths(old, new) == merge_paths(new, old) == new
+    with pytest.raises(ValueError, match="is on path 0 in one run and 1 in the other"):
+        merge_paths({"ep000": ("path", 0)}, {"ep000": ("path", 1)})
 
 
 def test_tables_resample_the_paths_their_runs_record(store, tmp_path):
@@ -426,6 +435,31 @@ def test_tables_resample_the_paths_their_runs_record(store, tmp_path):
     assert cma.split(" ")[0].strip("*") == law.split(" ")[0].strip("*")   # the same successes
     assert width(cma) > 1.4 * width(law)
     assert "interval over paths" in text
+
+
+def test_a_paired_ordering_resamples_the_paths_either_run_recorded(store, tmp_path):
+    """The same two runs' outcomes recorded without paths, with paths in one run only, and in
+    both: the pair resamples paths as soon as one run says what they are."""
+    def add(agent: str, paths: bool, flip: int) -> None:
+        run = store.start_run(agent=agent, variant="default", dataset=DATASET, split="val_unseen",
+                              rule="sliding", checkpoint_hash=None, code_revision=None, seed=0,
+                              config={"agent": agent, "episodes": None, "dataset_format": FORMAT})
+        success = np.repeat((np.random.default_rng(flip).random(30) < 0.4).astype(float), 3)
+        rows = [{"episode_id": str(i), "SR": s, "OS": s, "SPL": s, "NE": 1.0, "TL": 1.0,
+                 **({"trajectory_id": i // 3} if paths else {})} for i, s in enumerate(success)]
+        store.add_episodes(run, rows)
+        store.finish_run(run, aggregate(rows))
+
+    width = lambda cell: float(cell.split("[")[1].split(",")[1].rstrip("]")) - float(cell.split("[")[1].split(",")[0])
+    cells = []
+    for cma_paths, law_paths in ((False, False), (True, False), (False, True), (True, True)):
+        add("cma", cma_paths, flip=4)
+        add("law", law_paths, flip=5)
+        text = tables.run(_cfg(store, tmp_path, "tables=[orderings]", "ci=interval"))
+        cells.append(_md_row(text, "The paper's orderings", "CMA < LAW")[4])
+    episodes, first, second, both = cells
+    assert first == second == both and episodes.split(" ")[0] == both.split(" ")[0]
+    assert width(both) > 1.3 * width(episodes)
 
 
 def test_paired_difference_is_over_shared_episodes_and_independent_of_their_order():
@@ -944,3 +978,15 @@ def test_export_refuses_to_drop_shipped_runs_the_store_never_loaded(tmp_path):
     archive.load_archive(shipped, store)
     assert archive.missing_from(shipped, store) == 0
     assert archive.missing_from(tmp_path / "absent.jsonl", store) == 0
+
+
+def test_a_breakdown_never_shows_a_retrained_agents_earlier_model(store, tmp_path):
+    """The per-house breakdown takes a method's val-seen run from the model its val-unseen run
+    evaluated, as Table 1 does: the earlier model's val-seen run is not broken down under it."""
+    _add_run(store, "cma", "val_seen", checkpoint_hash="old", extra={"SR": 1.0})
+    _add_run(store, "cma", "val_unseen", checkpoint_hash="new")
+    houses = tables.run(_cfg(store, tmp_path, "tables=[houses]", "ci=none")).split("## Per-house results", 1)[1]
+    assert "| CMA | val_unseen |" in houses and "| CMA | val_seen |" not in houses
+    _add_run(store, "cma", "val_seen", checkpoint_hash="new")
+    houses = tables.run(_cfg(store, tmp_path, "tables=[houses]", "ci=none")).split("## Per-house results", 1)[1]
+    assert "| CMA | val_seen |" in houses
