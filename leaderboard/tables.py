@@ -580,24 +580,36 @@ def localisation_table(results: Results) -> Table:
     return t
 
 
-def seed_srs(results: Results, split: str = "val_unseen") -> dict[tuple[str, str], dict[int, float]]:
-    """SR (%) per training seed of each learned (agent, variant) on ``split`` (variant "seed=N";
-    seed 0 is the released run), keeping only seeds trained like seed 0 (dataset, schedule,
-    U-Net): a seed trained otherwise measures a change of setup, not of seed."""
-    found: dict[tuple[str, str], dict[int, tuple[float, str | None]]] = {}
+def seed_runs(results: Results, split: str = "val_unseen") -> dict[tuple[str, str], dict[int, int]]:
+    """The run of each training seed of each learned (agent, variant) on ``split`` (variant
+    "seed=N"; seed 0 is the released run), keeping only seeds trained like seed 0 (dataset,
+    schedule, U-Net): a seed trained otherwise measures a change of setup, not of seed."""
+    found: dict[tuple[str, str], dict[int, int]] = {}
     for agent, variant, s in results.run_keys():
         base, seed = variant_seed(variant)
         run = results.latest(agent, variant, split) if s == split and agent in LEARNED_AGENTS else None
         if run is None or is_ablation_variant(base) or Entry(agent, base, "").privileged:
             continue
-        iv = results.interval(run, "SR")
-        if iv is not None:
-            found.setdefault((agent, base), {})[seed] = (100.0 * iv.mean, results.trained(run))
+        if results.interval(run, "SR") is not None:
+            found.setdefault((agent, base), {})[seed] = run
     out = {}
     for key, by_seed in found.items():
-        ref = by_seed[0][1] if 0 in by_seed else None
-        out[key] = {k: sr for k, (sr, trained) in by_seed.items() if 0 not in by_seed or trained == ref}
+        ref = results.trained(by_seed[0]) if 0 in by_seed else None
+        out[key] = {k: run for k, run in by_seed.items() if 0 not in by_seed or results.trained(run) == ref}
     return out
+
+
+def seed_srs(results: Results, split: str = "val_unseen") -> dict[tuple[str, str], dict[int, float]]:
+    """SR (%) per training seed (:func:`seed_runs`)."""
+    return {key: {k: 100.0 * results.interval(run, "SR").mean for k, run in by_seed.items()}
+            for key, by_seed in seed_runs(results, split).items()}
+
+
+def _seed_mean_sr(results: Results, runs: Iterable[int]) -> dict[str, float]:
+    """SR (%) per episode averaged over an agent's seeds, on the episodes every seed ran."""
+    by_run = [{str(k): float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()} for r in runs]
+    shared = set.intersection(*(set(d) for d in by_run))
+    return {e: 100.0 * float(np.mean([d[e] for d in by_run])) for e in shared}
 
 
 def seeds_table(results: Results, split: str = "val_unseen") -> Table:
@@ -701,13 +713,16 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     episodes both runs share, with a bootstrap interval: a small split cannot separate a few
     points, and this says so instead of ranking noise."""
     cols = [Column("paper", "Paper ΔSR", 1, None, False), Column("ours", "Ours ΔSR", 1, None, False),
-            Column("n", "Episodes", 0, None, False)]
+            Column("seed_means", "Seed means ΔSR", 1, None, False), Column("n", "Episodes", 0, None, False)]
     t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
               ("Ordering", "Training", "Holds here?"), [("", cols)],
               note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
                    "bootstrap interval that resamples their paths; 'yes' / 'reversed' only when the interval excludes 0 and, where "
                    "an agent has several training seeds (the seeds table), the difference exceeds their "
-                   "spread: else 'within seed spread', a difference two seeds of one agent also make; the "
+                   "spread: else 'within seed spread', a difference two seeds of one agent also make; seed "
+                   "means ΔSR: where both agents have several seeds, the same paired difference of their "
+                   "per-episode SR averaged over seeds (the seeds are held fixed: it does not make two seeds "
+                   "a sample of training runs); the "
                    "Random / Hand-crafted rows are the benchmark's floor, not a claim of the paper")
     methods = ("methods", "cma_wsmgmap", "floor")
     pairs = {k: list(zip(c, c[1:])) for k, c in ORDERINGS.items()}
@@ -716,6 +731,7 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     # An ablation compares runs trained alike: the released model's training, or the TF-only study's.
     reference = {False: results.trained(results.latest(WSMGMAP, DEFAULT_VARIANT, split)),
                  True: _study_training(results, split)}
+    seeds = seed_runs(results, split)
     spreads = {key: max(v.values()) - min(v.values()) for key, v in seed_srs(results, split).items() if len(v) > 1}
     for key, tf_only in chains:
         ref = None if key in methods else reference[tf_only]
@@ -730,13 +746,13 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                 if tf_only:
                     continue  # the TF-only study lists only what was run
                 missing = "not run" if key in methods else "not run at the released model's training (see TF only)"
-                t.rows.append(Row((label, "released", missing), [paper_cell, Cell(), Cell()]))
+                t.rows.append(Row((label, "released", missing), [paper_cell, Cell(), Cell(), Cell()]))
                 continue
             t1, t2 = results.trained(r1), results.trained(r2)
             if key not in methods and t1 != t2:   # an ablation compares one training setup
                 t.rows.append(Row((label, "TF only" if tf_only else "released",
                                    f"not comparable (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"),
-                                  [paper_cell, Cell(), Cell()]))
+                                  [paper_cell, Cell(), Cell(), Cell()]))
                 continue
             sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
             iv = paired_difference(sr(r1), sr(r2), groups=merge_paths(results.paths(r1), results.paths(r2)),
@@ -756,7 +772,17 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             if key in methods and a1 in LEARNED_AGENTS and a2 in LEARNED_AGENTS and t1 != t2:
                 # two released models trained differently (a retraining half done): say so beside the verdict
                 training += f" (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"
-            t.rows.append(Row((label, training, verdict), [paper_cell, Cell(iv.mean, iv.lo, iv.hi), Cell(float(iv.n))]))
+            means = Cell()
+            if key in methods and all(len(seeds.get(k, {})) > 1 for k in ((a1, v1), (a2, v2))):
+                runs1, runs2 = seeds[(a1, v1)].values(), seeds[(a2, v2)].values()
+                paths: dict[str, Hashable] = {}
+                for r in (*runs1, *runs2):
+                    paths = merge_paths(paths, results.paths(r))
+                m = paired_difference(_seed_mean_sr(results, runs1), _seed_mean_sr(results, runs2), groups=paths,
+                                      resamples=results.resamples, seed=results.seed, level=results.level)
+                means = Cell(m.mean, m.lo, m.hi)
+            t.rows.append(Row((label, training, verdict), [paper_cell, Cell(iv.mean, iv.lo, iv.hi), means,
+                                                           Cell(float(iv.n))]))
     return t
 
 

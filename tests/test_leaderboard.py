@@ -319,7 +319,8 @@ def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
     _run_sr(store, "wsmgmap", "aux=hard,dagger=false", [0.0, 1.0] * 6)
     text = tables.run(_cfg(store, tmp_path, "tables=orderings", "ci=interval"))
     row = _md_row(text, "The paper's orderings", "CMA < WS-MGMap")
-    assert row[1:3] == ["released", "yes"] and row[3] == "6.9" and row[4].startswith("50.0 [") and row[5] == "12"
+    assert row[1:3] == ["released", "yes"] and row[3] == "6.9" and row[4].startswith("50.0 [") and row[6] == "12"
+    assert row[5] == ""   # one seed each: no seed means
     assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[2] == "reversed"
     assert _md_row(text, "The paper's orderings", "CMA < LAW")[2] == "not run"
     # the floor: each learned agent against the non-learning agents
@@ -342,6 +343,12 @@ def test_orderings_are_paired_differences_with_a_verdict(tmp_path):
     assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[2] == "reversed"
     assert _md_row(text, "The paper's orderings", "Random < CMA")[2] == "not resolved (equal)"
     assert _md_row(text, "Training seeds", "CMA")[1] == "0: 0.0, 1: 75.0"
+    assert _md_row(text, "The paper's orderings", "CMA < WS-MGMap")[5] == ""   # WS-MGMap: one seed
+    # two seeds each: per episode, CMA (0 + [1]*9+[0]*3) / 2 against WS-MGMap ([1]*6+[0]*6 + 1) / 2
+    _run_sr(store, "wsmgmap", "seed=1", [1.0] * 12)
+    text = tables.run(_cfg(store, tmp_path, "tables=[orderings,seeds]", "ci=interval"))
+    assert _md_row(text, "The paper's orderings", "CMA < WS-MGMap")[5].startswith("37.5 [")
+    assert _md_row(text, "The paper's orderings", "Seq2Seq < CMA")[5] == ""   # Seq2Seq: one seed
 
 
 def test_localisation_metrics_when_present(store, tmp_path):
