@@ -997,3 +997,22 @@ def test_a_breakdown_never_shows_a_retrained_agents_earlier_model(store, tmp_pat
     _add_run(store, "cma", "val_seen", checkpoint_hash="new")
     houses = tables.run(_cfg(store, tmp_path, "tables=[houses]", "ci=none")).split("## Per-house results", 1)[1]
     assert "| CMA | val_seen |" in houses
+
+
+def test_compare_runs_pairs_run_folders_by_path(tmp_path):
+    """scripts/compare_runs.py prints the tables' path-resampled interval for two run folders,
+    taking the paths from whichever folder recorded them."""
+    rng = np.random.default_rng(6)
+    outcomes = {name: np.repeat((rng.random(30) < p).astype(float), 3) for name, p in (("a", 0.2), ("b", 0.5))}
+    for name, sr in outcomes.items():
+        (tmp_path / name).mkdir()
+        rows = [{"episode_id": str(i), "SR": s, "OS": s, "SPL": s, "NE": 1.0, "TL": 1.0,
+                 **({"trajectory_id": i // 3} if name == "b" else {})} for i, s in enumerate(sr)]
+        (tmp_path / name / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = subprocess.run([sys.executable, "scripts/compare_runs.py", f"a={tmp_path / 'a'}", f"b={tmp_path / 'b'}"],
+                         cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, check=True).stdout
+    ids = [str(i) for i in range(90)]
+    sr = lambda name: dict(zip(ids, 100.0 * outcomes[name]))
+    by_path = paired_difference(sr("a"), sr("b"), groups={e: ("path", int(e) // 3) for e in ids})
+    assert f"| b - a | 90 | {by_path.text()} |" in out
+    assert by_path.text() != paired_difference(sr("a"), sr("b")).text()
