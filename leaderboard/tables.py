@@ -717,9 +717,9 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     t = Table("orderings", f"The paper's orderings on our benchmark ({split.replace('_', '-')} SR)",
               ("Ordering", "Training", "Holds here?"), [("", cols)],
               note="ΔSR = SR(right) - SR(left) in points; ours is paired over shared episodes with a "
-                   "bootstrap interval that resamples their paths; 'yes' / 'reversed' only when the interval excludes 0 and, where "
-                   "an agent has several training seeds (the seeds table), the difference exceeds their "
-                   "spread: else 'within seed spread', a difference two seeds of one agent also make; seed "
+                   "bootstrap interval that resamples their paths; 'yes' / 'reversed' only when the "
+                   "interval excludes 0 and, where an agent has several training seeds (the seeds table), "
+                   "the difference exceeds their spread: else 'within seed spread', a difference two seeds of one agent also make; seed "
                    "means ΔSR: where both agents have several seeds, the same paired difference of their "
                    "per-episode SR averaged over seeds (the seeds are held fixed: it does not make two seeds "
                    "a sample of training runs); the "
@@ -982,7 +982,8 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
         return s.replace("|", "\\|")
 
     out = [f"# Results: dataset {report.dataset}, {_track(report)}", "",
-           (f"Latest finished val-unseen run per (agent, variant), and that model's runs on the other splits; rates in %, TL/NE in m; "
+           (f"Latest finished val-unseen run per (agent, variant), and that model's runs on the other "
+            f"splits; rates in %, TL/NE in m; "
             f"{_describe(report)}. Bold: best of our rows (privileged rows excluded). "
             + ("Rows labelled \"paper:\" are the numbers reported in the WS-MGMap paper "
                "(Matterport3D), for reference only." if report.rule == RULES[0] else
@@ -1123,7 +1124,8 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
             "td.n{text-align:right}tr.paper td{color:#666;font-style:italic}"
             ".ci{color:#888;font-size:80%}</style></head><body>"),
            f"<h1>Results: dataset {e(report.dataset)}, {e(_track(report))}</h1>",
-           (f"<p>Latest finished val-unseen run per (agent, variant), and that model's runs on the other splits; rates in %, TL/NE in m; "
+           (f"<p>Latest finished val-unseen run per (agent, variant), and that model's runs on the other "
+            f"splits; rates in %, TL/NE in m; "
             f"{e(_describe(report))}. Bold: best of our rows. Grey italic rows labelled "
             f"&quot;paper:&quot; are numbers reported in the WS-MGMap paper, for reference.</p>")]
     for t in report.tables:
