@@ -8,8 +8,8 @@ reproducible from the results store alone.
 
 Episodes are not independent: an R2R path carries three instructions, and an agent that reaches
 (or misses) the goal on one mostly does on all three (79-87% of r2r_mini's val_unseen paths for
-the released agents). Resampling episodes one by one then counts one path's outcome three times
-and gives too narrow an interval. With ``groups`` (the episodes' paths) whole groups are
+the released agents, against 55-67% for independent outcomes). Resampling episodes one by one
+then treats a path's correlated outcomes as independent and gives too narrow an interval. With ``groups`` (the episodes' paths) whole groups are
 resampled instead: a cluster bootstrap, the mean of each resample the sum over its groups over
 their episode count.
 """
