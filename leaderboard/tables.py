@@ -356,6 +356,10 @@ class Results:
             self._episodes[run_id] = self.store.episodes(run_id)
         return self._episodes[run_id]
 
+    def sr(self, run_id: int) -> dict[str, float]:
+        """SR (%) per episode id: what the paired comparisons pair."""
+        return {str(k): 100.0 * float(v) for k, v in self.episodes(run_id).set_index("episode_id")["SR"].items()}
+
     def paths(self, run_id: int) -> dict[str, Hashable]:
         """Each episode's path, the unit the intervals resample (``bootstrap.path_labels``)."""
         eps = self.episodes(run_id)
@@ -607,9 +611,9 @@ def seed_srs(results: Results, split: str = "val_unseen") -> dict[tuple[str, str
 
 def _seed_mean_sr(results: Results, runs: Iterable[int]) -> dict[str, float]:
     """SR (%) per episode averaged over an agent's seeds, on the episodes every seed ran."""
-    by_run = [{str(k): float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()} for r in runs]
+    by_run = [results.sr(r) for r in runs]
     shared = set.intersection(*(set(d) for d in by_run))
-    return {e: 100.0 * float(np.mean([d[e] for d in by_run])) for e in shared}
+    return {e: float(np.mean([d[e] for d in by_run])) for e in shared}
 
 
 def seeds_table(results: Results, split: str = "val_unseen") -> Table:
@@ -754,8 +758,7 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                                    f"not comparable (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"),
                                   [paper_cell, Cell(), Cell(), Cell()]))
                 continue
-            sr = lambda r: {str(k): 100.0 * float(v) for k, v in results.episodes(r).set_index("episode_id")["SR"].items()}
-            iv = paired_difference(sr(r1), sr(r2), groups=merge_paths(results.paths(r1), results.paths(r2)),
+            iv = paired_difference(results.sr(r1), results.sr(r2), groups=merge_paths(results.paths(r1), results.paths(r2)),
                                    resamples=results.resamples,
                                    seed=results.seed, level=results.level)
             direction = "higher" if iv.mean > 0 else "lower" if iv.mean < 0 else "equal"
