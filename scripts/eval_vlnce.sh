@@ -3,19 +3,21 @@
 # (agents/checkpoints/AGENT_r2r_mini.pt: the one the agent loads on the default dataset):
 # evaluate it on r2r_mini's val_unseen and val_seen (suite.run) and test (held-out goals: suite.run
 # mode=inference, scored and recorded by leaderboard.evaluate) under the default sliding rule;
-# seed-1 models are evaluated from their run folder as variant seed=1 (the tables' seeds table),
+# later seeds' models (cma_seedN, wsmgmap_seedN) are evaluated from their run folder as variant
+# seed=N (the tables' seeds table),
 # and WS-MGMap's model after teacher forcing (agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt, which
 # scripts/train_vlnce.sh writes when teacher forcing ends; variant dagger=false: the DAgger ablation
 # at this scale) on val_unseen only. The agents without weights (random,
 # hand-crafted, the privileged oracle: not on test, whose goals it would need) are evaluated the
 # same way, so the tables pair every learned agent with them on the same episodes.
-# Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_SCHEDULE[_seed1],
+# Each evaluation has its own run folder (outputs/runs/r2r_mini/sliding/SPLIT/AGENT_SCHEDULE[_seedN],
 # named by the training, so a model of a new release schedule never meets its predecessor's
 # episodes there, which suite.run would refuse to resume), so re-running resumes it; a split
 # whose run is already shipped (scripts/shipped.py) is skipped, and so is a model not trained
 # through every stage (and, for seed 0, not released). Two lanes may
 # run this at once: a split one is evaluating ($out.lock) is left to it by the other.
-#   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1]
+#   bash scripts/eval_vlnce.sh [random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seedN wsmgmap_seedN]
+# (no step named: all of them, with every seed that has a run folder in outputs/train/r2r_fulltrain)
 #   bash scripts/eval_vlnce.sh --rule no_sliding [random handcrafted oracle seq2seq cma law wsmgmap]
 # --rule no_sliding: the second track (env.allow_sliding=false: a blocked FORWARD stops at the
 # obstacle) for the agents without weights and the released models, on val_unseen only (the
@@ -26,21 +28,29 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=outputs/train/r2r_fulltrain
 rule=sliding
-known=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1)
+known=(random handcrafted oracle seq2seq cma law wsmgmap wsmgmap_tf_only)
+seeds=1   # later training seeds are steps too (sliding rule only)
 if [ "${1:-}" = --rule ]; then
   case "${2:-}" in
     sliding) ;;
-    no_sliding) known=(random handcrafted oracle seq2seq cma law wsmgmap) ;;
+    no_sliding) known=(random handcrafted oracle seq2seq cma law wsmgmap) seeds= ;;
     *) echo "error: --rule '${2:-}'; accepted: sliding, no_sliding" >&2; exit 2 ;;
   esac
   rule=$2
   shift 2
 fi
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=("${known[@]}")
+if [ ${#steps[@]} -eq 0 ]; then
+  steps=("${known[@]}")
+  if [ -n "$seeds" ]; then
+    for d in $runs/cma_session_cpu_seed[1-9] $runs/wsmgmap_wsmgmap_cma_episodes_seed[1-9]; do
+      if [ -d "$d" ]; then n=${d##*_seed} f=${d##*/}; steps+=("${f%%_*}_seed$n"); fi
+    done
+  fi
+fi
 for step in "${steps[@]}"; do   # every step checked before any evaluation starts
-  if [[ " ${known[*]} " != *" $step "* ]]; then
-    echo "error: unknown step '$step' for rule $rule; steps: ${known[*]}" >&2
+  if [[ " ${known[*]} " != *" $step "* ]] && ! { [ -n "$seeds" ] && [[ $step =~ ^(cma|wsmgmap)_seed[1-9]$ ]]; }; then
+    echo "error: unknown step '$step' for rule $rule; steps: ${known[*]}${seeds:+ cma_seedN wsmgmap_seedN (N in 1-9)}" >&2
     exit 2
   fi
 done
@@ -51,9 +61,10 @@ for step in "${steps[@]}"; do
     wsmgmap) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0 ck=agents/checkpoints/wsmgmap_r2r_mini.pt ;;
     wsmgmap_tf_only) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0
                      ck=agents/checkpoints/wsmgmap_tf_only_r2r_mini.pt ;;
-    cma_seed1) agent=cma sched=session_cpu seed=1 ck=$runs/cma_session_cpu_seed1/cma_r2r_fulltrain.pt ;;
-    wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_cma_episodes seed=1
-                   ck=$runs/wsmgmap_wsmgmap_cma_episodes_seed1/wsmgmap_r2r_fulltrain.pt ;;
+    cma_seed*) agent=cma sched=session_cpu seed=${step#cma_seed}
+               ck=$runs/cma_session_cpu_seed$seed/cma_r2r_fulltrain.pt ;;
+    wsmgmap_seed*) agent=wsmgmap sched=wsmgmap_cma_episodes seed=${step#wsmgmap_seed}
+                   ck=$runs/wsmgmap_wsmgmap_cma_episodes_seed$seed/wsmgmap_r2r_fulltrain.pt ;;
   esac
   case $step in   # the model must be trained (and a seed-0 one released, scripts/train_vlnce.sh)
     random|handcrafted|oracle) ready=1 ;;
@@ -74,7 +85,7 @@ for step in "${steps[@]}"; do
     wsmgmap_tf_only) model=(wsmgmap.dagger=false "+agent_args.checkpoint=$ck") tag=_${sched}_dagger-false variant=dagger=false
                      splits=(val_unseen) ;;   # an ablation row, not a release
     seq2seq|cma|law|wsmgmap) tag=_$sched ;;
-    *_seed1) model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_${sched}_seed$seed variant=seed=$seed
+    *_seed*) model=("+agent_args.checkpoint=$ck" "variant='seed=$seed'") tag=_${sched}_seed$seed variant=seed=$seed
              splits=(val_unseen test) ;;
   esac
   # Table 1's val-seen: r2r_mini's val_seen shares no path with r2r_fulltrain's train split.

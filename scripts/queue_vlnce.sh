@@ -13,7 +13,10 @@
 # agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation); its
 # cache is freed once the second seed holds its copy. Both lanes end with the WS-MGMap ablation
 # study (scripts/ablations.sh, r2r_mini scale), which the two share run by run: the lane that
-# finishes first starts it and the other takes what is left. Last, both lanes share the
+# finishes first starts it and the other takes what is left. Then more training seeds, so that
+# seed means can tell WS-MGMap from CMA (the seeds table): WS-MGMap's third (lane a, ~6 h, copying
+# the second seed's teacher-forcing data) and CMA's third and fourth (lane b, ~1.5 h each; the
+# first collects the family's data again, since CMA's cache is freed). Last, both lanes share the
 # no-sliding track (scripts/eval_vlnce.sh --rule no_sliding: val_unseen of every released model
 # and of the agents without weights). Each model is evaluated (and
 # released, scripts/eval_vlnce.sh) as soon as it is trained. Every step resumes where it stopped and a finished one only re-checks its outputs, so
@@ -40,10 +43,11 @@ nosliding="eval --rule no_sliding random handcrafted oracle cma wsmgmap seq2seq 
 case "${1:-}" in
   a) steps=(cma "eval wsmgmap wsmgmap_tf_only" "copy seq2seq" "copy cma_seed1" "free cma_session_cpu" seq2seq "free seq2seq_session_cpu"
             cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" "copy wsmgmap_seed1" wsmgmap_seed1
-            "free wsmgmap_wsmgmap_cma_episodes_seed1" ablations "$nosliding") ;;
+            ablations "copy wsmgmap_seed2" "free wsmgmap_wsmgmap_cma_episodes_seed1" wsmgmap_seed2 "$nosliding") ;;
   b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_cma_episodes"
-            ablations "$nosliding") ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, wsmgmap_seed1, ablations, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, ablations, the no-sliding track)" >&2
+            ablations cma_seed2 "copy cma_seed3" "free cma_session_cpu_seed2" cma_seed3 "free cma_session_cpu_seed3"
+            "$nosliding") ;;
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, wsmgmap_seed1, ablations, wsmgmap_seed2, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, ablations, cma_seed2, cma_seed3, the no-sliding track)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"

@@ -13,7 +13,7 @@
 # where the run already has it (its state.json is written: say, it is being trained).
 #
 #   nohup nice -n 5 bash scripts/train_vlnce.sh cma > logs/train_cma.log 2>&1 &
-#   bash scripts/train_vlnce.sh seq2seq | law | cma_seed1 | wsmgmap | wsmgmap_seed1 [OVERRIDE ...]
+#   bash scripts/train_vlnce.sh seq2seq | law | cma_seedN | wsmgmap | wsmgmap_seedN [OVERRIDE ...]   (N in 1-9)
 # e.g. `bash scripts/train_vlnce.sh seq2seq stop_after_epochs=0` only copies CMA's data.
 #   bash scripts/train_vlnce.sh --shipped cma && echo released
 #   bash scripts/train_vlnce.sh --copy wsmgmap_seed1
@@ -22,27 +22,33 @@ cd "$(dirname "$0")/.."
 check= copy=
 if [ "${1:-}" = --shipped ]; then check=1; shift; fi   # only ask: exit 0 when scripts/shipped.py says so
 if [ "${1:-}" = --copy ]; then copy=1; shift; fi
-step="${1:?name a step: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1}"
+step="${1:?name a step: cma, seq2seq, law, cma_seedN, wsmgmap, wsmgmap_seedN (N in 1-9)}"
 shift
 runs=outputs/train/r2r_fulltrain
 common=(dataset=r2r_fulltrain progress=false "$@")
 shipped=()   # what scripts/shipped.py must find of the step's evaluations (empty: its default)
 case "$step" in
   cma|seq2seq|law) agent=$step sched=session_cpu seed=0 ;;
-  cma_seed1) agent=cma sched=session_cpu seed=1 ;;
+  cma_seed[1-9]) agent=cma sched=session_cpu seed=${step#cma_seed} ;;
   wsmgmap) agent=wsmgmap sched=wsmgmap_cma_episodes seed=0
            shipped=(default:val_unseen default:val_seen default:test dagger=false:val_unseen) ;;
-  wsmgmap_seed1) agent=wsmgmap sched=wsmgmap_cma_episodes seed=1 ;;
-  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seed1, wsmgmap, wsmgmap_seed1" >&2; exit 2 ;;
+  wsmgmap_seed[1-9]) agent=wsmgmap sched=wsmgmap_cma_episodes seed=${step#wsmgmap_seed} ;;
+  *) echo "error: unknown step '$step'; steps: cma, seq2seq, law, cma_seedN, wsmgmap, wsmgmap_seedN (N in 1-9)" >&2; exit 2 ;;
 esac
 if [ -n "$check" ]; then exec python scripts/shipped.py "$agent" "$sched" "$seed" "${shipped[@]}"; fi
-# The second seed and Seq2Seq copy the teacher-forcing trajectories of the seed-0 run of their
-# family where it has them (outputs/train/r2r_fulltrain/AGENT_SCHEDULE), CMA's second seed else
-# Seq2Seq's (the same episodes and features: say, on a new machine after CMA was released);
-# without one they collect the same episodes themselves (the schedules' episode_seed).
+# A later seed and Seq2Seq copy the teacher-forcing trajectories of a run of their family that
+# still has them: the seed-0 run (outputs/train/r2r_fulltrain/AGENT_SCHEDULE), for a CMA seed
+# else Seq2Seq's (the same episodes and features), else another seed's run (say, on a machine
+# where seed 0's cache was freed); without one they collect the same episodes themselves (the
+# schedules' episode_seed).
 family=${agent/seq2seq/cma}
 sources=()
-case $step in seq2seq|wsmgmap_seed1) sources=("${family}_$sched") ;; cma_seed1) sources=("cma_$sched" "seq2seq_$sched") ;; esac
+case $step in
+  seq2seq) sources=("cma_$sched") ;;
+  *_seed*) sources=("${family}_$sched")
+           if [ "$family" = cma ]; then sources+=("seq2seq_$sched"); fi
+           for k in 1 2 3 4 5 6 7 8 9; do [ "$k" = "$seed" ] || sources+=("${family}_${sched}_seed$k"); done ;;
+esac
 tf_from=() run_dir=()
 for source in "${sources[@]}"; do
   if [ -d "$runs/$source/cache.lmdb" ]; then tf_from=("cache.tf_from=$runs/$source"); break; fi

@@ -218,7 +218,7 @@ def test_eval_vlnce_checks_every_step_before_the_first_runs():
                        capture_output=True, text=True, timeout=60, cwd=repo)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.strip() == ("error: unknown step 'bogus' for rule sliding; steps: random handcrafted oracle seq2seq cma law "
-                                "wsmgmap wsmgmap_tf_only cma_seed1 wsmgmap_seed1")
+                                "wsmgmap wsmgmap_tf_only cma_seedN wsmgmap_seedN (N in 1-9)")
 
 
 @pytest.mark.parametrize("module, args, line", [

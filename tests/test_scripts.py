@@ -233,6 +233,18 @@ def test_train_steps_copy_teacher_data_only_where_it_is(tmp_path):
     (tmp_path / runs / "cma_session_cpu_seed1" / "cma_r2r_fulltrain.pt").write_text("seed 1")
     assert "suite.train" in train("cma_seed1") and released.read_text() == "model"   # a second seed is no release
 
+    # a later seed copies another seed's trajectories where the seed-0 run's cache was freed
+    (tmp_path / runs / "wsmgmap_wsmgmap_cma_episodes" / "cache.lmdb").rmdir()
+    (tmp_path / runs / "wsmgmap_wsmgmap_cma_episodes_seed1" / "cache.lmdb").mkdir()
+    line = train("wsmgmap_seed2")
+    assert line.endswith(f"run_dir={runs}/wsmgmap_wsmgmap_cma_episodes_seed2 "
+                         f"cache.tf_from={runs}/wsmgmap_wsmgmap_cma_episodes_seed1") and " seed=2 " in line
+    (tmp_path / runs / "seq2seq_session_cpu" / "cache.lmdb").rmdir()
+    assert "cache.tf_from" not in train("cma_seed2")   # no CMA-family cache left: it collects them itself
+    (tmp_path / runs / "cma_session_cpu_seed2" / "cache.lmdb").mkdir(parents=True)
+    assert train("cma_seed3").endswith(f"cache.tf_from={runs}/cma_session_cpu_seed2")
+    assert "cache.tf_from" not in train("cma_seed2")   # never its own
+
 
 FAKE_EVAL_PYTHON = """#!/usr/bin/env bash
 case "$1 $2" in
@@ -295,6 +307,21 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
     assert ran == ["-m suite.run agent=wsmgmap split=val_unseen wsmgmap.dagger=false "
                    f"+agent_args.checkpoint={tf_only.relative_to(tmp_path)} "
                    "hydra.run.dir=outputs/runs/r2r_mini/sliding/val_unseen/wsmgmap_wsmgmap_cma_episodes_dagger-false"]
+
+    # a later seed: from its run folder as variant seed=N on val_unseen and test; named, or found there
+    seed2 = tmp_path / "outputs/train/r2r_fulltrain/wsmgmap_wsmgmap_cma_episodes_seed2"
+    seed2.mkdir(parents=True)
+    (seed2 / "wsmgmap_r2r_fulltrain.pt").write_text("seed 2")
+    shipped.write_text("")
+    for steps in [("wsmgmap_seed2",), ()]:
+        _, ran = evaluate(*steps)
+        seed_runs = [line for line in ran if "variant='seed=2'" in line and "suite.run" in line]
+        assert [line.split()[2:4] for line in seed_runs] == [["agent=wsmgmap", "split=val_unseen"],
+                                                            ["agent=wsmgmap", "split=test"]]
+        assert all(f"+agent_args.checkpoint={seed2.relative_to(tmp_path)}/wsmgmap_r2r_fulltrain.pt" in line
+                   for line in seed_runs)
+        assert "hydra.run.dir=outputs/runs/r2r_mini/sliding/test/wsmgmap_wsmgmap_cma_episodes_seed2" in seed_runs[1]
+    shipped.write_text("scripts/shipped.py --rule sliding random - - default:val_unseen\n")
 
     # the no-sliding track: val_unseen only, env.allow_sliding=false, its own run folders and shipped runs
     with open(shipped, "a") as f:
