@@ -728,6 +728,8 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
                    "per-episode SR averaged over seeds (the seeds are held fixed: it does not make two seeds "
                    "a sample of training runs); the "
                    "Random / Hand-crafted rows are the benchmark's floor, not a claim of the paper")
+    if split != "val_unseen":
+        t.note += f"; Paper ΔSR is the paper's val-unseen difference, the claim checked here on {split.replace('_', '-')}"
     methods = ("methods", "cma_wsmgmap", "floor")
     pairs = {k: list(zip(c, c[1:])) for k, c in ORDERINGS.items()}
     pairs["floor"] = [((f, DEFAULT_VARIANT), (a, DEFAULT_VARIANT)) for a in LEARNED_AGENTS for f in FLOOR_AGENTS]
@@ -908,11 +910,15 @@ def build_tables(results: Results, *, data_dir: str | Path | None = None,
                  splits: Sequence[str] = ("val_seen", "val_unseen"),
                  length_edges: Sequence[float] = (5, 10, 15, 20),
                  length_key: str = "geodesic_distance", figures: bool = True,
-                 only: Sequence[str] | None = None) -> tuple[list[Table], dict[str, bytes]]:
-    """Every table (in paper order) and, if ``figures``, the breakdown PNGs."""
+                 only: Sequence[str] | None = None,
+                 comparison_split: str = "val_unseen") -> tuple[list[Table], dict[str, bytes]]:
+    """Every table (in paper order) and, if ``figures``, the breakdown PNGs; the orderings and
+    seeds tables compare on ``comparison_split`` (the paper's val_unseen, or test to check that a
+    val_unseen verdict carries over to held-out goals)."""
     tables = [table1(results), test_table(results)]
     tables += [ablation_table(results, k) for k in ABLATION_KEYS]
-    tables += [rxr_table(results), localisation_table(results), orderings_table(results), seeds_table(results),
+    tables += [rxr_table(results), localisation_table(results), orderings_table(results, comparison_split),
+               seeds_table(results, comparison_split),
                endings_table(results)]
     b = breakdowns(results, splits, data_dir, length_edges, length_key)
     tables += [
@@ -1194,7 +1200,8 @@ def make_report(cfg: Any) -> Report:
     tables, figs = build_tables(results, data_dir=cfg.data_dir,
                                 splits=[str(s) for s in cfg.breakdown_splits],
                                 length_edges=[float(x) for x in cfg.length_bins],
-                                length_key=str(cfg.length_key), figures=want_figs, only=only)
+                                length_key=str(cfg.length_key), figures=want_figs, only=only,
+                                comparison_split=str(cfg.comparison_split))
     return Report(str(cfg.dataset.name), str(cfg.rule), tables, figs, ci, int(cfg.bootstrap.resamples),
                   float(cfg.bootstrap.level), results.versions())
 
@@ -1277,7 +1284,7 @@ def _increasing_numbers(v: Any) -> bool:
 
 def main() -> None:
     from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of
-    from suite.build import SPLITS
+    from suite.build import EVAL_SPLITS, SPLITS
 
     @hydra_main("tables")
     def _main(cfg: Any) -> None:
@@ -1289,7 +1296,8 @@ def main() -> None:
                                                   lambda v: _names_in(v, SPLITS)),
                          "length_bins": Rule("a list of increasing numbers (inner bin edges in metres), "
                                              "e.g. [5,10,15,20]", _increasing_numbers),
-                         "length_key": one_of("geodesic_distance", "path_length")})
+                         "length_key": one_of("geodesic_distance", "path_length"),
+                         "comparison_split": one_of(*EVAL_SPLITS)})
         check_store("results_store", cfg.results_store)
         try:
             text = run(cfg)

@@ -714,6 +714,40 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
     assert not any(c.startswith("**") for c in diag[1:])
 
 
+def test_orderings_and_seeds_compare_on_the_split_asked(store, tmp_path):
+    """comparison_split=test pairs the test runs, so that a val_unseen verdict can be checked on
+    held-out goals; the paper's column stays its val-unseen claim, and a split that is no
+    evaluation split is one line naming the key."""
+    def run_with(agent: str, variant: str, split: str, successes: int) -> None:
+        run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule="sliding",
+                              checkpoint_hash=None, code_revision=None, seed=0,
+                              config={"agent": agent, "dataset_format": FORMAT})
+        rows = _rows(agent, split, 12, 0)
+        for i, r in enumerate(rows):
+            r["SR"] = float(i < successes)
+        store.add_episodes(run, rows)
+        store.finish_run(run, aggregate(rows))
+
+    for split, (cma, ws) in {"val_unseen": ((3, 6), (9, 12)), "test": ((12, 12), (0, 3))}.items():
+        for seed, (c, w) in enumerate(zip(cma, ws)):
+            variant = "default" if seed == 0 else f"seed={seed}"
+            run_with("cma", variant, split, c)
+            run_with("wsmgmap", variant, split, w)
+    for split, sr, delta, means, verdict in [("val_unseen", ("37.5", "87.5"), "50.0", "50.0", "yes"),
+                                             ("test", ("100.0", "12.5"), "-100.0", "-87.5", "reversed")]:
+        text = tables.run(_cfg(store, tmp_path, "tables=[orderings,seeds]", "ci=interval", f"comparison_split={split}"))
+        assert f"## Training seeds ({split.replace('_', '-')} SR, %)" in text
+        assert [_md_row(text, "Training seeds", a)[3].strip("*") for a in ("CMA", "WS-MGMap")] == list(sr)
+        row = _md_row(text, "The paper's orderings", "CMA < WS-MGMap")
+        assert row[2] == verdict and row[3] == "6.9"   # the paper's val-unseen claim, on either split
+        assert row[4].startswith(delta + " [") and row[5].startswith(means + " [")
+        assert ("the claim checked here on test" in text) == (split == "test")
+    r = subprocess.run([sys.executable, "-m", "leaderboard.tables", "comparison_split=train", f"results_store={store.path}"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and r.stderr.strip() == (
+        "error: comparison_split='train': expected one of val_seen, val_unseen, test, rxr_val_unseen")
+
+
 def test_each_ablation_compares_the_runs_trained_like_its_reference(store, tmp_path):
     """Variant dagger=false exists twice: the released run's model after teacher forcing (VLN-CE
     scale) and the TF-only study's base (r2r_mini, newer). The DAgger ablation pairs the released

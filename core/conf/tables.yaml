@@ -1,4 +1,5 @@
 # python -m leaderboard.tables [rule=sliding|no_sliding] [format=md|latex|csv|html] [dataset=NAME] [out=PATH]
+#                              [comparison_split=val_unseen|test]
 defaults:
   - dataset: r2r_mini
   - _self_
@@ -18,6 +19,8 @@ bootstrap:
   seed: 0
   level: 0.95
 plots_dir: null         # also write the breakdown PNGs here (any format)
+comparison_split: val_unseen   # the split the orderings and seeds tables compare on (the paper's);
+                               # test: does a val_unseen verdict hold on held-out goals too?
 breakdown_splits: [val_seen, val_unseen]
 length_bins: [5, 10, 15, 20]          # inner edges in metres: <5, 5-10, ..., 20+
 length_key: geodesic_distance         # or path_length (reference path length)
