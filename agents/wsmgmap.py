@@ -265,7 +265,8 @@ class WSMGMapAgent(Agent):
             v = variant_name(options)
             extra = "" if v == "default" else " " + " ".join(f"wsmgmap.{kv}" for kv in v.split(","))
             raise FileNotFoundError(f"agent 'wsmgmap' (variant {v}): no checkpoint at {path}. Train it with "
-                                    f"`python -m suite.train agent=wsmgmap{extra}` (it is copied there when done)")
+                                    f"`python -m suite.train agent=wsmgmap{extra}` and copy the checkpoint it writes "
+                                    f"there (or pass +agent_args.checkpoint=PATH)")
         ck = read_agent_checkpoint(path)
         cfg = ck["config"]
         if cfg.get("arch") != "wsmgmap":

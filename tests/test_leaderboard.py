@@ -973,19 +973,21 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
                                                             for s in ("val_unseen", "val_seen")}
     assert all(r["dataset"] == "r2r_mini" and r["config"]["episodes"] is None for r in records)
     cfg = compose_config("tables", ["dataset=r2r_mini", f"data_dir={tmp_path / 'nodata'}",
-                                    f"results_store={fresh.path}", "tables=table1", "ci=interval"])
+                                    f"results_store={fresh.path}", "tables=[table1,test]", "ci=interval"])
     text = tables.run(cfg)
     unseen_sr = {label: _md_row(text, "Table 1", label)[9].replace("**", "") for label in ("Random", "Hand-crafted")}
     assert unseen_sr == {"Random": "0.6 [0.0, 1.6]", "Hand-crafted": "0.3 [0.0, 1.0]"}   # bold: best of the rows
 
     # The README's results table says what these tables say: each of its rows whose agent has
-    # shipped runs shows the tables' val_unseen SR (with its interval), OS and NE on the sliding track;
+    # shipped runs shows the tables' val_unseen SR (with its interval), OS and NE on the sliding track,
+    # and its test SR (none for the oracle, which test's held-out goals rule out);
     # a row marked "(old build)" is a release not yet retrained, so its agent has no shipped run.
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     lines = [ln for ln in readme.split("## Current results", 1)[1].split("\n## ", 1)[0].splitlines()
              if ln.startswith("|")]
     header = [c.strip() for c in lines[0].strip("|").split("|")]
     sr, os_, ne = header.index(next(h for h in header if "SR" in h)), header.index("OS"), header.index("NE m")
+    test_sr = header.index("Test SR [95% CI]")
     checked = []
     for line in lines[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
@@ -999,6 +1001,11 @@ def test_the_shipped_runs_load_into_a_clone_store_and_rank_the_baselines(tmp_pat
         plain = [c.replace("**", "") for c in row]
         assert (cells[sr], cells[os_], cells[ne]) == (plain[9], plain[8].split(" [")[0], plain[7].split(" [")[0]), \
             f"README row {cells[0]!r} differs from python -m leaderboard.tables over the shipped runs"
+        try:
+            test = _md_row(text, "Test split", cells[0])[4].replace("**", "")
+        except AssertionError:
+            test = "–"
+        assert cells[test_sr] == test, f"README row {cells[0]!r}: test SR differs from tables=test"
         checked.append(cells[0])
     assert {"Random", "Hand-crafted", "Oracle (privileged)"} <= set(checked)
 

@@ -1,7 +1,7 @@
 # WS-MGMap options, shared by `suite.train agent=wsmgmap` and `suite.run agent=wsmgmap`.
 # The first five are the paper's ablations; a run's variant name (results store, checkpoint
-# file) lists the ones changed, e.g. `wsmgmap.map=fine` -> variant "map=fine",
-# checkpoint agents/checkpoints/wsmgmap_map-fine_r2r_mini.pt.
+# file) lists the ones changed, e.g. `wsmgmap.map=fine wsmgmap.dagger=false` -> variant
+# "map=fine,dagger=false", checkpoint agents/checkpoints/wsmgmap_map-fine_dagger-false_r2r_mini.pt.
 map: multi               # none | fine | semantic | multi (fine-grained + hallucinated semantic)
 aux: soft                # none | hard | soft  (localisation ground truth of l_o; map=none has no l_o)
 feature_layer: last      # first | last | classification  (U-Net layer projected into the fine map)
