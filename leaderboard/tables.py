@@ -616,6 +616,32 @@ def _seed_mean_sr(results: Results, runs: Iterable[int]) -> dict[str, float]:
     return {e: float(np.mean([d[e] for d in by_run])) for e in shared}
 
 
+def seed_means_difference(results: Results, first: tuple[str, str], second: tuple[str, str],
+                          splits: Sequence[str] = ("val_unseen",)) -> Interval | None:
+    """SR(second) - SR(first) in points, each agent's per-episode SR averaged over its training
+    seeds (:func:`seed_runs`), paired over the episodes both hold on ``splits`` pooled, with the
+    tables' path bootstrap (a split's paths are clusters of their own). Averaging seeds removes
+    part of the seed noise one seed per agent carries; pooling splits adds paths, which is what
+    the split-resolution limit asks for. The seeds are held fixed. None where either agent has
+    fewer than two seeds on a split."""
+    a: dict[tuple[str, str], float] = {}
+    b: dict[tuple[str, str], float] = {}
+    groups: dict[tuple[str, str], Hashable] = {}
+    for split in splits:
+        seeds = seed_runs(results, split)
+        if any(len(seeds.get(k, {})) < 2 for k in (first, second)):
+            return None
+        runs1, runs2 = seeds[first].values(), seeds[second].values()
+        paths: dict[str, Hashable] = {}
+        for r in (*runs1, *runs2):
+            paths = merge_paths(paths, results.paths(r))
+        a.update({(split, e): v for e, v in _seed_mean_sr(results, runs1).items()})
+        b.update({(split, e): v for e, v in _seed_mean_sr(results, runs2).items()})
+        groups.update({(split, e): (split, p) for e, p in paths.items()})
+    return paired_difference(a, b, groups=groups, resamples=results.resamples, seed=results.seed,
+                             level=results.level)
+
+
 def seeds_table(results: Results, split: str = "val_unseen") -> Table:
     """Training seeds: each learned model's SR over the seeds evaluated (variant "seed=N"; seed
     0 is the released run), their mean and spread, so a difference between agents can be told
@@ -737,7 +763,6 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
     # An ablation compares runs trained alike: the released model's training, or the TF-only study's.
     reference = {False: results.trained(results.latest(WSMGMAP, DEFAULT_VARIANT, split)),
                  True: _study_training(results, split)}
-    seeds = seed_runs(results, split)
     spreads = {key: max(v.values()) - min(v.values()) for key, v in seed_srs(results, split).items() if len(v) > 1}
     for key, tf_only in chains:
         ref = None if key in methods else reference[tf_only]
@@ -777,15 +802,8 @@ def orderings_table(results: Results, split: str = "val_unseen") -> Table:
             if key in methods and a1 in LEARNED_AGENTS and a2 in LEARNED_AGENTS and t1 != t2:
                 # two released models trained differently (a retraining half done): say so beside the verdict
                 training += f" (trained {t1 or 'not recorded'} vs {t2 or 'not recorded'})"
-            means = Cell()
-            if key in methods and all(len(seeds.get(k, {})) > 1 for k in ((a1, v1), (a2, v2))):
-                runs1, runs2 = seeds[(a1, v1)].values(), seeds[(a2, v2)].values()
-                paths: dict[str, Hashable] = {}
-                for r in (*runs1, *runs2):
-                    paths = merge_paths(paths, results.paths(r))
-                m = paired_difference(_seed_mean_sr(results, runs1), _seed_mean_sr(results, runs2), groups=paths,
-                                      resamples=results.resamples, seed=results.seed, level=results.level)
-                means = Cell(m.mean, m.lo, m.hi)
+            m = seed_means_difference(results, (a1, v1), (a2, v2), (split,)) if key in methods else None
+            means = Cell() if m is None else Cell(m.mean, m.lo, m.hi)
             t.rows.append(Row((label, training, verdict), [paper_cell, Cell(iv.mean, iv.lo, iv.hi), means,
                                                            Cell(float(iv.n))]))
     return t

@@ -717,7 +717,8 @@ def test_seeds_table_reports_each_training_seed_and_table1_only_the_released_one
 def test_orderings_and_seeds_compare_on_the_split_asked(store, tmp_path):
     """comparison_split=test pairs the test runs, so that a val_unseen verdict can be checked on
     held-out goals; the paper's column stays its val-unseen claim, and a split that is no
-    evaluation split is one line naming the key."""
+    evaluation split is one line naming the key. scripts/compare_seeds.py gives the same
+    seed-means difference per split and pools the splits' episodes (their paths kept apart)."""
     def run_with(agent: str, variant: str, split: str, successes: int) -> None:
         run = store.start_run(agent=agent, variant=variant, dataset=DATASET, split=split, rule="sliding",
                               checkpoint_hash=None, code_revision=None, seed=0,
@@ -746,6 +747,20 @@ def test_orderings_and_seeds_compare_on_the_split_asked(store, tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and r.stderr.strip() == (
         "error: comparison_split='train': expected one of val_seen, val_unseen, test, rxr_val_unseen")
+    # scripts/compare_seeds.py: the same seed-means difference per split, and the splits pooled
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, str(root / "scripts" / "compare_seeds.py"), "cma", "wsmgmap",
+                        "--store", str(store.path), "--dataset", DATASET], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rows = {line.split(" | ")[0].strip("| "): [c.strip() for c in line.strip("|").split("|")]
+            for line in r.stdout.splitlines()[2:]}
+    assert rows["val_unseen"][1:5] == ["0: 25.0, 1: 50.0", "0: 75.0, 1: 100.0", "37.5", "87.5"]
+    assert rows["val_unseen"][5].startswith("50.0 [") and rows["test"][5].startswith("-87.5 [")
+    assert rows["val_unseen + test (pooled)"][5].startswith("-18.8 [") and rows["val_unseen + test (pooled)"][6] == "24"
+    r = subprocess.run([sys.executable, str(root / "scripts" / "compare_seeds.py"), "cma", "law",
+                        "--store", str(store.path), "--dataset", DATASET], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and r.stdout == "" and r.stderr.strip().startswith(
+        "error: law: fewer than two training seeds on val_unseen") and r.stderr.strip().endswith("several there: cma, wsmgmap")
 
 
 def test_each_ablation_compares_the_runs_trained_like_its_reference(store, tmp_path):
