@@ -17,8 +17,10 @@ import argparse
 import os
 from pathlib import Path
 
+from core.rules import RULES
 from leaderboard.tables import LEARNED_AGENTS, Results, seed_means_difference, seed_srs
 from suite.build import EVAL_SPLITS
+from suite.store import DEFAULT_PATH
 
 DEFAULT = "default"
 
@@ -29,9 +31,9 @@ def main() -> None:
     ap.add_argument("second", choices=LEARNED_AGENTS, metavar="SECOND", help="the agent compared with FIRST")
     ap.add_argument("--splits", nargs="+", default=["val_unseen", "test"], choices=EVAL_SPLITS, metavar="SPLIT",
                     help=f"splits among {', '.join(EVAL_SPLITS)} (default: val_unseen test)")
-    ap.add_argument("--rule", default="sliding", choices=("sliding", "no_sliding"))
+    ap.add_argument("--rule", default=RULES[0], choices=RULES)
     ap.add_argument("--dataset", default="r2r_mini")
-    ap.add_argument("--store", default=str(Path(os.environ.get("SUITE_DATA_DIR", "data")) / "results.sqlite"))
+    ap.add_argument("--store", default=str(Path(os.environ.get("SUITE_DATA_DIR", DEFAULT_PATH.parent)) / DEFAULT_PATH.name))
     a = ap.parse_args()
     store = Path(a.store)
     if not store.is_file() or store.stat().st_size == 0:
@@ -50,15 +52,15 @@ def main() -> None:
     print(f"| Split | {a.first} seeds: SR | {a.second} seeds: SR | {a.first} mean SR | {a.second} mean SR "
           f"| ΔSR = {a.second} - {a.first} [95% CI] | Episodes |")
     print("|:--|:--|:--|--:|--:|--:|--:|")
-    for splits in [[s] for s in a.splits] + ([a.splits] if len(a.splits) > 1 else []):
-        srs = [by_split[s] for s in splits]
-        d = seed_means_difference(results, first, second, splits)
-        if len(splits) > 1:   # pooled: the seeds and means are the rows above
-            print(f"| {' + '.join(splits)} (pooled) | | | | | {d.text()} | {d.n} |")
-            continue
-        seeds = [", ".join(f"{k}: {v:.1f}" for k, v in sorted(srs[0][agent].items())) for agent in (first, second)]
-        means = [sum(srs[0][agent].values()) / len(srs[0][agent]) for agent in (first, second)]
-        print(f"| {splits[0]} | {seeds[0]} | {seeds[1]} | {means[0]:.1f} | {means[1]:.1f} | {d.text()} | {d.n} |")
+    for split, srs in by_split.items():
+        d = seed_means_difference(results, first, second, [split])
+        seeds = [", ".join(f"{k}: {v:.1f}" for k, v in sorted(srs[agent].items())) for agent in (first, second)]
+        means = [sum(srs[agent].values()) / len(srs[agent]) for agent in (first, second)]
+        print(f"| {split} | {seeds[0]} | {seeds[1]} | {means[0]:.1f} | {means[1]:.1f} | {d.text()} | {d.n} |")
+    if len(a.splits) > 1:   # the seeds and means are the rows above
+        d = seed_means_difference(results, first, second, a.splits)
+        print(f"| {' + '.join(a.splits)} (pooled) | | | | | {d.text()} | {d.n} |")
+
 
 if __name__ == "__main__":
     main()
