@@ -13,7 +13,9 @@
 # agent is paired with), WS-MGMap (and its model after teacher forcing, the DAgger ablation); its
 # cache is freed once the second seed holds its copy. Both lanes end with the WS-MGMap ablation
 # study (scripts/ablations.sh, r2r_mini scale), which the two share run by run: the lane that
-# finishes first starts it and the other takes what is left. Then more training seeds, so that
+# finishes first starts it and the other takes what is left. Lane b then trains the perception
+# diagnostic (scripts/diagnose_perception.sh, ~1 h: the ablation base on the simulator's
+# segmentation, never ranked). Then more training seeds, so that
 # seed means can tell WS-MGMap from CMA (the seeds table): WS-MGMap's third (lane a, ~6 h, copying
 # the second seed's teacher-forcing data) and CMA's third and fourth (lane b, ~1.5 h each; the
 # first collects the family's data again, since CMA's cache is freed). Last, both lanes share the
@@ -45,9 +47,9 @@ case "${1:-}" in
             cma_seed1 "free cma_session_cpu_seed1" law "free law_session_cpu" "copy wsmgmap_seed1" wsmgmap_seed1
             ablations "copy wsmgmap_seed2" "free wsmgmap_wsmgmap_cma_episodes_seed1" wsmgmap_seed2 "$nosliding") ;;
   b) steps=("eval random handcrafted oracle" wsmgmap "copy wsmgmap_seed1" "free wsmgmap_wsmgmap_cma_episodes"
-            ablations cma_seed2 "copy cma_seed3" "free cma_session_cpu_seed2" cma_seed3 "free cma_session_cpu_seed3"
+            ablations diagnose cma_seed2 "copy cma_seed3" "free cma_session_cpu_seed2" cma_seed3 "free cma_session_cpu_seed3"
             "$nosliding") ;;
-  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, wsmgmap_seed1, ablations, wsmgmap_seed2, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, ablations, cma_seed2, cma_seed3, the no-sliding track)" >&2
+  *) echo "error: unknown lane '${1:-}'; lanes: a (cma, wsmgmap and wsmgmap_tf_only evaluated, seq2seq, cma_seed1, law, wsmgmap_seed1, ablations, wsmgmap_seed2, the no-sliding track), b (random, handcrafted and oracle evaluated; wsmgmap, ablations, the perception diagnostic, cma_seed2, cma_seed3, the no-sliding track)" >&2
      exit 2 ;;
 esac
 state="${VLNCE_STATE:-$HOME/.local/state/vlnce-suite}"
@@ -65,6 +67,7 @@ for step in "${steps[@]}"; do
   echo "== $(date -u +%FT%TZ) lane $1: $step"
   case $step in
     ablations) bash scripts/ablations.sh ;;
+    diagnose) bash scripts/diagnose_perception.sh ;;
     "eval "*) bash scripts/eval_vlnce.sh ${step#eval } ;;   # shipped splits skipped, one not yet trained named
     "copy "*) if bash scripts/train_vlnce.sh --shipped "${step#copy }"; then echo "   shipped; skipped"
               else bash scripts/train_vlnce.sh --copy "${step#copy }"; fi ;;   # its teacher-forcing data only
