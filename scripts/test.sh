@@ -9,7 +9,7 @@ export MUJOCO_GL="${MUJOCO_GL:-egl}"
 # The layering contract in pyproject.toml ([tool.importlinter]): every import points down.
 lint-imports
 set +e
-# One pytest worker per core (pytest-xdist), each taking whole test files, so a file's module
+# TEST_WORKERS pytest workers (pytest-xdist), each taking whole test files, so a file's module
 # fixtures (a trained run, a built dataset) are made once; the 20 slowest tests are listed last.
 python -m pytest -q -n "${TEST_WORKERS:-2}" --dist loadfile --durations=20 "$@"
 rc=$?
