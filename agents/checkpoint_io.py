@@ -8,7 +8,6 @@ with one line naming the file, not a deserialiser traceback.
 
 from __future__ import annotations
 
-import json
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
@@ -17,12 +16,6 @@ import torch
 
 __all__ = ["read_checkpoint", "read_agent_checkpoint", "read_run_state", "checkpoint_contents", "checkpoint_unfit_for",
            "checkpoint_training", "checkpoint_words"]
-
-#: r2r_mini's word list before its train group took r2r_fulltrain's per-house counts (which added
-#: words and so moved the sorted ids): what checkpoints trained on r2r_mini before checkpoints
-#: carried their word list read. It leaves with the last such checkpoint.
-LEGACY_WORDS = Path(__file__).resolve().parent / "checkpoints" / "r2r_mini_legacy_words.json"
-
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
     """The checkpoint at ``path``; FileNotFoundError if there is none, ValueError if the file is
@@ -94,14 +87,10 @@ def checkpoint_training(config: dict[str, Any]) -> dict[str, Any]:
 
 
 def checkpoint_words(config: dict[str, Any]) -> list[str] | None:
-    """The word list a checkpoint's instruction ids index: its own record (``config.vocab``),
-    r2r_mini's of that time for one trained on r2r_mini before checkpoints carried it
-    (:data:`LEGACY_WORDS`), else None (it reads the ids of the dataset it was trained on)."""
-    if config.get("vocab"):
-        return list(config["vocab"])
-    if config.get("dataset") == "r2r_mini":
-        return list(json.loads(LEGACY_WORDS.read_text())["words"])
-    return None
+    """The word list a checkpoint's instruction ids index: its own record (``config.vocab``), else
+    None (a checkpoint from before checkpoints carried it reads the ids of the dataset it was
+    trained on)."""
+    return list(config["vocab"]) if config.get("vocab") else None
 
 
 def checkpoint_unfit_for(config: dict[str, Any], path: str | Path, dataset: str) -> str | None:

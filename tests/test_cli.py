@@ -185,16 +185,15 @@ def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_pat
 
 
 def test_a_checkpoint_without_a_word_list_is_refused_on_another_dataset():
-    from agents.checkpoint_io import LEGACY_WORDS, checkpoint_unfit_for, checkpoint_words
+    from agents.checkpoint_io import checkpoint_unfit_for, checkpoint_words
     from suite.agents import make_agent
 
     assert "trained on r2r_small and carries no word list" in checkpoint_unfit_for({"dataset": "r2r_small"}, "x.pt",
                                                                                      "r2r_mini")
     assert checkpoint_unfit_for({"dataset": "r2r_small"}, "x.pt", "r2r_small") is None
     assert checkpoint_unfit_for({"dataset": "r2r_small", "vocab": ["<PAD>", "<UNK>", "go"]}, "x.pt", "r2r_mini") is None
-    # r2r_mini's checkpoints from before word lists read r2r_mini's word list of that time
-    legacy = checkpoint_words({"dataset": "r2r_mini"})
-    assert legacy[:2] == ["<PAD>", "<UNK>"] and legacy[2:] == sorted(legacy[2:]) and LEGACY_WORDS.is_file()
+    assert checkpoint_words({"dataset": "r2r_mini"}) is None
+    assert checkpoint_words({"dataset": "r2r_mini", "vocab": ["<PAD>", "<UNK>", "go"]}) == ["<PAD>", "<UNK>", "go"]
     for name in ("cma", "wsmgmap"):
         assert make_agent(name).unfit_for("r2r_small") is None
     assert make_agent("random").unfit_for("r2r_small") is None

@@ -192,8 +192,8 @@ REPO = Path(__file__).resolve().parents[1]
     (None, [f"init={REPO}/agents/checkpoints/cma_r2r_mini.pt"],
      f"error: init={REPO}/agents/checkpoints/cma_r2r_mini.pt: not an encoder checkpoint (its config's kind is "
      f"none of unet, depth; an agent checkpoint?)"),
-    (None, ["encoder=depth", f"init={REPO}/agents/checkpoints/unet_r2r_mini.pt", "encoder.width=8"],
-     f"error: init={REPO}/agents/checkpoints/unet_r2r_mini.pt: its encoder {{'kind': 'unet', 'width': 32, "
+    (None, ["encoder=depth", f"init={REPO}/agents/checkpoints/unet_v4_r2r_mini.pt", "encoder.width=8"],
+     f"error: init={REPO}/agents/checkpoints/unet_v4_r2r_mini.pt: its encoder {{'kind': 'unet', 'width': 32, "
      f"'dec_out': 64, 'num_classes': 27, 'blocks': [2, 2, 2, 2]}} is not encoder=depth's {{'kind': 'depth', "
      f"'width': 8, 'out_dim': 128, 'ego_cells': 32, 'blocks': [1, 1, 1, 1]}}"),
     ("run/state.pt", ["run_dir=run"], "error: run/state.pt: not a pretraining state (torch.load cannot read it: "
