@@ -371,13 +371,16 @@ class ResultsStore:
         self._retry(insert, write=True)
 
     def finish_run(self, run_id: int, metrics: dict) -> None:
-        """Mark a run finished with its aggregate metrics (finish time recorded)."""
+        """Mark a run finished with its aggregate metrics (finish time recorded). Re-running a
+        finished run folder that scores the same keeps the first finish time: it is the same run,
+        and the archive shipped from it (leaderboard.archive) must still match it."""
         metrics_json = _dumps(metrics, "finish_run metrics")
 
         def update(conn: sqlite3.Connection) -> None:
             self._require_run(conn, run_id)
-            conn.execute("UPDATE runs SET finished_at = ?, metrics = ? WHERE run_id = ?",
-                         (_now(), metrics_json, int(run_id)))
+            conn.execute("UPDATE runs SET finished_at = CASE WHEN finished_at IS NOT NULL AND metrics = ? "
+                         "THEN finished_at ELSE ? END, metrics = ? WHERE run_id = ?",
+                         (metrics_json, _now(), metrics_json, int(run_id)))
 
         self._retry(update, write=True)
 

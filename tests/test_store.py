@@ -53,6 +53,11 @@ def test_round_trip(tmp_path):
     assert r["metrics"]["num_episodes"] == 3
     assert r["SR"] == pytest.approx(2 / 3)
     assert r["started_at"] <= r["finished_at"]
+    # a re-run of the finished folder that scores the same keeps its finish time; new scores move it
+    store.finish_run(rid, {"SR": 2 / 3, "SPL": 0.433, "num_episodes": 3})
+    assert store.runs().iloc[0]["finished_at"] == r["finished_at"]
+    store.finish_run(rid, {"SR": 1 / 3, "SPL": 0.433, "num_episodes": 3})
+    assert store.runs().iloc[0]["finished_at"] > r["finished_at"] and store.runs().iloc[0]["SR"] == pytest.approx(1 / 3)
 
     eps = store.episodes(rid)
     assert list(eps["episode_id"]) == ["1", "2", "3"]
