@@ -18,7 +18,8 @@ Read top to bottom (CleanRL style), :func:`train` does:
    stored as aliases with their own tokens (``collect.share_paths``).
 3. **Training** (:func:`train_epoch`): shuffled batches of 5 cached trajectories, padded and
    time-major; cross-entropy with inflection weight 3.2 where the expert action changes, plus
-   a progress-monitor MSE; Adam 2.5e-4. DAgger retrains on the whole aggregate cache.
+   a progress-monitor MSE; Adam at ``schedule.lr`` (VLN-CE's 2.5e-4 in the paper schedules).
+   DAgger retrains on the whole aggregate cache.
 4. **Resume.** After collection, after every epoch and every ``checkpoint_every_s`` within
    one ``<run_dir>/state.pt`` (model, optimizer, stage, epoch, batch, cache count) is written
    atomically, with ``state.json`` as a readable mirror; while a stage collects,

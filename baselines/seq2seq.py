@@ -11,11 +11,10 @@ same computation: ``forward`` takes time-major features ``(T, B, ...)`` and a re
 training calls it once on whole padded trajectories, the agent once per step with ``T = 1``.
 
 Previous-action tokens: 0 = start, ``a + 1`` = action ``a``, and ``BLOCKED`` for a FORWARD that
-the GPS says went nowhere (:func:`prev_token`). Under the no-sliding rule (the only rule when the
-released policies were trained) our differential-drive robot does not slide along walls as
-VLN-CE's agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the
-chassis, so the released policies keep pushing. With ``bump: true`` in the model config a policy
-reads the blocked token (CMA: one more embedding row; Seq2Seq, which has no previous-action
+the GPS says went nowhere (:func:`prev_token`). Under the no-sliding rule (the only rule before
+the sliding rule was added) our differential-drive robot does not slide along walls as VLN-CE's
+agent does, and the camera, 1.25 m up, cannot see an obstacle that touches the chassis, so
+policies trained under it kept pushing. With ``bump: true`` in the model config a policy reads the blocked token (CMA: one more embedding row; Seq2Seq, which has no previous-action
 input, one more GRU input); with ``bump: false`` (the default, VLN-CE's inputs) ``BLOCKED`` is
 never fed. Tried on CMA, it pushed less but navigated no better (docs/results.md "Told of bumps").
 """

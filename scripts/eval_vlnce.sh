@@ -20,8 +20,8 @@
 # (no step named: all of them, with every seed that has a run folder in outputs/train/r2r_fulltrain)
 #   bash scripts/eval_vlnce.sh --rule no_sliding [random handcrafted oracle seq2seq cma law wsmgmap]
 # --rule no_sliding: the second track (env.allow_sliding=false: a blocked FORWARD stops at the
-# obstacle) for the agents without weights and the released models, on val_unseen only (the
-# README's second column), into outputs/runs/r2r_mini/no_sliding/...
+# obstacle) for the agents without weights and the released models, on val_unseen only,
+# into outputs/runs/r2r_mini/no_sliding/...
 #   python -m leaderboard.tables tables=[orderings,seeds] ci=interval
 # Ends by writing the store's runs to leaderboard/released_runs/r2r_mini.jsonl (commit it).
 set -euo pipefail

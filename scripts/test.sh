@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Set up and run the default (fast) test suite. Slow tests and benchmarks are opt-in:
-#   pytest -m slow    pytest -m bench
+# Set up and run the default (fast) test suite. Benchmarks are opt-in (pytest -m bench), and so
+# would be tests marked slow (pytest -m slow; none today).
 # TEST_WORKERS=N runs N pytest workers (default 2, this machine's cores; 0 runs in this process).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -23,7 +23,6 @@ from suite.instructions import tokenize
 __all__ = ["stats", "compare", "load_targets", "key_regex", "DEFAULT_TARGETS"]
 
 _PKG_TARGETS = Path(__file__).resolve().parent / "data" / "r2r_language_targets.json"
-_SHARED_TARGETS = Path(__file__).resolve().parents[2] / "shared" / "r2r_language_targets.json"
 DEFAULT_TARGETS = _PKG_TARGETS
 
 _OPENING_VERBS = ("walk", "turn", "go", "stop", "wait", "exit", "enter", "take", "continue",
@@ -31,9 +30,8 @@ _OPENING_VERBS = ("walk", "turn", "go", "stop", "wait", "exit", "enter", "take",
 
 
 def load_targets(path: str | os.PathLike | None = None) -> dict:
-    """Targets from ``path``, else ``$SUITE_LANGUAGE_TARGETS``, else the packaged copy, else
-    ``../shared/r2r_language_targets.json`` next to the repository."""
-    cands = [path, os.environ.get("SUITE_LANGUAGE_TARGETS"), _PKG_TARGETS, _SHARED_TARGETS]
+    """Targets from ``path``, else ``$SUITE_LANGUAGE_TARGETS``, else the packaged copy."""
+    cands = [path, os.environ.get("SUITE_LANGUAGE_TARGETS"), _PKG_TARGETS]
     for c in cands:
         if c and Path(c).is_file():
             with open(c) as f:

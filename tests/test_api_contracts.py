@@ -17,12 +17,11 @@ import warnings
 from pathlib import Path
 
 import dm_env
+import gymnasium  # a declared test dependency: missing, these tests fail rather than skip
 import numpy as np
 import pytest
 
 import suite
-
-gymnasium = pytest.importorskip("gymnasium")
 
 STOP, FORWARD, TURN_LEFT = 0, 1, 2
 ROOT = Path(__file__).resolve().parents[1]

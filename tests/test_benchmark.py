@@ -12,6 +12,8 @@ import pytest
 
 from core.config import compose_config
 
+from cli_output import one_line
+
 
 def _build(data_dir: Path):
     from suite.build import build
@@ -112,17 +114,35 @@ def test_oracle_and_random(tiny, tmp_path):
     assert set(ResultsStore(tiny / "results.sqlite").runs(agent="oracle")["rule"]) == {"sliding", "no_sliding"}
 
 
-def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path):
+def _spy_on_runs(monkeypatch) -> list[list[str]]:
+    """The episode ids each evaluation hands to its backend: what it ran, not what it kept."""
+    import suite.run
+
+    ran: list[list[str]] = []
+    real = suite.run._run_todo
+
+    def spy(cfg, todo, *args, **kwargs):
+        ran.append([e.episode_id for e in todo])
+        return real(cfg, todo, *args, **kwargs)
+
+    monkeypatch.setattr(suite.run, "_run_todo", spy)
+    return ran
+
+
+def test_interrupted_run_resumes_to_the_same_metrics(tiny, tmp_path, monkeypatch):
     from suite.run import evaluate
 
     full = evaluate(_cfg(tiny, "agent=random", "split=val_seen"), tmp_path / "full")
     part = tmp_path / "part"
     evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), part)
     first = (part / "episodes.jsonl").read_text()
+    kept = [json.loads(line)["episode_id"] for line in first.splitlines()]
     # Cut the last line in half, as a kill mid-write would.
     (part / "episodes.jsonl").write_text(first + first.splitlines()[-1][:20])
+    ran = _spy_on_runs(monkeypatch)
     resumed = evaluate(_cfg(tiny, "agent=random", "split=val_seen"), part)
     assert (part / "episodes.jsonl").read_text().startswith(first)
+    assert len(ran) == 1 and len(ran[0]) == full["num_episodes"] - 2 and not set(ran[0]) & set(kept)
     for k in ("TL", "NE", "SR", "SPL", "nDTW", "steps", "num_episodes"):
         assert resumed[k] == pytest.approx(full[k]), k
 
@@ -152,13 +172,14 @@ def test_a_rebuilt_split_with_other_episodes_under_the_same_ids_is_another_run(t
         evaluate(cfg(), out)
 
 
-def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tiny, tmp_path):
+def test_a_finished_run_reruns_to_its_metrics_and_a_changed_agent_is_refused(tiny, tmp_path, monkeypatch):
     from suite.run import RunError, evaluate, weights_hash
 
     out = tmp_path / "run"
     first = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), out)
-    again = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), out)  # nothing left to run
-    assert again["SR"] == first["SR"] and again["num_episodes"] == 2
+    ran = _spy_on_runs(monkeypatch)
+    again = evaluate(_cfg(tiny, "agent=random", "split=val_seen", "episodes=2"), out)
+    assert ran == [[]] and again["SR"] == first["SR"] and again["num_episodes"] == 2   # nothing left to run
     with pytest.raises(RunError, match=r"2 finished episodes of a different run \(agent: random -> handcrafted"):
         evaluate(_cfg(tiny, "agent=handcrafted", "split=val_seen", "episodes=2"), out)
     with pytest.raises(RunError, match=r"rule: sliding -> no_sliding"):
@@ -300,19 +321,12 @@ def _cli(*args, env=None):
                           env={**os.environ, **(env or {})})
 
 
-def _one_line(stderr: str) -> str:
-    lines = [x for x in stderr.strip().splitlines() if x.strip() and "GLFW" not in x and "warnings.warn" not in x
-             and "OpenGL_accelerate" not in x]
-    assert len(lines) == 1, stderr
-    return lines[0]
-
-
 def test_cli_errors_are_one_clear_line(tiny, tmp_path):
     base = [f"data_dir={tiny}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/x"]
     r = _cli("agent=nope", "split=val_seen", *base)
-    assert r.returncode != 0 and "unknown agent 'nope'; registered:" in _one_line(r.stderr) and "oracle" in r.stderr
+    assert r.returncode != 0 and "unknown agent 'nope'; registered:" in one_line(r.stderr) and "oracle" in r.stderr
     r = _cli("agent=random", "split=nope", *base)
-    assert r.returncode != 0 and "unknown split 'nope'" in _one_line(r.stderr)
+    assert r.returncode != 0 and "unknown split 'nope'" in one_line(r.stderr)
     r = _cli("agent=random", "split=val_seen", "dataset=nope", f"data_dir={tiny}")
     assert r.returncode != 0 and "r2r_mini" in r.stderr and "Traceback" not in r.stderr
 
@@ -325,10 +339,10 @@ def test_corrupt_episode_file_and_missing_house(tiny, tmp_path):
     root = data / "datasets" / "r2r_tiny"
     (root / "val_seen.json.gz").write_bytes(b"garbage")
     r = _cli("agent=random", "split=val_seen", f"data_dir={data}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/a")
-    line = _one_line(r.stderr)
+    line = one_line(r.stderr)
     assert r.returncode != 0 and "val_seen.json.gz" in line and "rebuild" in line
     house = sorted((root / "scenes").glob("house_*[0-9]"))[0]
     shutil.rmtree(house)
     r = _cli("agent=random", "split=train", f"data_dir={data}", "dataset=r2r_tiny", f"hydra.run.dir={tmp_path}/b")
-    line = _one_line(r.stderr)
+    line = one_line(r.stderr)
     assert r.returncode != 0 and house.name in line and "missing" in line

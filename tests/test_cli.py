@@ -10,6 +10,8 @@ import cv2
 import pytest
 import torch
 
+from cli_output import one_line
+
 SCHEDULES = Path(__file__).resolve().parents[1] / "core" / "conf" / "schedule"
 
 
@@ -109,7 +111,7 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
     r = _run("suite.run", "agent=cma", "split=val_seen", f"+agent_args.checkpoint={bogus}",
              f"hydra.run.dir={tmp_path / 'run'}", f"data_dir={tmp_path / 'nodata'}")
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == (f"error: {bogus}: not a checkpoint (torch.load(weights_only=True) "
+    assert one_line(r.stderr) == (f"error: {bogus}: not a checkpoint (torch.load(weights_only=True) "
                                                  f"cannot read it: UnpicklingError)")
     assert not (tmp_path / "nodata").exists()        # nothing built or written
 
@@ -179,7 +181,7 @@ def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_pat
     r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
                        env={**os.environ, "MUJOCO_GL": "egl", "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     made = {p.name for p in tmp_path.iterdir()} - {"outputs"}          # Hydra's run folder, nothing else
     assert not made and not list((tmp_path / "outputs").rglob("*.pt"))
 
@@ -238,7 +240,7 @@ def test_a_path_that_cannot_be_used_is_one_line_naming_it(module, args, line, tm
     r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120,
                        env={**os.environ, "MUJOCO_GL": "egl", "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert (tmp_path / "afile").read_text() == "not a folder"
     assert {p.name for p in tmp_path.iterdir()} <= {"afile", "outputs"}           # no afile.partial, no data
 
@@ -291,7 +293,7 @@ def test_preview_names_a_missing_or_unreadable_scene_file(broken, line, tmp_path
         assert (scene / "preview" / "frames.png").is_file()
         return
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert not (scene / "preview").exists()
 
 

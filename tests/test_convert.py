@@ -17,6 +17,8 @@ from scenes import convex
 from scenes.convert import ConversionError, convert, load_mesh, pieces_of
 from scenes.navgrid import NavGrid, build_navgrid
 
+from cli_output import one_line
+
 ROOM = (5.0, 4.0)
 TABLE = (3.5, 2.5)       # centre
 DOOR = (2.0, 2.9)        # doorway in the south wall
@@ -246,7 +248,7 @@ def test_cli_names_a_folder_given_as_the_mesh(tmp_path):
     r = subprocess.run([sys.executable, "-m", "scenes.convert", "mesh=scan", "out=o"], capture_output=True, text=True,
                        timeout=120, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == "error: scan: a folder; expected a mesh file (.glb, .gltf, .obj, .ply)"
+    assert one_line(r.stderr) == "error: scan: a folder; expected a mesh file (.glb, .gltf, .obj, .ply)"
     assert not (tmp_path / "o").exists()
 
 

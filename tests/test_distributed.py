@@ -9,11 +9,9 @@ import threading
 import time
 from pathlib import Path
 
-import pytest
+import ray  # a declared test dependency: missing, these tests fail rather than skip
 
 from core.config import compose_config
-
-ray = pytest.importorskip("ray")
 
 
 def _cfg(data: Path, tmp: Path, *over: str):

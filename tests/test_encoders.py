@@ -21,6 +21,8 @@ from agents.encoders import DepthEncoder, SemanticUNet, freeze, load_encoder, no
 from agents.frames import house_frames, render_house
 from core.config import compose_config
 
+from cli_output import one_line
+
 torch.set_num_threads(1)
 
 
@@ -59,7 +61,7 @@ def test_unet_shapes_half_and_full_width() -> None:
     assert full["bottleneck"].shape == (1, 512, 7, 7)
     assert full["last"].shape == (1, 64, 224, 224)          # 64 channels at any width
     n_half = sum(p.numel() for p in SemanticUNet(width=32).parameters())
-    assert 3.0e6 < n_half < 3.8e6                           # the FACTS cost-note model
+    assert 3.0e6 < n_half < 3.8e6                           # the released half-width U-Net (docs/design.md: 3.4 M)
 
 
 def test_depth_encoder_shapes() -> None:
@@ -210,5 +212,5 @@ def test_pretrain_refuses_an_unusable_init_or_state_before_rendering(setup, args
     r = subprocess.run([sys.executable, "-m", "agents.pretrain", *args], capture_output=True, text=True, timeout=120,
                        env={**os.environ, "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert not (tmp_path / "data").exists() and not (tmp_path / "outputs").exists()

@@ -162,5 +162,6 @@ def test_a_houses_train_and_val_seen_paths_do_not_depend_on_its_train_aug_count(
                     {"train": 3, "val_seen": 3, "train_aug": 1}, int(cfg.dataset.seed),
                     dict(shard_config(cfg)["dataset"]["graph"]), OmegaConf.to_yaml(env), str(out))
         shards.append(read_json_gz(out)["splits"])
+    assert shards[0]["train"] and shards[0]["val_seen"]
     assert shards[0]["train"] == shards[1]["train"] and shards[0]["val_seen"] == shards[1]["val_seen"]
     assert len(shards[0]["train_aug"]) > len(shards[1]["train_aug"])

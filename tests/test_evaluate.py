@@ -16,6 +16,8 @@ import pytest
 from core.config import compose_config
 from leaderboard import evaluate as ev
 
+from cli_output import one_line
+
 DATASET = "r2r_tiny"
 N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)
 REPO = Path(ev.__file__).resolve().parents[1]
@@ -271,7 +273,7 @@ def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
         r = _cli(tiny_lb, f, "split=val_seen")
         assert r.returncode != 0, name
         lines = r.stderr.strip().splitlines()
-        assert lines == [f"error: {f}: {lines[0].split(': ', 2)[2]}"], (name, r.stderr)
+        assert len(lines) == 1 and lines[0].startswith(f"error: {f}: "), (name, r.stderr)
         assert fragment in lines[0] and "Traceback" not in r.stderr and r.stdout == ""
     good = tiny_lb / "runs" / "random_test" / "predictions.json"
     r = _cli(tiny_lb, good, f"episodes={N}")
@@ -328,7 +330,7 @@ def test_cli_refuses_a_bad_argument_in_one_line_naming_it(tiny_lb, tmp_path, arg
                         f"predictions={good}", f"episodes={N}", f"results_store={tmp_path / 'lb.sqlite'}", *args],
                        check=False, capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert [p.name for p in tmp_path.rglob("*")] == ["afolder"]
 
 

@@ -15,6 +15,8 @@ from scenes.categories import CLASSES, LANDMARKS, OBJECT_CLASSES
 from scenes.generate import generate
 from scenes.report import attribute_pairs, house_stats, report
 
+from cli_output import one_line
+
 
 def _dirs(root: Path) -> list[Path]:
     return sorted(root.glob("house_*[0-9]"))
@@ -115,5 +117,5 @@ def test_report_names_the_broken_house_file_in_one_line(house_json, navgrid, lin
     r = subprocess.run([sys.executable, "-m", "scenes.report", "scenes=s"], capture_output=True, text=True,
                        timeout=120, env={**os.environ, "MUJOCO_GL": "egl"}, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert r.stdout == ""

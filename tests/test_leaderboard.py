@@ -22,6 +22,8 @@ from suite.build import FORMAT
 from suite.metrics import aggregate
 from suite.store import ResultsStore
 
+from cli_output import one_line
+
 DATASET = "r2r_tiny"
 
 
@@ -495,7 +497,7 @@ def test_cli_subprocess_csv_and_bad_format(store, tmp_path):
     r = subprocess.run(base + ["format=docx"], check=False, capture_output=True, text=True, cwd=cwd,
                        timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == "error: format='docx': expected one of md, latex, csv, html"
+    assert one_line(r.stderr) == "error: format='docx': expected one of md, latex, csv, html"
 
 
 def _files(root: Path) -> dict[str, tuple[int, int]]:
@@ -538,7 +540,7 @@ def test_tables_cli_refuses_bad_input_in_one_line_and_writes_nothing(store, tmp_
                         f"data_dir={tmp_path / 'nodata'}", f"results_store={store.path}", *args],
                        capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1] == line
+    assert one_line(r.stderr) == line
     assert _files(tmp_path) == before and r.stdout == ""
 
 
@@ -582,7 +584,7 @@ def test_failures_cli_takes_one_run_folder_as_a_list_of_one(tiny_dataset, tmp_pa
     assert r.stdout.startswith(f"{run}: 1 episodes, 0 at the step limit") and len(r.stdout.splitlines()) == 1
     bad = _failures_cli(tiny_dataset, tmp_path, "runs=5")
     assert bad.returncode != 0 and "Traceback" not in bad.stderr
-    assert bad.stderr.strip().splitlines()[-1] == \
+    assert one_line(bad.stderr) == \
         'error: runs=5: expected run folders of python -m suite.run: "runs=[PATH,...]" (or runs=PATH for one)'
 
 

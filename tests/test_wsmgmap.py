@@ -385,7 +385,8 @@ def test_variants_reuse_teacher_forcing_data_only_when_it_records_what_they_need
     m = train(aux)
     assert m["collect"][0]["copied_from"] == str(src) and len(m["history"]) == 1
     a, b = TrajectoryCache(src / "cache.lmdb"), TrajectoryCache(tmp_path / "aux" / "cache.lmdb")
-    assert len(b) == 2 and all(a.env.begin().get(k) == b.env.begin().get(k) for k in (b"%09d" % 0, b"%09d" % 1))
+    assert len(b) == 2 and all((v := a.env.begin().get(k)) is not None and v == b.env.begin().get(k)
+                            for k in (b"%09d" % 0, b"%09d" % 1))
     a.close(), b.close()
 
     first = _variant_of(cfg, tmp_path / "first", **{"wsmgmap.feature_layer": "first", "cache.tf_from": str(src)})

@@ -1,4 +1,4 @@
-# python -m suite.train agent=seq2seq|cma|law [schedule=mini|paper] [device=cpu|cuda] [dataset=r2r_mini]
+# python -m suite.train agent=seq2seq|cma|law|wsmgmap [schedule=mini|paper|...] [device=cpu|cuda] [dataset=r2r_mini]
 # Teacher forcing then DAgger on frozen-encoder features cached in LMDB (agents/trainer.py).
 # Resumable: re-run the same command after an interruption (state in run_dir).
 defaults:
@@ -26,7 +26,7 @@ data_dir: ${oc.env:SUITE_DATA_DIR,data}
 split: train              # used only to locate the dataset; the schedule names the splits
 episodes: null
 encoders:                 # frozen encoders (python -m agents.pretrain); relative paths = repo root
-  unet: agents/checkpoints/unet_v4_r2r_mini.pt   # the best released U-Net (29.2% mIoU; v1 14.9%, docs/results.md "Encoders")
+  unet: agents/checkpoints/unet_v4_r2r_mini.pt   # the best released U-Net (29.2% mIoU, docs/results.md "Encoders")
   depth: agents/checkpoints/depth_r2r_mini.pt
 optim:
   lr: ${schedule.lr}      # the schedule's: VLN-CE's 2.5e-4 at paper scale

@@ -1,6 +1,6 @@
 # The embedded default: 22 houses, VLN-CE-like splits in small (cold build a few minutes).
 # val_unseen and test hold 8 houses each (13 paths x 3 instructions = 312 episodes), so a
-# 5-point SR difference between two agents is resolvable with paired bootstrap intervals.
+# paired bootstrap interval (over paths) resolves about 7-8 SR points between two learned agents.
 # The train group's per-house counts are r2r_fulltrain's (train then val_seen are drawn first;
 # a house's shard depends only on the seed, the house and its group's counts), so on houses
 # 100-105 r2r_mini's train and val_seen episodes are r2r_fulltrain's: val_seen holds no path

@@ -1,11 +1,11 @@
-# Semantic U-Net (ResNet18 encoder) on RGB, 27 classes; half width by default (FACTS cost notes).
+# Semantic U-Net (ResNet18 encoder) on RGB, 27 classes; half width by default
+# (3.4 M parameters: docs/design.md, "Frozen encoders").
 name: unet
 width: 32                  # 64 = reference ResNet18 widths (512x7x7 bottleneck)
 dec_out: 64                # last decoder layer channels (WS-MGMap projects this; keep 64)
 blocks: [2, 2, 2, 2]
 frames_per_house: 60       # per house: 6 dataset train houses + 60 extra = 3,960 frames (r2r_mini)
 extra_train_houses: ${range:400,460}   # encoder-only houses: no episodes, never val_unseen / test
-                                       # (v1 had the six train houses only: bed IoU 0.3%, sofa 5.5%)
 val_frames_per_house: 60
 epochs: 22                 # 33 min on the 2 cores (threads=2)
 batch_size: 8

@@ -7,4 +7,4 @@ depth_dim: 128
 prev_action_dim: 32
 hidden: 512          # GRU1 and GRU2
 attn_dim: 128        # key / query size of the three attentions
-bump: false          # read a blocked FORWARD as its own previous-action token (baselines/seq2seq.py prev_token); VLN-CE has no such input; docs/results.md "Told of bumps"
+bump: false          # read a blocked FORWARD as its own previous-action token (baselines/imitation.py prev_token); VLN-CE has no such input; docs/results.md "Told of bumps"

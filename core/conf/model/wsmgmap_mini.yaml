@@ -1,4 +1,4 @@
-# WS-MGMap at CPU size (the released mini checkpoint): a 1x1 channel reduction before the
+# WS-MGMap at CPU size (the default; every released WS-MGMap checkpoint): a 1x1 channel reduction before the
 # strided stem and 64-channel maps; same structure as model/wsmgmap.yaml.
 name: wsmgmap_mini
 stem: [[16, 1, 1, 0], [32, 4, 2, 1], [64, 3, 2, 1], [64, 3, 1, 1]]

@@ -1,7 +1,8 @@
-# CPU-sized WS-MGMap schedule for r2r_mini (the released mini checkpoint):
+# CPU-sized WS-MGMap schedule for r2r_mini (the teacher-forcing-only ablation study's):
 #   python -m suite.train agent=wsmgmap schedule=wsmgmap_mini
 # Measured on the 2-core CPU, 1 thread: teacher-forcing collection ~21 env steps/s (U-Net +
-# projection every 3 steps), training ~46 decision rows/s at model=wsmgmap_mini.
+# projection every 3 steps), training ~46 decision rows/s at the default model
+# (model@model.wsmgmap=wsmgmap_mini).
 # DAgger uses expert probability wsmgmap.dagger_p ** n (0.5 ** n, the paper's). Sized so that
 # collection + training fit in about 1.5 hours on the 2-core CPU shared with other jobs.
 name: wsmgmap_mini
@@ -14,5 +15,5 @@ dagger:
   iterations: 1
   episodes: 40
   epochs: 2
-  p: 0.5
+  p: 0.5                      # not read by agent=wsmgmap: its base is wsmgmap.dagger_p (0.5)
 collect_max_steps: 300

@@ -4,8 +4,8 @@
 # DAgger iteration of 1,000 episodes with the paper's expert probability 0.5. Smaller than
 # vlnce_cpu because a WS-MGMap decision row costs ~25x a CMA step to train: measured on one core
 # beside one other job, collection ~20 env steps/s (U-Net + projection every 3 steps), training
-# ~40-50 decision rows/s at model=wsmgmap_mini (packed rows, channels-last), ~27 decision rows
-# per episode. Estimated: teacher-forcing collection ~3.6 h, each teacher-forcing epoch ~2 h,
+# ~40-50 decision rows/s at the default model@model.wsmgmap=wsmgmap_mini (packed rows,
+# channels-last), ~27 decision rows per episode. Estimated: teacher-forcing collection ~3.6 h, each teacher-forcing epoch ~2 h,
 # DAgger ~3.5 h (collection + one epoch over the aggregate). Cache ~0.2 MB per decision row
 # (64 x 100 x 100 fp16, compressed), ~18 GB.
 #   python -m suite.train agent=wsmgmap dataset=r2r_fulltrain schedule=wsmgmap_vlnce_cpu
@@ -19,5 +19,5 @@ dagger:
   iterations: 1
   episodes: 1000
   epochs: 1                    # over the whole aggregate cache (~12 k trajectories)
-  p: 0.5
+  p: 0.5                      # not read by agent=wsmgmap: its base is wsmgmap.dagger_p (0.5)
 collect_max_steps: 300
