@@ -13,7 +13,8 @@ point in the registry's group, e.g. in their ``pyproject.toml``::
     myagent = "mypkg.agents:MyAgent"
 
 Entry points are loaded lazily, on the first lookup (``get``, ``names``, ``in``), and only
-once, so importing the suite stays cheap and a broken plugin only matters when it is used.
+once, so importing the suite stays cheap. A plugin that fails to import only matters when it is
+asked for: its name then raises :class:`EntryPointError`, and every other name still works.
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ class UnknownName(KeyError):
         return str(self.args[0]) if self.args else ""
 
 
-class EntryPointError(ImportError):
-    """An entry point of the registry's group could not be imported or registered."""
+class EntryPointError(UnknownName):
+    """The entry point registering this name could not be imported: the name is not available,
+    so every caller that answers an unknown name in one line answers this one too."""
 
 
 def entry_points(group: str) -> list[importlib.metadata.EntryPoint]:
@@ -56,6 +58,7 @@ class Registry(Generic[T]):
         self.entry_point_group = entry_point_group
         self._items: dict[str, T] = {}
         self._entry_points_loaded = entry_point_group is None
+        self._broken: dict[str, tuple[str, Exception]] = {}   # entry point name -> (message, its error)
         self._lock = threading.RLock()
 
     # -- registration -------------------------------------------------------------------
@@ -88,8 +91,11 @@ class Registry(Generic[T]):
         try:
             return self._items[name]
         except (KeyError, TypeError):
-            raise UnknownName(
-                f"unknown {self.kind} {name!r}; registered: {self._listing()}") from None
+            pass
+        if isinstance(name, str) and name in self._broken:
+            message, cause = self._broken[name]
+            raise EntryPointError(message) from cause
+        raise UnknownName(f"unknown {self.kind} {name!r}; registered: {self._listing()}{self._plugins_note()}")
 
     def names(self) -> list[str]:
         """All registered names, sorted (stable output for error messages and CLIs)."""
@@ -112,17 +118,26 @@ class Registry(Generic[T]):
     def _listing(self) -> str:
         return ", ".join(sorted(self._items)) or "(none)"
 
+    def _plugins_note(self) -> str:
+        """Where a missing plug-in name comes from, for the unknown-name message."""
+        if self.entry_point_group is None:
+            return ""
+        note = f" (a plug-in registers through entry-point group {self.entry_point_group!r}"
+        note += " of an installed package"
+        if self._broken:
+            note += f"; failed to load: {', '.join(sorted(self._broken))}"
+        return note + ")"
+
     # -- entry points -------------------------------------------------------------------
     def _load_entry_points(self) -> None:
         """Register every entry point of the group, once.
 
-        A plugin that fails to import raises :class:`EntryPointError` naming the entry point
-        and its target, chained to the original exception. The registry is then marked as
-        loaded anyway (entries that did load stay registered) so that one broken plugin does
-        not make every later lookup re-import everything; the error is raised once, loudly.
-        An entry point whose name is already registered by the same object is ignored (an
-        in-repo module may be both imported and advertised); a different object is a
-        duplicate error.
+        A plugin that fails to import is set aside: looking its name up raises
+        :class:`EntryPointError` naming the entry point and its target, chained to the original
+        exception, and the unknown-name message lists it; every other name stays usable, so one
+        stale plug-in does not stop the built-in agents. An entry point whose name is already
+        registered by the same object is ignored (an in-repo module may be both imported and
+        advertised); a different object is a duplicate error.
         """
         if self._entry_points_loaded:
             return
@@ -134,11 +149,11 @@ class Registry(Generic[T]):
             for ep in entry_points(self.entry_point_group):
                 try:
                     obj = ep.load()
-                except Exception as exc:  # noqa: BLE001 - re-raised with context
-                    raise EntryPointError(
+                except Exception as exc:  # noqa: BLE001 - raised with context when the name is asked for
+                    self._broken[ep.name] = (
                         f"could not load {self.kind} entry point {ep.name!r} = {ep.value!r} "
-                        f"(group {self.entry_point_group!r}): {type(exc).__name__}: {exc}"
-                    ) from exc
+                        f"(group {self.entry_point_group!r}): {type(exc).__name__}: {exc}", exc)
+                    continue
                 if ep.name in self._items:
                     if self._items[ep.name] is obj:
                         continue

@@ -322,6 +322,15 @@ class Results:
         self._also_shown.add(run)
         return run
 
+    def left_out(self) -> int:
+        """How many finished runs the tables leave out because they covered part of their split
+        (``episodes=N``, with ``full_split_only``): said under the tables, so that a short run of
+        one's own agent does not vanish without a word."""
+        if not self.full_split_only or self._runs.empty:
+            return 0
+        finished = self._runs[self._runs["finished_at"].notna()]
+        return int(sum(bool(limited(c)) for c in finished["config"]))
+
     def versions(self) -> list[str]:
         """The package versions recorded by the runs the tables show ('python 3.11.7, mujoco
         4.1.0, ...'), one line per distinct set, most runs first; runs from before versions were
@@ -922,6 +931,12 @@ class Report:
     resamples: int
     level: float
     versions: list[str] = field(default_factory=list)   # the package versions of the runs shown
+    left_out: int = 0                                    # finished runs on part of a split, not shown
+
+    def left_out_text(self) -> str:
+        n = self.left_out
+        return (f"Left out: {n} finished run{'s' if n != 1 else ''} on part of a split (episodes=N); "
+                f"full_split_only=false shows {'them' if n != 1 else 'it'}.") if n else ""
 
 
 def build_tables(results: Results, *, data_dir: str | Path | None = None,
@@ -1037,6 +1052,8 @@ def render_md(report: Report, figure_src: Mapping[str, str] | None = None) -> st
     if report.figures:
         out += ["## Figures", ""] + [f"![{n}]({(figure_src or {}).get(n, n)})"
                                          for n in report.figures] + [""]
+    if report.left_out:
+        out += [report.left_out_text(), ""]
     if report.versions:
         out += ["Package versions of these runs: " + "; ".join(report.versions), ""]
     return "\n".join(out)
@@ -1120,7 +1137,8 @@ def render_latex(report: Report) -> str:
     head = [f"% Results for dataset {tex_escape(report.dataset)}, {tex_escape(_track(report))}; {_describe(report)}.",
             "% Rows labelled 'paper:' are numbers reported in the WS-MGMap paper (reference).",
             "% Needs \\usepackage{booktabs,amssymb}.", ""]
-    foot = [f"% Package versions of these runs: {v}" for v in report.versions]
+    foot = [f"% {report.left_out_text()}"] if report.left_out else []
+    foot += [f"% Package versions of these runs: {v}" for v in report.versions]
     return "\n".join(head) + "\n\n".join(render_latex_table(t, report.ci)
                                         for t in report.tables) + "\n" + "".join(f + "\n" for f in foot)
 
@@ -1185,6 +1203,8 @@ def render_html(report: Report, figure_src: Mapping[str, str] | None = None) -> 
                 "data:image/png;base64," + base64.b64encode(png).decode("ascii")
             out.append(f"<figure><img alt=\"{e(name)}\" src=\"{e(src)}\">"
                        f"<figcaption>{e(name)}</figcaption></figure>")
+    if report.left_out:
+        out.append("<p>" + e(report.left_out_text()) + "</p>")
     if report.versions:
         out.append("<p>Package versions of these runs: " + e("; ".join(report.versions)) + "</p>")
     out.append("</body></html>")
@@ -1221,7 +1241,7 @@ def make_report(cfg: Any) -> Report:
                                 length_key=str(cfg.length_key), figures=want_figs, only=only,
                                 comparison_split=str(cfg.comparison_split))
     return Report(str(cfg.dataset.name), str(cfg.rule), tables, figs, ci, int(cfg.bootstrap.resamples),
-                  float(cfg.bootstrap.level), results.versions())
+                  float(cfg.bootstrap.level), results.versions(), results.left_out())
 
 
 def check_output(key: str, value: Any, *, folder: bool = False) -> None:

@@ -29,9 +29,10 @@ from tqdm import tqdm
 
 from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of, positive_number
 from core.io import file_sha256, files_sha256
+from core.registry import UnknownName
 from core.rules import contact_rule
 from scenes.fileio import FileFormatError, atomic_write
-from suite.agents import agent_names, find_agent, make_agent, seed_variant, variant_seed
+from suite.agents import find_agent, make_agent, seed_variant, variant_seed
 from suite.build import FORMAT
 from suite.datasets import load_split, split_by_house
 from suite.distributed import RAY_ADDRESS, run_on_ray
@@ -174,9 +175,10 @@ def _check_run(cfg: DictConfig) -> tuple[str, str | None, dict[str, Any] | None,
     once), the environment config, the split and its houses. Returns (env yaml, checkpoint
     hash, how the agent was trained, dataset root, episodes, GT)."""
     check_args(cfg, RUN_ARGS)
-    names = agent_names()
-    if cfg.agent not in names:
-        raise RunError(f"unknown agent {cfg.agent!r}; registered: {', '.join(names)}")
+    try:
+        find_agent(str(cfg.agent))
+    except UnknownName as exc:   # also a plug-in whose entry point failed to load (EntryPointError)
+        raise RunError(str(exc)) from None
     from suite.env import env_config
 
     env_yaml = OmegaConf.to_yaml(env_config(cfg, int(cfg.seed)))   # RUN_ARGS checked env.allow_sliding

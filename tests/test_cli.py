@@ -20,6 +20,33 @@ def _run(*args, timeout=300):
                           env={**os.environ, "MUJOCO_GL": "egl"})
 
 
+def test_a_plug_in_that_fails_to_load_is_one_line_and_stops_no_other_agent(tmp_path):
+    """An installed package whose `suite.agents` entry point no longer imports: asking for it is
+    one line naming the entry point; every other name still resolves, and an unknown one lists it."""
+    dist = tmp_path / "site" / "stale_agent-0.1.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: stale-agent\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[suite.agents]\nstale = stale_pkg.agents:Gone\n")
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(tmp_path / "site")}
+
+    def run(agent: str, *args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "suite.run", f"agent={agent}", "split=val_seen",
+                               f"data_dir={tmp_path / 'nodata'}", f"hydra.run.dir={tmp_path / 'r'}", *args],
+                              capture_output=True, text=True, timeout=300, env=env)
+
+    r = run("stale")
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert one_line(r.stderr) == ("error: could not load agent entry point 'stale' = 'stale_pkg.agents:Gone' "
+                                  "(group 'suite.agents'): ModuleNotFoundError: No module named 'stale_pkg'")
+    r = run("nope")
+    assert r.returncode != 0 and one_line(r.stderr).startswith("error: unknown agent 'nope'; registered: cma, ")
+    assert one_line(r.stderr).endswith("(a plug-in registers through entry-point group 'suite.agents' of an "
+                                       "installed package; failed to load: stale)")
+    r = run("random", "+agent_args.bogus=1")     # found, and built: refused only for its argument
+    assert r.returncode != 0 and "bogus" in one_line(r.stderr) and "could not load" not in r.stderr
+    assert not (tmp_path / "nodata").exists()
+
+
 def test_untrained_wsmgmap_variant_is_one_line_naming_the_training_command(tmp_path):
     r = _run("suite.run", "agent=wsmgmap", "wsmgmap.map=fine", "wsmgmap.aux=hard", "split=val_seen",
              f"data_dir={tmp_path}", f"hydra.run.dir={tmp_path}/r")

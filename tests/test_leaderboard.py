@@ -249,8 +249,15 @@ def test_latest_finished_full_split_run_is_used(store, tmp_path):
     cfg = _cfg(store, tmp_path, "tables=table1")
     before = _md_row(tables.run(cfg), "Table 1", "Random")
     _add_run(store, "random", "val_seen", seed=5, finish=False)             # crashed run
+    assert "Left out:" not in tables.run(cfg)
     _add_run(store, "random", "val_seen", seed=6, episodes_limit=2, n=2)    # smoke test
-    assert _md_row(tables.run(cfg), "Table 1", "Random") == before
+    text = tables.run(cfg)
+    assert _md_row(text, "Table 1", "Random") == before
+    # said under the tables, with the switch that shows it
+    assert "Left out: 1 finished run on part of a split (episodes=N); full_split_only=false shows it." in text
+    assert "% Left out: 1 finished run" in tables.run(_cfg(store, tmp_path, "tables=table1", "format=latex"))
+    shown = tables.run(_cfg(store, tmp_path, "tables=table1", "full_split_only=false"))
+    assert _md_row(shown, "Table 1", "Random") != before and "Left out:" not in shown
     _add_run(store, "random", "val_seen", seed=7)                            # a newer full run
     after = _md_row(tables.run(cfg), "Table 1", "Random")
     assert after[1] != before[1] and after[6:] == before[6:]
