@@ -237,17 +237,21 @@ def _resumable_rows(cfg: DictConfig, out_dir: Path, fingerprint: dict[str, Any])
 
 
 def _store_run(cfg: DictConfig, store: Any, out_dir: Path, previous: dict | None, fingerprint: dict[str, Any],
-               checkpoint_hash: str | None, training: dict[str, Any] | None) -> int:
-    """The results-store run these episodes belong to: the resumed one, or a new one recorded in run.json."""
+               checkpoint_hash: str | None, training: dict[str, Any] | None) -> int | None:
+    """The results-store run these episodes belong to: the resumed one, or a new one recorded in
+    run.json. An inference run has no scores to store (``leaderboard.evaluate`` records what it
+    scores), so it starts none and its run.json holds run_id null."""
     if previous is not None and previous["run_id"] is not None:
         return previous["run_id"]
     versions, revision = package_versions(), _git_revision()
-    run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
-                             split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
-                             code_revision=revision, seed=int(cfg.seed),
-                             config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
-                                     "trained": training, "episodes_digest": fingerprint["episodes"],
-                                     "dataset_format": FORMAT})
+    run_id = None
+    if str(cfg.mode) == "eval":
+        run_id = store.start_run(agent=str(cfg.agent), variant=str(cfg.variant), dataset=str(cfg.dataset.name),
+                                 split=str(cfg.split), rule=fingerprint["rule"], checkpoint_hash=checkpoint_hash,
+                                 code_revision=revision, seed=int(cfg.seed),
+                                 config={**OmegaConf.to_container(cfg, resolve=True), "versions": versions,
+                                         "trained": training, "episodes_digest": fingerprint["episodes"],
+                                         "dataset_format": FORMAT})
     atomic_write(out_dir / "run.json", json.dumps({"run_id": run_id, "fingerprint": fingerprint, "versions": versions,
                                                    "trained": training, "code_revision": revision},
                                                   indent=1) + "\n")

@@ -130,6 +130,7 @@ def test_a_recorded_test_run_names_the_model_that_wrote_it(tiny_lb, tmp_path):
     evaluate(cfg, tmp_path / "cma_test")
     ran = json.loads((tmp_path / "cma_test" / "run.json").read_text())
     assert ran["trained"]["dataset"] and ran["fingerprint"]["checkpoint_hash"]
+    assert ran["run_id"] is None and ResultsStore(tmp_path / "runs.sqlite").runs().empty   # nothing scored yet
     preds = tmp_path / "cma_test" / "predictions.json"
     store = ResultsStore(tmp_path / "lb.sqlite")
     over = ("episodes=1", "record=true", f"results_store={tmp_path}/lb.sqlite")
