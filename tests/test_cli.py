@@ -156,7 +156,8 @@ _RAY_ADDRESS = ("null (start Ray on this machine), auto, or HOST:PORT (ray://HOS
     ("suite.train", ["agent=cma", "split=nope"],
      "error: split='nope': expected one of train, val_seen, val_unseen, test, train_aug, rxr_val_unseen"),
     ("suite.train", ["agent=cma", "expert=nope"], "error: expert='nope': expected one of auto, shortest_path, path_aligned"),
-    ("suite.train", ["agent=cma", "trainer=nope"], "error: trainer=nope: unknown trainer 'nope'; registered: imitation"),
+    ("suite.train", ["agent=cma", "trainer=nope"], "error: trainer=nope: unknown trainer 'nope'; registered: "
+     "imitation (a plug-in registers through entry-point group 'suite.trainers' of an installed package)"),
     ("agents.pretrain", ["encoder=unet", "encoder.epochs=-1"], "error: encoder.epochs=-1: expected a whole number >= 0"),
     ("scenes.generate", ["seed=abc"], "error: seed='abc': expected a whole number >= 0"),
     ("scenes.generate", ["house.max_rooms=0"], "error: house.max_rooms=0: expected a whole number >= 4"),

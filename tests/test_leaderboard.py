@@ -897,7 +897,12 @@ def test_released_runs_load_into_an_empty_store_and_give_the_same_tables(store, 
     assert archive.load_archive(path, fresh) == (0, 15)                           # nothing twice
     for rule in ("sliding", "no_sliding"):
         shown = [tables.run(_cfg(s, tmp_path, "ci=interval", f"rule={rule}")) for s in (store, fresh)]
-        assert shown[0] == shown[1] and "Seq2Seq" in shown[0]
+        # the archive leaves the limited run out, so only the source store's tables count it as left out
+        left_out = [line for line in shown[0].splitlines() if line.startswith("Left out:")]
+        assert left_out == (["Left out: 1 finished run on part of a split (episodes=N); full_split_only=false "
+                             "shows it."] if rule == "sliding" else [])
+        assert (shown[0].replace(left_out[0] + "\n\n", "") if left_out else shown[0]) == shown[1]
+        assert "Seq2Seq" in shown[0] and "Left out:" not in shown[1]
     again = tmp_path / "again.jsonl"
     archive.write_archive(archive.export_runs(fresh, DATASET), again)
     assert again.read_bytes() == path.read_bytes()
