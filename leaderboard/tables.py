@@ -326,10 +326,8 @@ class Results:
         """How many finished runs the tables leave out because they covered part of their split
         (``episodes=N``, with ``full_split_only``): said under the tables, so that a short run of
         one's own agent does not vanish without a word."""
-        if not self.full_split_only or self._runs.empty:
-            return 0
         finished = self._runs[self._runs["finished_at"].notna()]
-        return int(sum(bool(limited(c)) for c in finished["config"]))
+        return len(finished) - len(self._whole_split(finished))
 
     def versions(self) -> list[str]:
         """The package versions recorded by the runs the tables show ('python 3.11.7, mujoco
