@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -124,6 +125,25 @@ def file_error(exc: OSError) -> str:
     return f"error: {exc.filename}: {why}" if exc.filename is not None else f"error: {why}"
 
 
+def _drop_unused_run_dir() -> None:
+    """Remove the run folder Hydra made for a command that refused before writing anything into
+    it (it holds only Hydra's own record, ``.hydra/``), and the parents Hydra made that are left
+    empty, so a refused command leaves no trace. A folder holding anything else is kept."""
+    from hydra.core.hydra_config import HydraConfig
+
+    hc = HydraConfig.get()
+    run_dir, cwd = Path(hc.runtime.output_dir).resolve(), Path.cwd().resolve()
+    if not run_dir.is_dir() or run_dir == cwd or cwd.is_relative_to(run_dir):
+        return
+    if {p.name for p in run_dir.iterdir()} - {str(hc.output_subdir or "")}:
+        return
+    shutil.rmtree(run_dir)
+    parent = run_dir.parent
+    while parent != cwd and parent.is_relative_to(cwd) and not any(parent.iterdir()):
+        parent.rmdir()
+        parent = parent.parent
+
+
 def _run_dir_error(args: list[str]) -> str | None:
     """Hydra makes ``hydra.run.dir`` before the command starts and answers a path that is a
     file with a traceback; this line says so first."""
@@ -147,7 +167,12 @@ def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[]
             try:
                 return fn(cfg)
             except OSError as exc:
+                _drop_unused_run_dir()
                 raise SystemExit(file_error(exc)) from None
+            except SystemExit as exc:
+                if exc.code not in (0, None):
+                    _drop_unused_run_dir()
+                raise
 
         run = hydra.main(config_path=CONF_DIR, config_name=config_name, version_base=None)(guarded)
 

@@ -45,6 +45,21 @@ def test_a_plug_in_that_fails_to_load_is_one_line_and_stops_no_other_agent(tmp_p
     r = run("random", "+agent_args.bogus=1")     # found, and built: refused only for its argument
     assert r.returncode != 0 and "bogus" in one_line(r.stderr) and "could not load" not in r.stderr
     assert not (tmp_path / "nodata").exists()
+    assert not (tmp_path / "r").exists()     # Hydra made it; the refusal removed it
+
+
+def test_a_refused_run_keeps_a_run_folder_that_holds_its_earlier_work(tmp_path):
+    """Only a run folder holding nothing but Hydra's record is removed on refusal: one with
+    another run's files in it stays as it was."""
+    kept = tmp_path / "r" / "episodes.jsonl"
+    kept.parent.mkdir()
+    kept.write_text('{"episode_id": "1"}\n')
+    r = subprocess.run([sys.executable, "-m", "suite.run", "agent=nope", f"data_dir={tmp_path / 'nodata'}",
+                        f"hydra.run.dir={kept.parent}"], capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "MUJOCO_GL": "egl"})
+    assert r.returncode != 0 and one_line(r.stderr).startswith("error: unknown agent 'nope'")
+    assert kept.read_text() == '{"episode_id": "1"}\n'
+    assert {p.name for p in kept.parent.iterdir()} == {"episodes.jsonl", ".hydra"}
 
 
 def test_untrained_wsmgmap_variant_is_one_line_naming_the_training_command(tmp_path):
@@ -210,8 +225,7 @@ def test_every_cli_answers_a_bad_value_with_one_line(module, args, line, tmp_pat
                        env={**os.environ, "MUJOCO_GL": "egl", "SUITE_DATA_DIR": str(tmp_path / "data")}, cwd=tmp_path)
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert one_line(r.stderr) == line
-    made = {p.name for p in tmp_path.iterdir()} - {"outputs"}          # Hydra's run folder, nothing else
-    assert not made and not list((tmp_path / "outputs").rglob("*.pt"))
+    assert not list(tmp_path.iterdir())       # nothing written, not even Hydra's run folder
 
 
 def test_a_checkpoint_without_a_word_list_is_refused_on_another_dataset():
