@@ -41,7 +41,7 @@ def test_ray_backend_gives_exactly_the_local_metrics_and_store_rows(tiny_dataset
 def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
     from omegaconf import OmegaConf
 
-    from suite.distributed import run_on_ray
+    from suite.distributed import house_chunks, run_on_ray
     from suite.env import env_config
     from suite.datasets import load_split
     from suite.rollout import run_episodes
@@ -51,6 +51,7 @@ def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
     env_yaml = OmegaConf.to_yaml(env_config(cfg, 0))
     expected = {r["episode_id"]: r for r in run_episodes(episodes, root / "scenes", OmegaConf.create(env_yaml),
                                                         "random", {}, 0, "eval", gt)}
+    victim = {e.episode_id for c in house_chunks(episodes, 2, 1)[0] for e in c}   # actor 0's chunks
     killed: list[int] = []
 
     def kill_one(actors):
@@ -59,13 +60,16 @@ def test_killed_ray_worker_has_its_episodes_rerun_once(tiny_dataset, tmp_path):
         def go():
             time.sleep(3.0)  # the worker is loading its house / running its first chunks
             os.kill(pid, signal.SIGKILL)
-            killed.append(len(got))  # episodes recorded when the worker died
+            killed.append(sum(r["episode_id"] in victim for r in got))  # its episodes recorded when it died
         threading.Thread(target=go, daemon=True).start()
 
     got: list[dict] = []
     run_on_ray(episodes, root / "scenes", env_yaml, "random", {}, 0, "eval", gt, None, workers=2,
                record=got.append, chunk=1, on_started=kill_one)
-    assert killed and killed[0] < len(expected), "the worker was not killed mid-run"
+    # At the kill, at most one of its one-episode chunks can have finished unrecorded (the driver
+    # records a chunk as soon as it returns): two or more unrecorded means the dead worker still
+    # had work queued, which its restart then ran.
+    assert killed and len(victim) - killed[0] >= 2, "the worker was not killed with episodes still queued"
     ids = [r["episode_id"] for r in got]
     assert sorted(ids) == sorted(expected) and len(ids) == len(set(ids))  # every episode exactly once
     for r in got:
