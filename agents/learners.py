@@ -57,7 +57,7 @@ class Learner:
     @staticmethod
     def stage_options(cfg: DictConfig) -> dict[str, Any]:
         """Keyword arguments of :func:`agents.trainer.plan_stages` this family's options set
-        (WS-MGMap: its DAgger base and the no-DAgger ablation); none by default."""
+        (WS-MGMap: the no-DAgger ablation); none by default."""
         return {}
 
     @staticmethod

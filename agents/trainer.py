@@ -154,16 +154,14 @@ class Stage(dict):
     """kind ('tf' | 'dagger'), iteration n, beta, episodes to collect, epochs."""
 
 
-def plan_stages(sched: DictConfig, p: float | None = None, dagger: bool = True) -> list[Stage]:
-    """Teacher forcing (beta 1), then DAgger iterations n = 1..N with beta = p ** n.
-
-    ``p`` overrides the schedule's expert probability base (WS-MGMap uses 0.5); ``dagger=False``
-    keeps teacher forcing only (the paper's "without DAgger" ablation).
-    """
+def plan_stages(sched: DictConfig, dagger: bool = True) -> list[Stage]:
+    """Teacher forcing (beta 1), then DAgger iterations n = 1..N with beta = p ** n, p the
+    schedule's ``dagger.p``; ``dagger=False`` keeps teacher forcing only (the paper's "without
+    DAgger" ablation)."""
     stages = []
     if int(sched.tf.epochs) > 0 or int(sched.tf.episodes or 0) != 0:
         stages.append(Stage(kind="tf", n=0, beta=1.0, episodes=sched.tf.episodes, epochs=int(sched.tf.epochs)))
-    p = float(sched.dagger.p if p is None else p)
+    p = float(sched.dagger.p)
     for n in range(1, (int(sched.dagger.iterations) if dagger else 0) + 1):
         stages.append(Stage(kind="dagger", n=n, beta=p ** n, episodes=int(sched.dagger.episodes),
                             epochs=int(sched.dagger.epochs)))

@@ -543,8 +543,9 @@ class WSMGMapLearner(Learner):
 
     @staticmethod
     def stage_options(cfg: Any) -> dict[str, Any]:
-        """WS-MGMap's DAgger base (0.5 in the paper) and its "without DAgger" ablation."""
-        return {"p": float(cfg.wsmgmap.dagger_p), "dagger": bool(cfg.wsmgmap.dagger)}
+        """The "without DAgger" ablation (wsmgmap.dagger=false). The DAgger base is the
+        schedule's dagger.p, as for every family (0.5, the paper's, in the wsmgmap_* schedules)."""
+        return {"dagger": bool(cfg.wsmgmap.dagger)}
 
     @staticmethod
     def without_dagger(config: dict[str, Any]) -> dict[str, Any] | None:

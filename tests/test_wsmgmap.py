@@ -481,3 +481,20 @@ def test_simulator_segmentation_diagnostic_trains_evaluates_and_is_never_ranked(
     assert evaluate(run, tmp_path / "eval")["num_episodes"] == 1
     e = Entry("wsmgmap", "perception=gt_segmentation", agent_label("wsmgmap", "perception=gt_segmentation"))
     assert e.privileged and "privileged" in e.label and not Entry("wsmgmap", "map=fine", "x").privileged
+
+
+@pytest.mark.parametrize("schedule", ["wsmgmap_mini", "wsmgmap_cma_episodes", "wsmgmap_vlnce_cpu", "wsmgmap_paper"])
+def test_wsmgmap_dagger_follows_its_schedules_expert_probability(schedule):
+    """The DAgger base is the schedule's dagger.p (0.5 ** n in every wsmgmap_* schedule, the
+    paper's), one definition; wsmgmap.dagger=false keeps teacher forcing only."""
+    from agents.trainer import plan_stages
+    from agents.wsmgmap import WSMGMapLearner
+
+    cfg = compose_config("train", ["agent=wsmgmap", f"schedule={schedule}"])
+    stages = plan_stages(cfg.schedule, **WSMGMapLearner.stage_options(cfg))
+    n = int(cfg.schedule.dagger.iterations)
+    assert [s["beta"] for s in stages] == [1.0] + [0.5 ** i for i in range(1, n + 1)] and n >= 1
+    off = compose_config("train", ["agent=wsmgmap", f"schedule={schedule}", "wsmgmap.dagger=false"])
+    assert [s["kind"] for s in plan_stages(off.schedule, **WSMGMapLearner.stage_options(off))] == ["tf"]
+    half = compose_config("train", ["agent=wsmgmap", f"schedule={schedule}", "schedule.dagger.p=0.25"])
+    assert plan_stages(half.schedule, **WSMGMapLearner.stage_options(half))[1]["beta"] == 0.25

@@ -21,5 +21,5 @@ dagger:
   iterations: 1
   episodes: 300
   epochs: 2                    # over the whole aggregate cache (~2,400 trajectories)
-  p: 0.5                      # not read by agent=wsmgmap: its base is wsmgmap.dagger_p (0.5)
+  p: 0.5                      # expert probability p ** n in DAgger iteration n (the paper's 0.5)
 collect_max_steps: 300

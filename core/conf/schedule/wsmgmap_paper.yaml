@@ -11,5 +11,5 @@ dagger:
   iterations: 10
   episodes: 5000
   epochs: 4
-  p: 0.5                      # not read by agent=wsmgmap: its base is wsmgmap.dagger_p (0.5)
+  p: 0.5                      # expert probability p ** n in DAgger iteration n (the paper's 0.5)
 collect_max_steps: 500

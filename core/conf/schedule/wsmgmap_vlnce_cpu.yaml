@@ -19,5 +19,5 @@ dagger:
   iterations: 1
   episodes: 1000
   epochs: 1                    # over the whole aggregate cache (~12 k trajectories)
-  p: 0.5                      # not read by agent=wsmgmap: its base is wsmgmap.dagger_p (0.5)
+  p: 0.5                      # expert probability p ** n in DAgger iteration n (the paper's 0.5)
 collect_max_steps: 300

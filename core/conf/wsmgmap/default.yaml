@@ -9,7 +9,6 @@ hallucination: true      # false: the semantic branch reads the observed (projec
 dagger: true             # false: teacher forcing only
 perception: unet         # unet | gt_segmentation: a diagnostic, never ranked (privileged): the fine map holds
                          # the simulator's one-hot classes instead of U-Net features (how much is perception?)
-dagger_p: 0.5            # expert probability 0.5 ** n in DAgger iteration n (paper)
 record_all: false        # training data also records the other layers' maps and the observed semantic map,
                          # so feature_layer / hallucination variants can copy it (suite.train cache.tf_from=RUN_DIR)
 loss:                    # L = semantic * l_s + alpha l_o + beta l_p + gamma l_w
