@@ -2,11 +2,15 @@
 
 Scores a VLN-CE style prediction file against the held-out ground truth::
 
-    {"<episode_id>": [{"position": [x, y, z], "heading": h, "stop": false}, ...,
-                      {"position": [...], "heading": h, "stop": true}], ...}
+    {"<episode_id>": [{"position": [x, y, z], "heading": h, "action": null, "stop": false},
+                      {"position": [...], "heading": h, "action": "TURN_LEFT", "stop": false}, ...,
+                      {"position": [...], "heading": h, "action": "STOP", "stop": true}], ...}
 
-one entry per pose: the start, then one after every action (the last action's entry carries
-``stop``), which is what ``python -m suite.run ... mode=inference`` writes.
+one entry per pose: the start (``action`` null), then one after every action, naming it (STOP,
+MOVE_FORWARD, TURN_LEFT, TURN_RIGHT; the last action's entry carries ``stop``), which is what
+``python -m suite.run ... mode=inference`` writes. VLN-CE's files hold poses only; the action is
+added because poses alone cannot be replayed: in contact a blocked FORWARD can turn the base
+and a turn can fall short, so the action is not told by the pose change.
 
 A submission is untrusted input, so the file is checked before anything is scored: a size
 limit before reading, UTF-8 JSON only (never pickle), duplicate keys and NaN/Infinity
@@ -14,8 +18,13 @@ rejected while parsing, an exact schema (no missing or unknown fields, numbers t
 numbers, booleans that are booleans), every episode of the split exactly once, at most
 ``max_entries`` poses per episode, positions inside the house (nav-grid extent plus a margin),
 a start near the episode's start and no jump longer than ``max_step_m`` between consecutive
-poses (so a trajectory cannot teleport to the goal). Each rejection is one line on stderr
-naming the episode and step, with exit status 1; no traceback.
+poses. Then every episode is replayed: the simulator is driven from the episode's start through
+the submitted actions, under the contact rule the submission states, and each pose must be where
+the simulator puts the robot (within ``replay_tolerance_m`` and ``replay_tolerance_deg``). So a
+path through a wall, a longer step, a slide on the no-sliding track or an edited trajectory is
+refused, and what is scored is the replayed trajectory: the one the benchmark's robot drives.
+Each rejection is one line on stderr naming the episode and pose, with exit status 1; no
+traceback.
 
 Scoring uses the same code as ``suite.run``: :mod:`suite.metrics` with the house's nav-grid
 geodesic (and the same off-grid fallback, :func:`fallback_geodesic`), nDTW against the
@@ -42,6 +51,7 @@ import numpy as np
 
 from core.io import file_sha256
 from core.rules import RULES
+from suite.rollout import PREDICTION_FIELDS
 
 __all__ = [
     "DatasetError",
@@ -58,7 +68,7 @@ __all__ = [
 
 #: Every metric suite.run reports except collisions, which poses cannot tell.
 SCORED = ("TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "steps")
-ENTRY_KEYS = ("position", "heading", "stop")
+ENTRY_KEYS = PREDICTION_FIELDS
 
 
 class SubmissionError(ValueError):
@@ -196,6 +206,8 @@ class Limits:
     z_margin: float = 1.0           # metres above/below the floor
     start_tolerance: float | None = 0.5   # first pose vs the episode start (None: unchecked)
     max_step_m: float | None = 1.0  # longest jump between consecutive poses (None: unchecked)
+    replay_tolerance_m: float | None = 0.02   # pose vs the replayed simulator's (None: not replayed)
+    replay_tolerance_deg: float = 2.0         # heading vs the replayed simulator's
 
 
 def _is_number(v: Any) -> bool:
@@ -213,12 +225,16 @@ def _describe(v: Any) -> str:
 
 
 def validate(data: Any, targets: Sequence[Target], bounds: dict[str, tuple[np.ndarray, np.ndarray]],
-             limits: Limits) -> dict[str, np.ndarray]:
-    """Check the parsed submission; returns episode id -> (N, 3) positions and stop flags.
+             limits: Limits) -> dict[str, tuple[np.ndarray, np.ndarray, list[int], bool]]:
+    """Check the parsed submission; returns episode id -> ((N, 3) positions, (N,) headings, the
+    N - 1 action ids, whether the last pose stops).
 
     ``bounds[scene_id]`` is the (lo, hi) xyz box positions must lie in. Raises
     SubmissionError with the first problem found (episodes in split order, then steps).
     """
+    from core.actions import ACTION_NAMES, STOP
+
+    by_name = {name: a for a, name in ACTION_NAMES.items()}
     if not isinstance(data, dict):
         raise SubmissionError(f"top level must be an object mapping episode id -> list of "
                               f"poses, got {_describe(data)}")
@@ -244,7 +260,8 @@ def validate(data: Any, targets: Sequence[Target], bounds: dict[str, tuple[np.nd
             raise SubmissionError(f"{where}: {len(steps)} poses, at most {limits.max_entries} "
                                   f"allowed (the start and one per action)")
         pos = np.empty((len(steps), 3), dtype=np.float64)
-        stops = []
+        headings = np.empty(len(steps), dtype=np.float64)
+        stops, actions = [], []
         for k, st in enumerate(steps):
             w = f"{where} pose {k}"
             if not isinstance(st, dict):
@@ -271,7 +288,18 @@ def validate(data: Any, targets: Sequence[Target], bounds: dict[str, tuple[np.nd
             if st["stop"] and k != len(steps) - 1:
                 raise SubmissionError(f"{w}: 'stop' is true before the last pose (an episode "
                                       f"ends at STOP)")
-            pos[k] = p
+            a = st["action"]
+            if k == 0 and a is not None:
+                raise SubmissionError(f"{w}: 'action' must be null at the start pose, got {_describe(a)}")
+            if k > 0 and a not in by_name:
+                raise SubmissionError(f"{w}: 'action' must name the action that led here, one of "
+                                      f"{', '.join(by_name)}; got {repr(a)[:40] if isinstance(a, str) else _describe(a)}")
+            if k > 0 and (by_name[a] == STOP) != st["stop"]:
+                raise SubmissionError(f"{w}: 'stop' is {str(st['stop']).lower()} but the action is {a} "
+                                      f"('stop' is true exactly when the action is STOP)")
+            if k > 0:
+                actions.append(by_name[a])
+            pos[k], headings[k] = p, st["heading"]
             stops.append(st["stop"])
         lo, hi = bounds[t.scene_id]
         bad = np.flatnonzero(np.any((pos < lo) | (pos > hi), axis=1))
@@ -291,7 +319,56 @@ def validate(data: Any, targets: Sequence[Target], bounds: dict[str, tuple[np.nd
             if jumps[k] > limits.max_step_m:
                 raise SubmissionError(f"{where} pose {k + 1}: moved {jumps[k]:.2f} m in one step "
                                       f"(at most {limits.max_step_m} m; a forward step is 0.25 m)")
-        out[t.episode_id] = (pos, bool(stops[-1]))
+        out[t.episode_id] = (pos, headings, actions, bool(stops[-1]))
+    return out
+
+
+def _angle(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def replay(checked: dict[str, tuple[np.ndarray, np.ndarray, list[int], bool]], targets: Sequence[Target],
+           root: Path, split: str, env_cfg: Any, limits: Limits) -> dict[str, tuple[np.ndarray, bool]]:
+    """Drive the simulator (``env_cfg``: a VLNEnv config, its ``allow_sliding`` the stated rule)
+    through each episode's submitted actions; returns episode id -> (the trajectory it drove,
+    whether it stopped), or SubmissionError at the first pose the simulator does not reach.
+    Replaying is what tells a trajectory the robot drove from one drawn through a wall."""
+    from core.actions import ACTION_NAMES
+    from suite.env import VLNEnv
+    from suite.episodes import EpisodeFileError, load
+
+    try:
+        episodes = {e.episode_id: e for e in load(root / f"{split}.json.gz")[0]}
+    except EpisodeFileError as e:
+        raise DatasetError(str(e)) from None
+    rule = "sliding" if env_cfg.allow_sliding else "no_sliding"
+    tol_m, tol_h = float(limits.replay_tolerance_m), math.radians(float(limits.replay_tolerance_deg))
+    env = VLNEnv([episodes[t.episode_id] for t in targets], root / "scenes", env_cfg, render=False)
+    out = {}
+    try:
+        for t in targets:
+            pos, headings, actions, _ = checked[t.episode_id]
+            ts = env.reset(episodes[t.episode_id])
+            for k in range(len(pos)):
+                if k > 0:
+                    if ts.last():
+                        why = "the robot failed" if env.task.failed else "the step limit"
+                        raise SubmissionError(f"episode {t.episode_id!r} pose {k}: the replayed episode ended at "
+                                              f"pose {k - 1} ({why}); the submission goes on")
+                    ts = env.step(actions[k - 1])
+                at, heading = np.asarray(env.trajectory[-1]), env.pose()[2]
+                off, turned = float(np.linalg.norm(pos[k] - at)), abs(_angle(headings[k] - heading))
+                if off > tol_m or turned > tol_h:
+                    step = "the start" if k == 0 else f"{ACTION_NAMES[actions[k - 1]]} from pose {k - 1}"
+                    raise SubmissionError(
+                        f"episode {t.episode_id!r} pose {k}: not where the simulator puts the robot after "
+                        f"{step} under the {rule} rule (position {np.round(at, 3).tolist()}, heading "
+                        f"{heading:.3f}; the pose is {off:.3f} m and {math.degrees(turned):.1f} deg off, at most "
+                        f"{tol_m} m and {limits.replay_tolerance_deg} deg): poses must be the trajectory the "
+                        f"robot drives (suite.run mode=inference writes them)")
+            out[t.episode_id] = (np.asarray(env.trajectory, dtype=np.float64), bool(env.task.stopped))
+    finally:
+        env.close()
     return out
 
 
@@ -336,9 +413,11 @@ def score_episode(positions: np.ndarray, stopped: bool, target: Target, geodesic
     return metrics.compute_all(rec, SCORED)
 
 
-def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
+def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(), env_cfg: Any = None,
           success_distance: float = 3.0, episodes: int | None = None) -> tuple[dict, list[dict]]:
-    """Validate and score a parsed submission; returns (aggregate, per-episode rows)."""
+    """Validate, replay (under ``env_cfg``, a VLNEnv config whose ``allow_sliding`` is the rule
+    the submission states, unless ``limits.replay_tolerance_m`` is None) and score a parsed
+    submission; returns (aggregate, per-episode rows)."""
     from suite.metrics import aggregate
 
     targets = load_targets(root, split, episodes)
@@ -347,10 +426,16 @@ def score(data: Any, root: Path, split: str, *, limits: Limits = Limits(),
     grids = _navgrids(root, [t.scene_id for t in targets])
     bounds = {s: house_bounds(g, limits.bounds_margin, limits.z_margin) for s, g in grids.items()}
     checked = validate(data, targets, bounds, limits)
+    if limits.replay_tolerance_m is not None:
+        if env_cfg is None:
+            raise ValueError("score: replaying needs env_cfg (or limits.replay_tolerance_m=None)")
+        scored = replay(checked, targets, root, split, env_cfg, limits)
+    else:
+        scored = {k: (pos, stopped) for k, (pos, _, _, stopped) in checked.items()}
     geo = {s: fallback_geodesic(g) for s, g in grids.items()}
     rows = []
     for t in targets:
-        pos, stopped = checked[t.episode_id]
+        pos, stopped = scored[t.episode_id]
         row: dict[str, Any] = {"episode_id": t.episode_id, "scene_id": t.scene_id,
                                "trajectory_id": t.trajectory_id}
         row.update(score_episode(pos, stopped, t, geo[t.scene_id], success_distance))
@@ -435,11 +520,13 @@ def run(cfg: Any) -> dict:
                            f"(rebuild it with python -m suite.build dataset={cfg.dataset.name})")
     limits = Limits(int(cfg.max_entries), float(cfg.bounds_margin), float(cfg.z_margin),
                     None if cfg.start_tolerance is None else float(cfg.start_tolerance),
-                    None if cfg.max_step_m is None else float(cfg.max_step_m))
+                    None if cfg.max_step_m is None else float(cfg.max_step_m),
+                    None if cfg.replay_tolerance_m is None else float(cfg.replay_tolerance_m),
+                    float(cfg.replay_tolerance_deg))
     path = Path(str(cfg.predictions))
     data = read_submission(path, int(cfg.max_bytes))
     known = provenance(cfg, path) if cfg.record else {}
-    metrics, rows = score(data, root, str(cfg.split), limits=limits,
+    metrics, rows = score(data, root, str(cfg.split), limits=limits, env_cfg=_replay_env(cfg),
                           success_distance=float(cfg.env.success_distance),
                           episodes=None if cfg.episodes is None else int(cfg.episodes))
     digest = file_sha256(path, digits=None)
@@ -452,6 +539,16 @@ def run(cfg: Any) -> dict:
 
         write_output("out", cfg.out, json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
+
+
+def _replay_env(cfg: Any) -> Any:
+    """The simulator a submission is replayed in: the task settings and robot of ``suite.run``,
+    under the contact rule the submission states."""
+    from suite.env import env_config
+
+    env = env_config(cfg, int(cfg.seed))
+    env.allow_sliding = str(cfg.rule) == "sliding"
+    return env
 
 
 def main() -> None:
@@ -473,7 +570,8 @@ def main() -> None:
         check_args(cfg, {"episodes": RUN_ARGS["episodes"], "seed": INTEGER, "record": BOOLEAN,
                          "max_bytes": at_least(1), "max_entries": at_least(1), "bounds_margin": non_negative,
                          "z_margin": non_negative, "start_tolerance": positive_or_null,
-                         "max_step_m": positive_or_null, "env.success_distance": positive})
+                         "max_step_m": positive_or_null, "replay_tolerance_m": positive_or_null,
+                         "replay_tolerance_deg": positive, "env.success_distance": positive})
         check_output("out", cfg.out)
         try:
             result = run(cfg)

@@ -8,12 +8,18 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-__all__ = ["run_episodes"]
+__all__ = ["PREDICTION_FIELDS", "run_episodes"]
+
+#: The fields of each pose an inference run writes (predictions.json; leaderboard.evaluate reads
+#: exactly these): VLN-CE's position, heading and stop, and the action that led to the pose (null
+#: at the start), without which a trajectory cannot be replayed to check it.
+PREDICTION_FIELDS = ("position", "heading", "action", "stop")
 
 
 def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_name: str, agent_args: dict,
                  seed: int, mode: str = "eval", gt: dict | None = None, video_dir: Path | None = None):
     """Run episodes one by one; yields one result row per finished episode."""
+    from core.actions import ACTION_NAMES
     from suite.agents import make_agent
     from suite.env import VLNEnv
 
@@ -27,7 +33,7 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
             if hasattr(agent, "seed"):
                 agent.seed = seed
             agent.reset(env.current_episode)
-            headings = [float(env.pose()[2])]
+            headings, actions = [float(env.pose()[2])], [None]
             video = None
             if video_dir is not None:
                 from suite.video import EpisodeVideo
@@ -36,8 +42,10 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
                 video = EpisodeVideo(h.semantic, h.semantic_origin, 0.12, ep.reference_path)
                 video.add(ts.observation["rgb"], env.trajectory)
             while not ts.last():
-                ts = env.step(agent.act(ts.observation))
+                action = agent.act(ts.observation)
+                ts = env.step(action)
                 headings.append(float(env.pose()[2]))
+                actions.append(ACTION_NAMES[int(action)])
                 if video is not None:
                     video.add(ts.observation["rgb"], env.trajectory)
             if video is not None:
@@ -46,8 +54,8 @@ def run_episodes(episodes: list, scenes_dir: Path, env_cfg: DictConfig, agent_na
             row: dict[str, Any] = {"episode_id": ep.episode_id, "scene_id": ep.scene_id,
                                    "trajectory_id": ep.trajectory_id}
             if mode == "inference":
-                row["predictions"] = [{"position": p, "heading": round(h, 5), "stop": False}
-                                      for p, h in zip(env.trajectory, headings)]
+                row["predictions"] = [dict(zip(PREDICTION_FIELDS, (p, round(h, 5), a, False)))
+                                      for p, h, a in zip(env.trajectory, headings, actions)]
                 row["predictions"][-1]["stop"] = bool(env.task.stopped)
             else:
                 row.update(env.episode_result())

@@ -38,7 +38,7 @@ from suite.datasets import load_split, split_by_house
 from suite.distributed import RAY_ADDRESS, run_on_ray
 from suite.episodes import load
 from suite.errors import RunError
-from suite.rollout import run_episodes
+from suite.rollout import PREDICTION_FIELDS, run_episodes
 
 log = logging.getLogger(__name__)
 
@@ -147,12 +147,15 @@ def run_fingerprint(cfg: DictConfig, agent_args: dict[str, Any], checkpoint_hash
     """What decides every episode's result: finished episodes of a run folder are reused only
     when this matches (the episode count is not part of it: a prefix run's rows stay valid, so
     ``split_digest`` is the whole split's :func:`episodes_digest`)."""
-    return {"agent": str(cfg.agent), "variant": str(cfg.variant),
-            "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
-            "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "dataset_format": FORMAT,
-            "split": str(cfg.split),
-            "episodes": split_digest, "seed": int(cfg.seed), "mode": str(cfg.mode),
-            "rule": run_rule(cfg), "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
+    fingerprint = {"agent": str(cfg.agent), "variant": str(cfg.variant),
+                   "agent_args": json.loads(json.dumps(agent_args, sort_keys=True, default=str)),
+                   "checkpoint_hash": checkpoint_hash, "dataset": str(cfg.dataset.name), "dataset_format": FORMAT,
+                   "split": str(cfg.split),
+                   "episodes": split_digest, "seed": int(cfg.seed), "mode": str(cfg.mode),
+                   "rule": run_rule(cfg), "env": hashlib.sha256(env_yaml.encode()).hexdigest()[:16]}
+    if str(cfg.mode) == "inference":   # rows written before poses named their action are not reused
+        fingerprint["predictions"] = list(PREDICTION_FIELDS)
+    return fingerprint
 
 
 def run_rule(cfg: DictConfig) -> str:

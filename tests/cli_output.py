@@ -11,3 +11,9 @@ def one_line(stderr: str) -> str:
     lines = [x for x in stderr.strip().splitlines() if x.strip() and not any(n in x for n in _NOISE)]
     assert len(lines) == 1, stderr
     return lines[0]
+
+
+def own_output(stdout: str) -> str:
+    """What a command printed on stdout less the import noise its libraries log there (the
+    commands log to stdout, so dm_control's and PyOpenGL's start-up lines land there too)."""
+    return "\n".join(x for x in stdout.splitlines() if x.strip() and not any(n in x for n in _NOISE))

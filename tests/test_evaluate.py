@@ -16,7 +16,7 @@ import pytest
 from core.config import compose_config
 from leaderboard import evaluate as ev
 
-from cli_output import one_line
+from cli_output import one_line, own_output
 
 DATASET = "r2r_tiny"
 N = 2  # episodes per suite.run call: enough for successes (oracle) and failures (random)
@@ -42,6 +42,8 @@ def tiny_lb(tmp_path_factory) -> Path:
                      d / "runs" / f"{agent}_{mode}")
     evaluate(cfg("agent=random", "split=test", f"episodes={N}", "mode=inference"),
              d / "runs" / "random_test")
+    evaluate(cfg("agent=random", "split=val_seen", f"episodes={N}", "mode=inference", "env.allow_sliding=false"),
+             d / "runs" / "random_no_sliding")
     return d
 
 
@@ -97,26 +99,63 @@ def test_test_split_from_suite_run_and_from_gt(tiny_lb, tmp_path):
     assert r["rule"] == "sliding"
     assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
     # suite.run wrote this file under the sliding rule (its run.json says so): it is not recorded as
-    # the no-sliding track's; the same poses submitted from elsewhere are a row of the track stated
+    # the no-sliding track's; the same poses submitted from elsewhere are replayed under the rule they
+    # state, and a FORWARD that slid along a wall is not what the no-sliding robot does
     with pytest.raises(ev.DatasetError, match=r"suite.run wrote it with rule=sliding.*pass rule=sliding"):
         ev.run(_cfg(tiny_lb, preds, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
     elsewhere = tmp_path / "submitted.json"
     elsewhere.write_bytes(preds.read_bytes())
-    r2 = ev.run(_cfg(tiny_lb, elsewhere, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
-    assert r2["rule"] == "no_sliding" and r2["metrics"] == r["metrics"]
-    assert store.latest_run("random", "default", DATASET, "test", "no_sliding") == r2["run_id"]
+    with pytest.raises(ev.SubmissionError, match=r"MOVE_FORWARD from pose \d+ under the no_sliding rule"):
+        ev.run(_cfg(tiny_lb, elsewhere, f"episodes={N}", "record=true", "agent=random", "rule=no_sliding"))
+    assert store.latest_run("random", "default", DATASET, "test", "no_sliding") is None
     assert store.latest_run("random", "default", DATASET, "test", "sliding") == r["run_id"]
     gt = load_gt(tiny_lb / "datasets" / DATASET / "test_gt.json.gz")
-    expert = {eid: [{"position": p, "heading": 0.0, "stop": False} for p in g["locations"]]
-              for eid, g in gt.items()}
+    expert = {eid: [{"position": p, "heading": 0.0, "action": "MOVE_FORWARD" if k else None, "stop": False}
+                    for k, p in enumerate(g["locations"])] for eid, g in gt.items()}
     for steps in expert.values():
-        steps[-1]["stop"] = True
+        steps[-1].update(action="STOP", stop=True)
     f = tmp_path / "expert.json"
     f.write_text(json.dumps(expert))
-    m = ev.run(_cfg(tiny_lb, f))["metrics"]
+    # the GT's positions with made-up headings and actions are no trajectory the robot drives ...
+    with pytest.raises(ev.SubmissionError, match="not where the simulator puts the robot after the start"):
+        ev.run(_cfg(tiny_lb, f))
+    # ... and scored as given (not replayed) they reach every goal
+    m = ev.run(_cfg(tiny_lb, f, "replay_tolerance_m=null"))["metrics"]
     # nDTW is 1 up to the 1 mm de-duplication of the expert's turns in place
     assert m["SR"] == 1.0 and m["OS"] == 1.0 and m["nDTW"] == pytest.approx(1.0, abs=1e-3)
     assert m["NE"] < 3.0
+
+
+def test_a_submission_is_replayed_under_the_rule_it_states(tiny_lb, tmp_path):
+    """Poses the no-sliding robot drove score under rule=no_sliding exactly as its run would; the
+    same poses claimed for the sliding track are refused where a blocked FORWARD would have slid."""
+    preds = tiny_lb / "runs" / "random_no_sliding" / "predictions.json"
+    copy_ = tmp_path / "p.json"
+    copy_.write_bytes(preds.read_bytes())
+    r = ev.run(_cfg(tiny_lb, copy_, "split=val_seen", f"episodes={N}", "rule=no_sliding"))
+    assert r["metrics"]["num_episodes"] == N and r["rule"] == "no_sliding"
+    with pytest.raises(ev.SubmissionError, match=r"MOVE_FORWARD from pose \d+ under the sliding rule"):
+        ev.run(_cfg(tiny_lb, copy_, "split=val_seen", f"episodes={N}", "rule=sliding"))
+
+
+def test_an_inference_folder_written_without_actions_is_not_resumed(tiny_lb, tmp_path):
+    """Rows of an inference run from before poses named their action would make a file the scorer
+    refuses: such a folder is one line asking for resume=false, not silently reused."""
+    import shutil
+
+    from suite.errors import RunError
+    from suite.run import evaluate
+
+    old = tmp_path / "old"
+    shutil.copytree(tiny_lb / "runs" / "random_test", old)
+    record = json.loads((old / "run.json").read_text())
+    del record["fingerprint"]["predictions"]
+    (old / "run.json").write_text(json.dumps(record))
+    cfg = compose_config("run", [f"dataset={DATASET}", f"data_dir={tiny_lb}", f"results_store={tmp_path}/r.sqlite",
+                                 "seed=3", "agent=random", "split=test", f"episodes={N}", "mode=inference"])
+    with pytest.raises(RunError, match=r"holds \d+ finished episodes of a different run \(predictions: "
+                                       r"\(not recorded\) -> \['position', 'heading', 'action', 'stop'\]\)"):
+        evaluate(cfg, old)
 
 
 def test_a_recorded_test_run_names_the_model_that_wrote_it(tiny_lb, tmp_path):
@@ -139,9 +178,7 @@ def test_a_recorded_test_run_names_the_model_that_wrote_it(tiny_lb, tmp_path):
     assert run["config"]["trained"] == ran["trained"] and run["code_revision"] == ran["code_revision"]
     # another agent's label, or the file changed after the run: scored, but no model is vouched for
     other = store.export_run(ev.run(_cfg(tiny_lb, preds, *over, "agent=mine"))["run_id"])
-    data = json.loads(preds.read_text())
-    data[next(iter(data))][-1]["heading"] += 0.5
-    preds.write_text(json.dumps(data))
+    preds.write_text(json.dumps(json.loads(preds.read_text()), indent=1))   # same poses, other bytes
     edited = store.export_run(ev.run(_cfg(tiny_lb, preds, *over, "agent=cma"))["run_id"])
     for r in (other, edited):
         assert r["checkpoint_hash"] is None and "trained" not in r["config"]
@@ -218,16 +255,36 @@ def _mutations(tiny_lb):
     yield "stop before end", with_(lambda d: d[first][0].__setitem__("stop", True)), \
         "before the last pose"
     yield "missing field", with_(lambda d: d[first][0].pop("heading")), "missing field 'heading'"
-    yield "unknown field", with_(lambda d: d[first][0].__setitem__("action", 1)), \
-        "unknown field 'action'"
+    yield "unknown field", with_(lambda d: d[first][0].__setitem__("collided", False)), \
+        "unknown field 'collided'"
     yield "outside house", with_(lambda d: d[first][-1].__setitem__("position", [500.0, 0.0, 0.0])), \
         "outside house"
     def teleport(d: dict) -> None:
-        d[first][-1]["stop"] = False
+        d[first][-1].update(stop=False, action="MOVE_FORWARD")
         x, y, z = d[first][-1]["position"]
-        d[first].append({"position": [x + 2.0, y + 2.0, z], "heading": 0.0, "stop": True})
+        d[first].append({"position": [x + 2.0, y + 2.0, z], "heading": 0.0, "action": "STOP", "stop": True})
 
     yield "teleport", with_(teleport), "in one step"
+    yield "action at the start", with_(lambda d: d[first][0].__setitem__("action", "MOVE_FORWARD")), \
+        "'action' must be null at the start pose"
+    yield "unknown action", with_(lambda d: d[first][1].__setitem__("action", "JUMP")), \
+        "'action' must name the action that led here, one of STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT; got 'JUMP'"
+    yield "no action", with_(lambda d: d[first][1].__setitem__("action", None)), "'action' must name the action"
+    yield "stop without STOP", with_(lambda d: d[first][-1].__setitem__("action", "MOVE_FORWARD")), \
+        "'stop' is true but the action is MOVE_FORWARD"
+
+    # forgeries that pass every check on poses alone; replaying the actions tells them
+    def nudge(d: dict) -> None:   # one pose moved 10 cm (towards the goal, say)
+        d[first][3]["position"][0] += 0.1
+
+    def longer_steps(d: dict) -> None:   # every move half as long again, still under max_step_m
+        x0 = np.asarray(d[first][0]["position"])
+        for st in d[first]:
+            st["position"] = (x0 + 1.5 * (np.asarray(st["position"]) - x0)).tolist()
+
+    yield "a pose moved", with_(nudge), "pose 3: not where the simulator puts the robot after"
+    yield "longer steps", with_(longer_steps), "not where the simulator puts the robot after"
+    yield "a pose cut out", with_(lambda d: d[first].pop(2)), "not where the simulator puts the robot after"
     yield "far start", with_(lambda d: d[first][0].__setitem__(
         "position", [d[first][0]["position"][0] + 0.9] + d[first][0]["position"][1:])), \
         "from the episode start"
@@ -248,7 +305,7 @@ def test_malformed_submissions_rejected(tiny_lb, tmp_path):
         assert fragment in msg, (name, msg)
         assert "\n" not in msg, name
         seen += 1
-    assert seen == 28
+    assert seen == 35
     # the size limit is checked before the file is read
     f = tmp_path / "big.json"
     f.write_text(json.dumps(_valid(tiny_lb)))
@@ -275,7 +332,7 @@ def test_cli_rejects_with_one_line_and_accepts_valid(tiny_lb, tmp_path):
         assert r.returncode != 0, name
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith(f"error: {f}: "), (name, r.stderr)
-        assert fragment in lines[0] and "Traceback" not in r.stderr and r.stdout == ""
+        assert fragment in lines[0] and "Traceback" not in r.stderr and own_output(r.stdout) == ""
     good = tiny_lb / "runs" / "random_test" / "predictions.json"
     r = _cli(tiny_lb, good, f"episodes={N}")
     assert r.returncode == 0, r.stderr
@@ -330,7 +387,7 @@ def test_cli_refuses_a_bad_argument_in_one_line_naming_it(tiny_lb, tmp_path, arg
     r = subprocess.run([sys.executable, "-m", "leaderboard.evaluate", f"dataset={DATASET}", f"data_dir={tiny_lb}",
                         f"predictions={good}", f"episodes={N}", f"results_store={tmp_path / 'lb.sqlite'}", *args],
                        check=False, capture_output=True, text=True, cwd=tmp_path, timeout=120)
-    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert r.returncode != 0 and "Traceback" not in r.stderr and own_output(r.stdout) == ""
     assert one_line(r.stderr) == line
     assert [p.name for p in tmp_path.rglob("*")] == ["afolder"]
 

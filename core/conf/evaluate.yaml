@@ -1,7 +1,8 @@
 # python -m leaderboard.evaluate predictions=FILE split=test [dataset=r2r_mini]
 defaults:
   - dataset: r2r_mini
-  - env: default          # success_distance, as in suite.run
+  - env: default          # success_distance and the simulator a submission is replayed in, as in suite.run
+  - robot: default
   - _self_
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
@@ -18,6 +19,8 @@ bounds_margin: 1.0      # metres a position may lie outside the house's nav-grid
 z_margin: 1.0           # metres a position may lie above/below the floor
 start_tolerance: 0.5    # first pose within this distance of the episode start (null: unchecked)
 max_step_m: 1.0         # longest move between consecutive poses (null: unchecked)
+replay_tolerance_m: 0.02   # each pose within this of where the replayed simulator puts the robot (null: not replayed)
+replay_tolerance_deg: 2.0  # and its heading within this many degrees
 out: null               # write metrics + per-episode scores as JSON here
 record: false           # also record the scores as a run in the results store (needs agent=)
 agent: null
