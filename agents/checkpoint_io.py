@@ -31,6 +31,11 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     if not isinstance(ck, dict) or "state_dict" not in ck or not isinstance(ck.get("config"), dict):
         raise ValueError(f"{path}: not a checkpoint of this project (expected a dict with 'state_dict' "
                          f"and 'config')")
+    weights = ck["state_dict"] if isinstance(ck["state_dict"], dict) else {}
+    for name, w in weights.items():   # a diverged run's weights would run, and score, as a model
+        if isinstance(w, torch.Tensor) and w.is_floating_point() and not bool(torch.isfinite(w).all()):
+            raise ValueError(f"{path}: weight {name!r} holds NaN or infinite values (a diverged training?); "
+                             f"not a usable checkpoint")
     return ck
 
 

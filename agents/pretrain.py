@@ -31,6 +31,7 @@ import torch.nn.functional as F
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from agents.checkpoint_io import read_checkpoint, read_run_state
+from agents.device import pick_device
 from agents.encoders import DepthEncoder, Encoder, SemanticUNet, normalise_depth, normalise_rgb, save_encoder
 from agents.frames import concat_frames, houses_frames, split_frames
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
@@ -44,12 +45,6 @@ REPORT_CLASSES = ("structure", "free_space", "door", *LARGE_OBJECTS)
 class SettingError(ValueError):
     """A setting or an input file (``init``, a resumed ``state.pt``) a pretraining cannot use; its
     message names the key or the file. Raised before any house is generated or frame rendered."""
-
-
-def pick_device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
 
 
 def build_model(cfg: DictConfig) -> Encoder:
@@ -258,7 +253,10 @@ def pretrain(cfg: DictConfig) -> dict[str, Any]:
     e = cfg.encoder
     torch.set_num_threads(int(cfg.threads))
     torch.manual_seed(int(cfg.seed))
-    device = pick_device(cfg.device)
+    try:
+        device = pick_device(cfg.device)
+    except ValueError as exc:
+        raise SettingError(str(exc)) from None
     run_dir = Path(cfg.run_dir)
 
     # 1. Model, and the files and settings it starts from, checked before any frame is rendered.

@@ -52,6 +52,7 @@ import torch.distributed as dist
 from omegaconf import DictConfig, OmegaConf
 
 from agents.checkpoint_io import read_run_state
+from agents.device import pick_device
 from agents.learners import Learner, make_learner, path_key
 from core.rules import RULES, contact_rule
 from suite.agents import register_trainer
@@ -350,8 +351,10 @@ def _join_ranks(cfg: DictConfig) -> tuple[torch.device, int, int, bool]:
     """The device and, under torchrun, the process group: (device, world size, rank, whether
     this call created the group). Every rank trains on its slice of each global batch; rank 0
     alone collects, writes the cache, the state, the logs and the checkpoints."""
-    device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
-                          else "cpu")
+    try:
+        device = pick_device(cfg.device)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
     world = int(os.environ.get("WORLD_SIZE", "1"))
     own_group = world > 1 and not dist.is_initialized()
     if own_group:
@@ -644,11 +647,14 @@ def train(cfg: DictConfig) -> dict[str, Any]:
     device, world, rank, own_group = _join_ranks(cfg)
     lead = rank == 0
     seed = int(cfg.seed)
+    try:   # before the run folder is made: a refusal leaves nothing behind
+        learner = make_learner(cfg, device)
+    except ValueError as exc:   # an encoder file that is not one, an option it does not take
+        raise SystemExit(f"error: {exc}") from None
     run_dir = Path(cfg.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     lock = _lock_run_dir(run_dir) if lead else None
     sched, ocfg = cfg.schedule, cfg.optim
-    learner = make_learner(cfg, device)
     policy = learner.policy
     optim = torch.optim.Adam(policy.parameters(), lr=float(ocfg.lr))
     pool, gt, root = episode_pool(cfg, list(sched.tf.splits))

@@ -38,6 +38,7 @@ import torch.nn.functional as F
 
 from agents.checkpoint_io import (checkpoint_contents, checkpoint_training, checkpoint_unfit_for, checkpoint_words,
                                   read_agent_checkpoint)
+from agents.device import pick_device, set_threads
 from agents.encoders import load_encoder, normalise_depth, normalise_rgb
 from agents.features import REPO_ROOT, check_encoders, encoder_record, resolve_path
 from agents.learners import Learner, Step, expert_episode, pad_tokens, register_learner
@@ -253,8 +254,9 @@ class WSMGMapAgent(Agent):
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  dataset: str = "r2r_mini", **options: Any) -> None:
-        if threads:
-            torch.set_num_threads(int(threads))
+        if threads is not None:
+            set_threads(threads, "agent_args.threads")
+        self.device = pick_device(device, "agent_args.device")
         unknown = set(options) - set(DEFAULT_OPTIONS)
         if unknown:
             raise ValueError(f"wsmgmap: unknown option(s) {', '.join(sorted(unknown))}; "
@@ -272,7 +274,6 @@ class WSMGMapAgent(Agent):
         if cfg.get("arch") != "wsmgmap":
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy, not a WS-MGMap one")
         with checkpoint_contents(path, "wsmgmap"):
-            self.device = torch.device(device)
             self.config, self.metrics = cfg, ck.get("metrics", {})
             words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
             self.vocab = Vocab(words) if words is not None else None

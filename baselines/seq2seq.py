@@ -30,6 +30,7 @@ import torch.nn as nn
 
 from agents.checkpoint_io import (checkpoint_contents, checkpoint_training, checkpoint_unfit_for, checkpoint_words,
                                   read_agent_checkpoint)
+from agents.device import pick_device, set_threads
 from agents.features import REPO_ROOT, FeatureExtractor, check_encoders, resolve_path
 from agents.instruction_encoder import InstructionEncoder
 from agents.learners import register_learner
@@ -97,8 +98,9 @@ class LearnedAgent(Agent):
 
     def __init__(self, checkpoint: str | None = None, device: str = "cpu", threads: int | None = 1,
                  unet: str | None = None, depth: str | None = None) -> None:
-        if threads:
-            torch.set_num_threads(int(threads))
+        if threads is not None:
+            set_threads(threads, "agent_args.threads")
+        self.device = pick_device(device, "agent_args.device")
         path = Path(checkpoint) if checkpoint else REPO_ROOT / "agents" / "checkpoints" / f"{self.name}_r2r_mini.pt"
         if not path.exists():
             raise FileNotFoundError(
@@ -111,7 +113,6 @@ class LearnedAgent(Agent):
             raise ValueError(f"{path} holds a {cfg.get('arch')!r} policy ({cfg.get('agent')!r}); "
                              f"agent {self.name!r} needs a {self.arch!r} one")
         with checkpoint_contents(path, self.arch):
-            self.device = torch.device(device)
             self.config, self.metrics = cfg, ck.get("metrics", {})
             words = checkpoint_words(cfg)   # see suite.episodes.instruction_tokens
             self.vocab = Vocab(words) if words is not None else None

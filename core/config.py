@@ -122,6 +122,8 @@ def override_error(config_name: str, args: list[str]) -> str | None:
 def file_error(exc: OSError) -> str:
     """One line for a file-system error: the path it names, then why (no traceback)."""
     why = exc.strerror or str(exc)
+    if isinstance(exc, FileExistsError) and exc.filename is not None and not Path(exc.filename).is_dir():
+        why = "a file; expected a folder (or a path that does not exist yet)"
     return f"error: {exc.filename}: {why}" if exc.filename is not None else f"error: {why}"
 
 
@@ -145,13 +147,21 @@ def _drop_unused_run_dir() -> None:
 
 
 def _run_dir_error(args: list[str]) -> str | None:
-    """Hydra makes ``hydra.run.dir`` before the command starts and answers a path that is a
-    file with a traceback; this line says so first."""
+    """Hydra makes ``hydra.run.dir`` before the command starts and answers a path it cannot make
+    (a file, a folder it may not write in) with a traceback; this line says so first. The folder
+    is made and removed again to find out, so nothing is left behind."""
     for arg in args:
-        if arg.startswith("hydra.run.dir="):
+        if arg.startswith("hydra.run.dir=") and "${" not in arg:
             path = Path(arg.split("=", 1)[1])
             if path.exists() and not path.is_dir():
                 return f"error: hydra.run.dir={path}: a file; expected a folder (or a path that does not exist yet)"
+            made = [p for p in (path, *path.parents) if not p.exists()]
+            try:
+                path.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                return f"error: hydra.run.dir={path}: cannot make it ({file_error(exc).removeprefix('error: ')})"
+            for p in made:
+                p.rmdir()
     return None
 
 
@@ -183,7 +193,12 @@ def hydra_main(config_name: str) -> Callable[[Callable[[Any], Any]], Callable[[]
             if error:
                 print(error, file=sys.stderr)
                 raise SystemExit(2)
-            return run()
+            try:
+                return run()
+            except KeyboardInterrupt:   # Ctrl-C: what finished is on disk, and every command resumes
+                print("error: interrupted; what had finished is kept: re-run the same command to resume",
+                      file=sys.stderr)
+                raise SystemExit(130) from None
         return main
     return wrap
 

@@ -16,12 +16,13 @@ import json
 import logging
 import multiprocessing
 import os
+import re
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 from tqdm import tqdm
 
 from scenes.batch import config_hash
@@ -256,14 +257,28 @@ def _merge(cfg: DictConfig, root: Path, groups: dict[str, list[int]], chash: str
     atomic_write(root / "dataset.json", json.dumps(meta, indent=1, sort_keys=True) + "\n")
 
 
-def count_args(cfg: DictConfig) -> dict[str, Any]:
-    """Rules for the per-split counts the dataset config sets (a split it leaves out is not
-    checked here): paths per house and instructions per path are whole numbers >= 1, since a
-    count of 0 or less would quietly build an empty split."""
-    from core.config import at_least
+def _house_seeds(v: Any) -> bool:
+    seeds = list(v) if isinstance(v, (list, ListConfig)) else None
+    return bool(seeds) and all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in seeds)
 
-    return {f"dataset.{group}.{split}": at_least(1) for group in ("paths_per_house", "instructions_per_path")
-            for split in cfg.dataset.get(group) or {}}
+
+def dataset_args(cfg: DictConfig) -> dict[str, Any]:
+    """Rules for what the dataset config sets, checked before any house is built: a name that is
+    one folder under datasets/ (never a path out of it), house seeds, the path graph's lengths,
+    and the per-split counts (a split it leaves out is not checked here): paths per house and
+    instructions per path are whole numbers >= 1, since 0 or less would quietly build an empty
+    split."""
+    from core.config import Rule, at_least, positive_number
+
+    seeds = Rule("a non-empty list of house seeds (whole numbers >= 0), e.g. [100,101]", _house_seeds)
+    rules = {"dataset.name": Rule("a dataset name (letters, digits, '_' and '-'; one folder under datasets/)",
+                                  lambda v: isinstance(v, str) and re.fullmatch(r"[A-Za-z0-9_-]+", v) is not None),
+             **{f"dataset.houses.{group}": seeds for group in cfg.dataset.get("houses") or {}},
+             "dataset.graph.spacing": positive_number(), "dataset.graph.max_edge": positive_number(),
+             "dataset.graph.detour": Rule("a number >= 1 (an edge's walk may be this many times its straight line)",
+                                          lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 1)}
+    return {**rules, **{f"dataset.{group}.{split}": at_least(1) for group in ("paths_per_house", "instructions_per_path")
+                        for split in cfg.dataset.get(group) or {}}}
 
 
 if __name__ == "__main__":
@@ -272,7 +287,7 @@ if __name__ == "__main__":
 
     @hydra_main("build")
     def _main(cfg: Any) -> None:
-        check_args(cfg, {"dataset.workers": at_least(1), "dataset.seed": INTEGER, **count_args(cfg)})
+        check_args(cfg, {"dataset.workers": at_least(1), "dataset.seed": INTEGER, **dataset_args(cfg)})
         check_settings(cfg)
         root = build(cfg)
         meta = json.loads((root / "dataset.json").read_text())

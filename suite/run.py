@@ -27,12 +27,12 @@ from typing import Any, Callable
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from core.config import BOOLEAN, INTEGER, at_least, check_args, hydra_main, one_of, positive_number
+from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
 from core.io import file_sha256, files_sha256
 from core.registry import UnknownName
 from core.rules import contact_rule
 from scenes.fileio import FileFormatError, atomic_write
-from suite.agents import find_agent, make_agent, seed_variant, variant_seed
+from suite.agents import SEED_KEY, find_agent, make_agent, seed_variant, variant_seed
 from suite.build import FORMAT
 from suite.datasets import load_split, split_by_house
 from suite.distributed import RAY_ADDRESS, run_on_ray
@@ -98,7 +98,11 @@ def _read_done(path: Path) -> dict[str, dict]:
 def agent_arguments(cfg: DictConfig) -> dict[str, Any]:
     """Constructor arguments of the agent: what it takes from the run config
     (``Agent.config_arguments``: WS-MGMap's ``wsmgmap.*`` options), overridden by ``agent_args``."""
-    args = OmegaConf.to_container(cfg.agent_args, resolve=True) if cfg.get("agent_args") else {}
+    raw = cfg.get("agent_args")
+    if raw is not None and not isinstance(raw, DictConfig):
+        raise RunError(f"agent_args={raw!r}: expected the agent's constructor arguments as keys, e.g. "
+                       f"+agent_args.checkpoint=PATH")
+    args = OmegaConf.to_container(raw, resolve=True) if raw else {}
     from_config = getattr(find_agent(str(cfg.agent)), "config_arguments", None)
     return {**from_config(cfg), **args} if from_config is not None else args
 
@@ -165,7 +169,22 @@ def run_rule(cfg: DictConfig) -> str:
 
 #: What `python -m suite.run` accepts (checked before anything is built or written: a negative
 #: episode count would otherwise quietly evaluate all but a few episodes).
+def _is_variant(v: Any) -> bool:
+    """'default' or comma-separated key=value options, a seed= among them a whole number."""
+    if not isinstance(v, str) or not v:
+        return False
+    for part in v.split(","):
+        key, sep, value = part.partition("=")
+        if part != "default" and not (sep and key and value):
+            return False
+        if key == SEED_KEY and not value.isdigit():
+            return False
+    return True
+
+
 RUN_ARGS = {
+    "variant": Rule("default, or the model's options as key=value joined by ',' (seed=N a whole number), "
+                    "e.g. 'map=fine,seed=1'", _is_variant),
     "episodes": at_least(1, null="the whole split"), "num_envs": at_least(1), "seed": INTEGER,
     "ray_chunk": at_least(1), "video": BOOLEAN, "resume": BOOLEAN, "mode": one_of("eval", "inference"),
     "backend": one_of("local", "ray"), "ray_address": RAY_ADDRESS, "env.allow_sliding": BOOLEAN,
@@ -356,9 +375,10 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     if cfg.video:
         video_dir = out_dir / "videos"
         video_dir.mkdir(exist_ok=True)
-    bar = tqdm(total=len(episodes), initial=len(episodes) - len(todo), desc=f"{cfg.agent} {cfg.split}", unit="ep")
     t0 = time.perf_counter()
-    with open(rows_path, "a") as f:
+    # the bar is closed however the loop ends, so an error (or Ctrl-C) line starts a line of its own
+    with open(rows_path, "a") as f, tqdm(total=len(episodes), initial=len(episodes) - len(todo),
+                                         desc=f"{cfg.agent} {cfg.split}", unit="ep") as bar:
         def record(row: dict) -> None:
             f.write(json.dumps(row) + "\n")
             f.flush()
@@ -367,7 +387,6 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             bar.update()
 
         _run_todo(cfg, todo, root / "scenes", env_yaml, agent_args, gt, video_dir, record, rows_path)
-    bar.close()
     wall = time.perf_counter() - t0
     rows = _read_done(rows_path)
     ordered = [rows[e.episode_id] for e in episodes if e.episode_id in rows]

@@ -9,6 +9,7 @@ interrupted run from its run_dir (checkpoint, LMDB trajectory cache, state.json)
 from __future__ import annotations
 
 import shlex
+from pathlib import Path
 from typing import Any
 
 from core.config import BOOLEAN, INTEGER, Rule, at_least, check_args, hydra_main, one_of, positive_number
@@ -49,6 +50,8 @@ TRAIN_ARGS = {
     "collect.backend": one_of("local", "ray"), "collect.ray_address": RAY_ADDRESS, "collect.workers": at_least(1),
     "resume": BOOLEAN, "stop_after_epochs": at_least(0, null="no limit"), "progress": BOOLEAN,
     "checkpoint_every_s": Rule("a number of seconds >= 0", lambda v: isinstance(v, (int, float)) and v >= 0),
+    "out": Rule("the path of the checkpoint file to write (not a folder)",
+                lambda v: isinstance(v, str) and bool(v) and not Path(v).is_dir()),
 }
 
 

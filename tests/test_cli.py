@@ -101,6 +101,9 @@ def test_generate_cli(tmp_path, coacd_cache):
     ("env.allow_sliding=maybe", "env.allow_sliding='maybe': expected true or false"),
     ("env.max_steps=-1", "env.max_steps=-1: expected a whole number >= 1"),
     ("env.success_distance=abc", "env.success_distance='abc': expected a number > 0"),
+    ("variant='seed=abc'", "variant='seed=abc': expected default, or the model's options as key=value joined by ','"),
+    ("variant=''", "variant='': expected default"),
+    ("variant=map", "variant='map': expected default"),
 ])
 def test_run_arguments_are_checked_before_anything_runs(arg, named):
     from core.config import ArgumentError, check_args, compose_config
@@ -141,6 +144,12 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line(tmp_path):
                                                    f"Error(s) in loading state_dict for CMAPolicy: Missing key(s) in state_dict: "
                                                    f"\"{sorted(released['state_dict'])[0]}\".)")):
         make_agent("cma", checkpoint=str(short))
+    diverged = tmp_path / "nan.pt"                    # reads as a checkpoint; would run, and score, as a model
+    first = next(k for k, v in released["state_dict"].items() if v.is_floating_point())
+    torch.save({**released, "state_dict": {**released["state_dict"], first: released["state_dict"][first] * float("nan")}},
+               diverged)
+    with pytest.raises(ValueError, match=re.escape(f"{diverged}: weight '{first}' holds NaN or infinite values")):
+        make_agent("cma", checkpoint=str(diverged))
     for option, line in (("map", "wsmgmap.map='fnie': expected one of none, fine, semantic, multi"),
                          ("hallucination", "wsmgmap.hallucination='yes': expected one of true, false")):
         with pytest.raises(ValueError, match=re.escape(line)):
@@ -205,6 +214,19 @@ _RAY_ADDRESS = ("null (start Ray on this machine), auto, or HOST:PORT (ray://HOS
     ("suite.build", ["dataset=r2r_fulltrain", "dataset.instructions_per_path.test=0"],
      "error: dataset.instructions_per_path.test=0: expected a whole number >= 1"),
     ("suite.build", ["house.max_rooms=3"], "error: house.max_rooms=3: expected a whole number >= 4"),
+    ("suite.build", ["dataset.houses.train=[a]"],
+     "error: dataset.houses.train=['a']: expected a non-empty list of house seeds (whole numbers >= 0), e.g. [100,101]"),
+    ("suite.build", ["dataset.graph.spacing=-1"], "error: dataset.graph.spacing=-1: expected a number > 0"),
+    ("suite.build", ["dataset.name=../../etc"],
+     "error: dataset.name='../../etc': expected a dataset name (letters, digits, '_' and '-'; one folder under datasets/)"),
+    ("suite.run", ["agent=cma", "+agent_args.threads=-1"], "error: agent_args.threads=-1: expected a whole number >= 1"),
+    ("suite.run", ["agent=cma", "+agent_args.device=tpu"],
+     "error: agent_args.device='tpu': expected cpu, cuda, cuda:N or auto"),
+    ("suite.run", ["agent=random", "agent_args=5"], "error: agent_args=5: expected the agent's constructor arguments "
+     "as keys, e.g. +agent_args.checkpoint=PATH"),
+    ("suite.run", ["agent=random", "hydra.run.dir=/proc/nope/x"],   # Linux: nothing can be made under /proc
+     "error: hydra.run.dir=/proc/nope/x: cannot make it (/proc/nope: No such file or directory)"),
+    ("suite.train", ["agent=cma", "out=/"], "error: out='/': expected the path of the checkpoint file to write (not a folder)"),
     ("agents.pretrain", ["encoder.name=foo"], "error: encoder.name='foo': expected one of unet, depth"),
     ("agents.pretrain", ["val_split=val_seen"], "error: val_split='val_seen': expected one of val_unseen, test"),
     ("agents.pretrain", ["encoder=unet", "encoder.extra_train_houses=[a,1]"],
@@ -352,3 +374,29 @@ def test_a_ray_address_is_checked_by_connecting_to_it():
     assert not RAY_ADDRESS.test(f"127.0.0.1:{port}")   # closed: nobody answers
     assert RAY_ADDRESS.test(None) and RAY_ADDRESS.test("auto")
     assert not any(RAY_ADDRESS.test(v) for v in (5, "", "host", "host:", ":6379", "127.0.0.1:99999"))
+
+
+def test_ctrl_c_is_one_line_and_the_rerun_resumes(tiny_dataset, tmp_path):
+    """SIGINT in the middle of an evaluation: one line saying what was kept, exit status 130, and
+    the same command then runs only the episodes that had not finished."""
+    import signal
+    import time
+
+    cmd = [sys.executable, "-m", "suite.run", "agent=random", "dataset=r2r_tiny", f"data_dir={tiny_dataset}",
+           "split=val_unseen", f"hydra.run.dir={tmp_path / 'r'}", f"results_store={tmp_path / 'r.sqlite'}"]
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    rows = tmp_path / "r" / "episodes.jsonl"
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.time() + 240
+    while time.time() < deadline and not (rows.exists() and rows.read_text().count("\n") >= 1):
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    kept = rows.read_text().count("\n")
+    assert p.returncode == 130 and "Traceback" not in err, err
+    said = [x for x in err.splitlines() if x.strip() and "random val_unseen:" not in x]   # less the progress bar
+    assert said == ["error: interrupted; what had finished is kept: re-run the same command to resume"], err
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    total = rows.read_text().count("\n")
+    assert 1 <= kept < total == 6       # r2r_tiny's val_unseen: 6 episodes, each once
