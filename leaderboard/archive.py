@@ -60,6 +60,8 @@ def check_archive(path: Path) -> None:
     shipped once the released agents are evaluated): say so, rather than "no such file"."""
     if path.is_file():
         return
+    if path.is_dir():
+        raise ValueError(f"file={path}: a folder; expected an archive file (.jsonl)")
     shipped = ", ".join(sorted(p.stem for p in RELEASED_DIR.glob("*.jsonl"))) or "none yet"
     if path.parent == RELEASED_DIR:
         raise ValueError(f"no released runs are shipped for dataset {path.stem} yet (no {path}; datasets "
@@ -79,26 +81,43 @@ def missing_from(path: Path, store: ResultsStore) -> int:
                not in held for r in lines)
 
 
-def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
-    """Import every run of the file; (runs added, runs the store already held). Every line is
-    checked before the first is imported, so a bad line (one error naming the file, the line
-    and the key) leaves the store as it was."""
+def read_archive(path: Path) -> list[dict]:
+    """Every run of the file, each line checked: a bad line is one error naming the file, the
+    line and the key; a file without runs (empty, or not UTF-8 text) one naming the file."""
     check_archive(path)
+    try:
+        lines = path.read_text(encoding="utf-8").split("\n")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not UTF-8 text (invalid byte at offset {e.start}); expected one JSON object "
+                         f"per line, as action=export writes them") from None
     records = []
-    with path.open(encoding="utf-8") as f:
-        for n, line in enumerate(f, 1):
-            if not line.strip():
-                continue
-            try:
-                record = json.loads(line)
-                if not isinstance(record, dict):
-                    raise ValueError("expected one JSON object per line")
-                check_record(record)
-            except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
-                raise ValueError(f"{path}, line {n}: {e}") from None
-            records.append(record)
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict):
+                raise ValueError("expected one JSON object per line")
+            check_record(record)
+        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
+            raise ValueError(f"{path}, line {n}: {e}") from None
+        records.append(record)
+    if not records:
+        raise ValueError(f"{path}: holds no runs; expected one JSON object per line, as action=export writes them")
+    return records
+
+
+def import_runs(records: list[dict], store: ResultsStore) -> tuple[int, int]:
+    """Import the runs; (runs added, runs the store already held)."""
     added = sum(store.import_run(record) is not None for record in records)
     return added, len(records) - added
+
+
+def load_archive(path: Path, store: ResultsStore) -> tuple[int, int]:
+    """Import every run of the file; (runs added, runs the store already held). Every line is
+    checked before the first is imported (:func:`read_archive`), so a bad line leaves the store
+    as it was."""
+    return import_runs(read_archive(path), store)
 
 
 def main() -> None:
@@ -112,7 +131,7 @@ def main() -> None:
             if cfg.action == "export" and not Path(str(cfg.results_store)).is_file():
                 raise ValueError(f"results_store={cfg.results_store}: no such results store to export")
             if cfg.action == "load":
-                check_archive(path)   # before the store is created
+                records = read_archive(path)   # every line checked before the store is created
             store = ResultsStore(Path(str(cfg.results_store)), read_only=cfg.action == "export")
             if cfg.action == "export":
                 lacking = missing_from(path, store)
@@ -127,7 +146,7 @@ def main() -> None:
                 write_archive(records, path)
                 print(f"wrote {len(records)} runs of {cfg.dataset.name} to {path}")
             else:
-                added, held = load_archive(path, store)
+                added, held = import_runs(records, store)
                 print(f"loaded {added} runs from {path} into {store.path} ({held} already there)")
         except (ValueError, OSError, sqlite3.Error) as e:
             raise SystemExit(f"error: {e}") from None

@@ -100,8 +100,12 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     """The rows of a run's episodes.jsonl. A line that is not such a row (garbage, a row without
     its trajectory, an inference run's rows, which carry no steps) is one ValueError naming the
     file, the line and the key: a traceback from deep inside the analysis would name none."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as e:   # a ValueError the caller would print without the file
+        raise ValueError(f"{path}: not UTF-8 text (invalid byte at offset {e.start}); expected {ROW}") from None
     rows = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
+    for n, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:

@@ -1226,12 +1226,14 @@ def make_report(cfg: Any) -> Report:
     ci = str(cfg.ci)
     if ci not in ("pm", "interval", "none"):
         raise ValueError(f"ci must be pm, interval or none, got {ci!r}")
+    only = None if cfg.tables in (None, "all") else (
+        [str(cfg.tables)] if isinstance(cfg.tables, str) else [str(x) for x in cfg.tables])
+    if only == []:   # an empty report would look like a store without runs
+        raise ValueError(f"tables=[] selects no table; pass tables=all, or one or a list of: {', '.join(TABLE_KEYS)}")
     results = Results(cfg.results_store, str(cfg.dataset.name), rule=str(cfg.rule),
                       resamples=int(cfg.bootstrap.resamples),
                       seed=int(cfg.bootstrap.seed), level=float(cfg.bootstrap.level),
                       full_split_only=bool(cfg.full_split_only))
-    only = None if cfg.tables in (None, "all") else (
-        [str(cfg.tables)] if isinstance(cfg.tables, str) else [str(x) for x in cfg.tables])
     want_figs = str(cfg.format) == "html" or cfg.plots_dir is not None
     tables, figs = build_tables(results, data_dir=cfg.data_dir,
                                 splits=[str(s) for s in cfg.breakdown_splits],

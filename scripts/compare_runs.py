@@ -22,11 +22,26 @@ import numpy as np
 from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_difference, path_labels
 
 
+#: What a run folder's episodes.jsonl holds.
+ROWS = "one JSON object per line, as python -m suite.run writes them"
+
+
 def _rows(folder: Path) -> dict[str, dict[str, Any]]:
     f = folder / "episodes.jsonl"
     if not f.exists():
         raise SystemExit(f"error: {f} does not exist (run: python -m suite.run ... hydra.run.dir={folder})")
-    rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+    try:
+        lines = f.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as e:
+        raise SystemExit(f"error: {f}: not UTF-8 text (invalid byte at offset {e.start}); expected {ROWS}") from None
+    rows = []
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            rows.append(json.loads(line))
+        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
+            raise SystemExit(f"error: {f}, line {n}: not JSON ({e}); expected {ROWS}") from None
     return {str(r["episode_id"]): r for r in rows}
 
 

@@ -39,7 +39,14 @@ def main() -> None:
     if not store.is_file() or store.stat().st_size == 0:
         raise SystemExit(f"error: --store {store}: no results store there; python -m leaderboard.archive "
                          f"loads the shipped runs into data/results.sqlite")
-    results = Results(store, a.dataset, rule=a.rule)
+    try:
+        results = Results(store, a.dataset, rule=a.rule)
+        datasets = sorted(set(results.store.runs()["dataset"]))
+    except ValueError as e:   # not an SQLite file, or not a results store
+        raise SystemExit(f"error: {e}") from None
+    if a.dataset not in datasets:
+        raise SystemExit(f"error: --dataset {a.dataset!r}: no runs of it in {store}; datasets it has runs of: "
+                         f"{', '.join(datasets) or 'none'}")
     first, second = (a.first, DEFAULT), (a.second, DEFAULT)
     by_split = {split: seed_srs(results, split) for split in a.splits}
     for split, srs in by_split.items():   # every split checked before anything is printed

@@ -25,17 +25,26 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
-    from agents.trainer import episode_pool, stage_episodes
-    from core.config import compose_config
-    from suite.env import env_config
-    from suite.rollout import run_episodes
+    from core.config import ArgumentError, at_least, compose_config
 
     pairs = [a.split("=", 1) for a in argv]
     own = {k: v for k, v in pairs if k in ("n", "checkpoint")}
+    text = own.get("n", "24")
+    try:
+        wanted: int | str = int(text)
+    except ValueError:
+        wanted = text
+    if not at_least(1).test(wanted):   # checked before anything is loaded
+        raise ArgumentError("n", wanted, at_least(1).accepted + " (episodes to evaluate)")
+
+    from agents.trainer import episode_pool, stage_episodes
+    from suite.env import env_config
+    from suite.rollout import run_episodes
+
     cfg = compose_config("train", [a for a, (k, _) in zip(argv, pairs) if k not in own])
     pool, gt, root = episode_pool(cfg, list(cfg.schedule.tf.splits))
     taught = stage_episodes(cfg, pool, "tf", cfg.schedule.tf.episodes, 0)
-    n = min(int(own.get("n", 24)), len(taught))
+    n = min(int(wanted), len(taught))
     pick = sorted(np.random.default_rng(1).choice(len(taught), n, replace=False))
     args = {"checkpoint": own["checkpoint"]} if "checkpoint" in own else {}
     rows = []

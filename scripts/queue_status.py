@@ -75,6 +75,11 @@ def _describe(run: Path, files: list[Path]) -> str:
 
 
 def main(argv: list[str]) -> int:
+    for a in argv:   # a folder named that is not there is a typo, not a queue with no runs
+        if not Path(a).is_dir():
+            print(f"error: RUNS_DIR {a}: {'not a folder' if Path(a).exists() else 'no such folder'}; expected a "
+                  f"folder of training run folders (e.g. outputs/train/r2r_fulltrain)", file=sys.stderr)
+            return 2
     roots = [Path(a) for a in argv] or [Path("outputs/train/r2r_fulltrain")]
     lines = [line for root in roots if root.is_dir() for run in sorted(root.iterdir()) if run.is_dir()
              if (line := describe(run))]

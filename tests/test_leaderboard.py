@@ -1086,3 +1086,79 @@ def test_compare_runs_pairs_run_folders_by_path(tmp_path):
     by_path = paired_difference(sr("a"), sr("b"), groups={e: ("path", int(e) // 3) for e in ids})
     assert f"| b - a | 90 | {by_path.text()} |" in out
     assert by_path.text() != paired_difference(sr("a"), sr("b")).text()
+
+
+@pytest.mark.parametrize("content, says", [
+    (b'{"episode_id": "1", "SR": 1, "OS": 1, "SPL": 1, "NE": 1, "TL": 1}\n{broken\n',
+     ", line 2: not JSON (Expecting property name enclosed in double quotes: line 1 column 2 (char 1))"),
+    (b"\xff\xfe\n", ": not UTF-8 text (invalid byte at offset 0)"),
+])
+def test_compare_runs_names_a_bad_episodes_file_in_one_line(tmp_path, content, says):
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "episodes.jsonl").write_bytes(b'{"episode_id": "1", "SR": 1, "OS": 1, "SPL": 1, '
+                                                         b'"NE": 1, "TL": 1}\n')
+    bad = tmp_path / "b" / "episodes.jsonl"
+    bad.write_bytes(content)
+    r = subprocess.run([sys.executable, "scripts/compare_runs.py", f"a={tmp_path / 'a'}", f"b={tmp_path / 'b'}"],
+                       cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == f"error: {bad}{says}; expected one JSON object per line, as python -m suite.run writes them"
+
+
+def test_compare_seeds_refuses_a_store_that_is_not_sqlite_and_a_dataset_it_lacks(store, tmp_path):
+    script = Path(__file__).resolve().parents[1] / "scripts" / "compare_seeds.py"
+    not_sqlite = tmp_path / "notes.sqlite"
+    not_sqlite.write_text("not a database\n")
+    for args, line in [
+        (["--store", str(not_sqlite)],
+         f"error: results store {not_sqlite}: not a valid SQLite database (file is not a database)"),
+        (["--store", str(store.path), "--dataset", "nope"],
+         f"error: --dataset 'nope': no runs of it in {store.path}; datasets it has runs of: {DATASET}"),
+    ]:
+        r = subprocess.run([sys.executable, str(script), "cma", "wsmgmap", *args], capture_output=True, text=True,
+                           timeout=120)
+        assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+        assert one_line(r.stderr) == line
+
+
+def test_tables_cli_refuses_an_empty_list_of_tables_in_one_line(store, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "leaderboard.tables", f"dataset={DATASET}", "tables=[]",
+                        f"data_dir={tmp_path / 'nodata'}", f"results_store={store.path}"],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == ("error: tables=[] selects no table; pass tables=all, or one or a list of: "
+                                  + ", ".join(tables.TABLE_KEYS))
+    assert "table1" in tables.TABLE_KEYS
+
+
+@pytest.mark.parametrize("name, content, says", [
+    ("empty.jsonl", b"", "{f}: holds no runs; expected one JSON object per line, as action=export writes them"),
+    ("blank.jsonl", b"\n\n", "{f}: holds no runs; expected one JSON object per line, as action=export writes them"),
+    ("binary.jsonl", b"\xff\xfe\n", "{f}: not UTF-8 text (invalid byte at offset 0); expected one JSON object per "
+                                    "line, as action=export writes them"),
+    ("afolder", None, "file={f}: a folder; expected an archive file (.jsonl)"),
+])
+def test_archive_load_names_a_file_without_runs_in_one_line(tmp_path, name, content, says):
+    f = tmp_path / name
+    if content is None:
+        f.mkdir()
+    else:
+        f.write_bytes(content)
+    fresh = tmp_path / "fresh.sqlite"
+    r = subprocess.run([sys.executable, "-m", "leaderboard.archive", f"dataset={DATASET}", f"file={f}",
+                        f"results_store={fresh}"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == "error: " + says.format(f=f)
+    assert [p.name for p in tmp_path.iterdir()] == [name]   # refused before the store is created
+
+
+def test_failures_cli_names_a_run_file_that_is_not_utf8(tmp_path):
+    from leaderboard.failures import ROW
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "episodes.jsonl").write_bytes(b"\xff\xfe\n")
+    r = _failures_cli(tmp_path / "nodata", tmp_path, f"runs=[{run}]")
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == f"error: {run / 'episodes.jsonl'}: not UTF-8 text (invalid byte at offset 0); expected {ROW}"

@@ -332,3 +332,27 @@ def test_evaluations_skip_shipped_splits_and_unreleased_models(tmp_path):
                    "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/handcrafted",
                    "-m suite.run agent=wsmgmap split=val_unseen env.allow_sliding=false "
                    "hydra.run.dir=outputs/runs/r2r_mini/no_sliding/val_unseen/wsmgmap_wsmgmap_cma_episodes"]
+
+
+def test_eval_tf_episodes_refuses_a_count_that_is_not_a_whole_number_in_one_line(tmp_path):
+    from cli_output import one_line
+
+    for n, shown in [("abc", "'abc'"), ("0", "0")]:
+        r = subprocess.run([sys.executable, "scripts/eval_tf_episodes.py", "agent=cma", f"n={n}",
+                            f"data_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+        assert one_line(r.stderr) == f"error: n={shown}: expected a whole number >= 1 (episodes to evaluate)"
+
+
+def test_queue_status_refuses_a_runs_folder_that_is_not_there(tmp_path):
+    from cli_output import one_line
+
+    missing = tmp_path / "nonexistent"
+    r = subprocess.run([sys.executable, "scripts/queue_status.py", str(missing)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == (f"error: RUNS_DIR {missing}: no such folder; expected a folder of training run "
+                                  f"folders (e.g. outputs/train/r2r_fulltrain)")
+    empty = subprocess.run([sys.executable, "scripts/queue_status.py", str(tmp_path)], cwd=ROOT, capture_output=True,
+                           text=True, timeout=120)   # a folder with no runs yet is an answer, not an error
+    assert empty.returncode == 0 and empty.stdout.strip() == f"no training runs under {tmp_path}"
