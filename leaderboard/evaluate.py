@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from core.io import file_sha256
-from core.rules import RULES
+from core.rules import RULES, contact_rule
 from suite.rollout import PREDICTION_FIELDS
 
 __all__ = [
@@ -341,7 +341,7 @@ def replay(checked: dict[str, tuple[np.ndarray, np.ndarray, list[int], bool]], t
         episodes = {e.episode_id: e for e in load(root / f"{split}.json.gz")[0]}
     except EpisodeFileError as e:
         raise DatasetError(str(e)) from None
-    rule = "sliding" if env_cfg.allow_sliding else "no_sliding"
+    rule = contact_rule(bool(env_cfg.allow_sliding))
     tol_m, tol_h = float(limits.replay_tolerance_m), math.radians(float(limits.replay_tolerance_deg))
     env = VLNEnv([episodes[t.episode_id] for t in targets], root / "scenes", env_cfg, render=False)
     out = {}
@@ -547,7 +547,7 @@ def _replay_env(cfg: Any) -> Any:
     from suite.env import env_config
 
     env = env_config(cfg, int(cfg.seed))
-    env.allow_sliding = str(cfg.rule) == "sliding"
+    env.allow_sliding = str(cfg.rule) == contact_rule(True)
     return env
 
 

@@ -167,8 +167,6 @@ def run_rule(cfg: DictConfig) -> str:
     return contact_rule(bool(cfg.env.allow_sliding))
 
 
-#: What `python -m suite.run` accepts (checked before anything is built or written: a negative
-#: episode count would otherwise quietly evaluate all but a few episodes).
 def _is_variant(v: Any) -> bool:
     """'default' or comma-separated key=value options, a seed= among them a whole number."""
     if not isinstance(v, str) or not v:
@@ -182,6 +180,8 @@ def _is_variant(v: Any) -> bool:
     return True
 
 
+#: What `python -m suite.run` accepts (checked before anything is built or written: a negative
+#: episode count would otherwise quietly evaluate all but a few episodes).
 RUN_ARGS = {
     "variant": Rule("default, or the model's options as key=value joined by ',' (seed=N a whole number), "
                     "e.g. 'map=fine,seed=1'", _is_variant),
