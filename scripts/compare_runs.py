@@ -24,6 +24,8 @@ from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_
 
 #: What a run folder's episodes.jsonl holds.
 ROWS = "one JSON object per line, as python -m suite.run writes them"
+#: The fields of an evaluation row this script reads (an inference run's rows have no metrics).
+NEEDED = ("episode_id", "SR", "OS", "SPL", "NE", "TL")
 
 
 def _rows(folder: Path) -> dict[str, dict[str, Any]]:
@@ -39,9 +41,15 @@ def _rows(folder: Path) -> dict[str, dict[str, Any]]:
         if not line.strip():
             continue
         try:
-            rows.append(json.loads(line))
+            row = json.loads(line)
         except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
             raise SystemExit(f"error: {f}, line {n}: not JSON ({e}); expected {ROWS}") from None
+        missing = [k for k in NEEDED if k not in row] if isinstance(row, dict) else None
+        if missing is None or missing:
+            what = "not an object" if missing is None else f"no {', '.join(missing)}"
+            raise SystemExit(f"error: {f}, line {n}: {what}; expected an evaluation row with {', '.join(NEEDED)} "
+                             f"(a mode=eval run's)")
+        rows.append(row)
     return {str(r["episode_id"]): r for r in rows}
 
 

@@ -1162,3 +1162,21 @@ def test_failures_cli_names_a_run_file_that_is_not_utf8(tmp_path):
     r = _failures_cli(tmp_path / "nodata", tmp_path, f"runs=[{run}]")
     assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
     assert one_line(r.stderr) == f"error: {run / 'episodes.jsonl'}: not UTF-8 text (invalid byte at offset 0); expected {ROW}"
+
+
+@pytest.mark.parametrize("content, says", [
+    (b'[1, 2]\n', "line 1: not an object"),
+    (b'{"episode_id": "1", "trajectory": [[0, 0, 0]]}\n', "line 1: no SR, OS, SPL, NE, TL"),   # an inference row
+])
+def test_compare_runs_refuses_a_row_that_is_no_evaluation_row(tmp_path, content, says):
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "episodes.jsonl").write_bytes(b'{"episode_id": "1", "SR": 1, "OS": 1, "SPL": 1, '
+                                                         b'"NE": 1, "TL": 1}\n')
+    bad = tmp_path / "b" / "episodes.jsonl"
+    bad.write_bytes(content)
+    r = subprocess.run([sys.executable, "scripts/compare_runs.py", f"a={tmp_path / 'a'}", f"b={tmp_path / 'b'}"],
+                       cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
+    assert one_line(r.stderr) == (f"error: {bad}, {says}; expected an evaluation row with episode_id, SR, OS, SPL, "
+                                  f"NE, TL (a mode=eval run's)")
