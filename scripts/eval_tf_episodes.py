@@ -25,10 +25,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     """Evaluate; returns the means and the per-episode result rows (in teacher-forcing order)."""
-    from core.config import ArgumentError, at_least, compose_config
+    from core.config import ArgumentError, at_least, compose_config, override_error
 
-    pairs = [a.split("=", 1) for a in argv]
-    own = {k: v for k, v in pairs if k in ("n", "checkpoint")}
+    mine = ("n", "checkpoint")
+    rest = [a for a in argv if a.partition("=")[0] not in mine]   # the training config's overrides
+    error = override_error("train", rest)
+    if error:
+        raise SystemExit(error)
+    own = dict(a.split("=", 1) for a in argv if a.partition("=")[0] in mine)
     text = own.get("n", "24")
     try:
         wanted: int | str = int(text)
@@ -41,7 +45,7 @@ def main(argv: list[str]) -> tuple[dict[str, float], list[dict]]:
     from suite.env import env_config
     from suite.rollout import run_episodes
 
-    cfg = compose_config("train", [a for a, (k, _) in zip(argv, pairs) if k not in own])
+    cfg = compose_config("train", rest)
     pool, gt, root = episode_pool(cfg, list(cfg.schedule.tf.splits))
     taught = stage_episodes(cfg, pool, "tf", cfg.schedule.tf.episodes, 0)
     n = min(int(wanted), len(taught))

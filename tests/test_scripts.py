@@ -342,6 +342,10 @@ def test_eval_tf_episodes_refuses_a_count_that_is_not_a_whole_number_in_one_line
                             f"data_dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
         assert one_line(r.stderr) == f"error: n={shown}: expected a whole number >= 1 (episodes to evaluate)"
+    r = subprocess.run([sys.executable, "scripts/eval_tf_episodes.py", "agent=cma", "justaword"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert one_line(r.stderr) == "error: 'justaword': expected key=value (e.g. split=val_unseen), or ~key to delete one"
 
 
 def test_queue_status_refuses_a_runs_folder_that_is_not_there(tmp_path):
