@@ -20,6 +20,7 @@ import sqlite3
 from pathlib import Path
 from typing import Any
 
+from core.io import read_json_lines
 from core.rules import RULES
 from leaderboard.tables import limited, trained_text
 from scenes.fileio import atomic_write
@@ -27,6 +28,8 @@ from suite.store import ResultsStore, check_record
 
 #: The runs shipped with the suite, one file per dataset.
 RELEASED_DIR = Path(__file__).resolve().parent / "released_runs"
+#: What an archive file holds.
+ARCHIVE_LINES = "one JSON object per line, as action=export writes them"
 
 
 def archive_path(cfg: Any) -> Path:
@@ -85,26 +88,18 @@ def read_archive(path: Path) -> list[dict]:
     """Every run of the file, each line checked: a bad line is one error naming the file, the
     line and the key; a file without runs (empty, or not UTF-8 text) one naming the file."""
     check_archive(path)
-    try:
-        lines = path.read_text(encoding="utf-8").split("\n")
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path}: not UTF-8 text (invalid byte at offset {e.start}); expected one JSON object "
-                         f"per line, as action=export writes them") from None
-    records = []
-    for n, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-            if not isinstance(record, dict):
-                raise ValueError("expected one JSON object per line")
-            check_record(record)
-        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
-            raise ValueError(f"{path}, line {n}: {e}") from None
-        records.append(record)
+    records = read_json_lines(path, ARCHIVE_LINES, _record_problem)
     if not records:
-        raise ValueError(f"{path}: holds no runs; expected one JSON object per line, as action=export writes them")
+        raise ValueError(f"{path}: holds no runs; expected {ARCHIVE_LINES}")
     return records
+
+
+def _record_problem(record: dict[str, Any]) -> str | None:
+    try:
+        check_record(record)
+    except ValueError as e:
+        return str(e)
+    return None
 
 
 def import_runs(records: list[dict], store: ResultsStore) -> tuple[int, int]:

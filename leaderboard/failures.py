@@ -20,12 +20,13 @@ and their steps by class. The numbers in docs/results.md "Where they get stuck" 
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from core.io import read_json_lines
 
 
 @dataclass
@@ -77,10 +78,8 @@ ROW = ("one JSON object per line, as python -m suite.run writes them in mode=eva
        "steps and trajectory ([[x, y, z], ...])")
 
 
-def _row_problem(row: Any) -> str | None:
+def _row_problem(row: dict[str, Any]) -> str | None:
     """What keeps one episodes.jsonl row from being analysed (the key at fault), or None."""
-    if not isinstance(row, dict):
-        return "not a JSON object"
     if not isinstance(row.get("episode_id"), (str, int)) or isinstance(row.get("episode_id"), bool):
         return "key 'episode_id' missing or not a string"
     if not isinstance(row.get("scene_id"), str) or not row["scene_id"]:
@@ -100,23 +99,7 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     """The rows of a run's episodes.jsonl. A line that is not such a row (garbage, a row without
     its trajectory, an inference run's rows, which carry no steps) is one ValueError naming the
     file, the line and the key: a traceback from deep inside the analysis would name none."""
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError as e:   # a ValueError the caller would print without the file
-        raise ValueError(f"{path}: not UTF-8 text (invalid byte at offset {e.start}); expected {ROW}") from None
-    rows = []
-    for n, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
-            raise ValueError(f"{path}, line {n}: not JSON ({e}); expected {ROW}") from None
-        problem = _row_problem(row)
-        if problem:
-            raise ValueError(f"{path}, line {n}: {problem}; expected {ROW}")
-        rows.append(row)
-    return rows
+    return read_json_lines(path, ROW, _row_problem)
 
 
 def summarise(rows: list[dict[str, Any]], runs: list[StuckRun], max_steps: int, under_m: float) -> dict[str, Any]:

@@ -13,12 +13,12 @@ scripts/diagnose_perception.sh: WS-MGMap on the simulator's segmentation vs. on 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from core.io import read_json_lines
 from leaderboard.bootstrap import Interval, bootstrap_mean, merge_paths, paired_difference, path_labels
 
 
@@ -32,24 +32,14 @@ def _rows(folder: Path) -> dict[str, dict[str, Any]]:
     f = folder / "episodes.jsonl"
     if not f.exists():
         raise SystemExit(f"error: {f} does not exist (run: python -m suite.run ... hydra.run.dir={folder})")
+    def problem(row: dict[str, Any]) -> str | None:
+        missing = [k for k in NEEDED if k not in row]
+        return f"no {', '.join(missing)} (an evaluation row, a mode=eval run's, has them)" if missing else None
+
     try:
-        lines = f.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError as e:
-        raise SystemExit(f"error: {f}: not UTF-8 text (invalid byte at offset {e.start}); expected {ROWS}") from None
-    rows = []
-    for n, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except (ValueError, RecursionError) as e:   # json.JSONDecodeError is a ValueError
-            raise SystemExit(f"error: {f}, line {n}: not JSON ({e}); expected {ROWS}") from None
-        missing = [k for k in NEEDED if k not in row] if isinstance(row, dict) else None
-        if missing is None or missing:
-            what = "not an object" if missing is None else f"no {', '.join(missing)}"
-            raise SystemExit(f"error: {f}, line {n}: {what}; expected an evaluation row with {', '.join(NEEDED)} "
-                             f"(a mode=eval run's)")
-        rows.append(row)
+        rows = read_json_lines(f, ROWS, problem)
+    except ValueError as e:
+        raise SystemExit(f"error: {e}") from None
     return {str(r["episode_id"]): r for r in rows}
 
 

@@ -383,10 +383,12 @@ def test_ctrl_c_is_one_line_and_the_rerun_resumes(tiny_dataset, tmp_path):
     import time
 
     cmd = [sys.executable, "-m", "suite.run", "agent=random", "dataset=r2r_tiny", f"data_dir={tiny_dataset}",
-           "split=val_unseen", f"hydra.run.dir={tmp_path / 'r'}", f"results_store={tmp_path / 'r.sqlite'}"]
+           "split=train", "num_envs=1", f"hydra.run.dir={tmp_path / 'r'}", f"results_store={tmp_path / 'r.sqlite'}"]
     env = {**os.environ, "MUJOCO_GL": "egl"}
     rows = tmp_path / "r" / "episodes.jsonl"
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # a test runner's worker may ignore SIGINT, and a child inherits that: give it the default back
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 240
     while time.time() < deadline and not (rows.exists() and rows.read_text().count("\n") >= 1):
         time.sleep(0.2)
@@ -394,9 +396,9 @@ def test_ctrl_c_is_one_line_and_the_rerun_resumes(tiny_dataset, tmp_path):
     _, err = p.communicate(timeout=120)
     kept = rows.read_text().count("\n")
     assert p.returncode == 130 and "Traceback" not in err, err
-    said = [x for x in err.splitlines() if x.strip() and "random val_unseen:" not in x]   # less the progress bar
+    said = [x for x in err.splitlines() if x.strip() and "random train:" not in x]   # less the progress bar
     assert said == ["error: interrupted; what had finished is kept: re-run the same command to resume"], err
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stderr
     total = rows.read_text().count("\n")
-    assert 1 <= kept < total == 6       # r2r_tiny's val_unseen: 6 episodes, each once
+    assert 1 <= kept < total == 18      # r2r_tiny's train split: 18 episodes, each once

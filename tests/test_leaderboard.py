@@ -926,8 +926,8 @@ def test_an_unreachable_goals_infinite_ne_loads_from_an_archive(store, tmp_path)
 
 
 @pytest.mark.parametrize("line, says", [
-    ('{"agent": "cma"', "line 2: Expecting"),
-    ('[1, 2]', "line 2: expected one JSON object per line"),
+    ('{"agent": "cma"', "line 2: not JSON (Expecting"),
+    ('[1, 2]', "line 2: not an object"),
     ('{"variant": "default"}', "line 2: key 'agent': expected a non-empty str"),
     ("RUN:metrics.SR=\"high\"", "line 2: key 'metrics': finite numbers (NE may be Infinity), SR among them "
                                 "(not such numbers: SR)"),
@@ -1092,6 +1092,9 @@ def test_compare_runs_pairs_run_folders_by_path(tmp_path):
     (b'{"episode_id": "1", "SR": 1, "OS": 1, "SPL": 1, "NE": 1, "TL": 1}\n{broken\n',
      ", line 2: not JSON (Expecting property name enclosed in double quotes: line 1 column 2 (char 1))"),
     (b"\xff\xfe\n", ": not UTF-8 text (invalid byte at offset 0)"),
+    (b'[1, 2]\n', ", line 1: not an object"),
+    (b'{"episode_id": "1", "trajectory": [[0, 0, 0]]}\n',   # an inference run's row
+     ", line 1: no SR, OS, SPL, NE, TL (an evaluation row, a mode=eval run's, has them)"),
 ])
 def test_compare_runs_names_a_bad_episodes_file_in_one_line(tmp_path, content, says):
     for name in ("a", "b"):
@@ -1162,21 +1165,3 @@ def test_failures_cli_names_a_run_file_that_is_not_utf8(tmp_path):
     r = _failures_cli(tmp_path / "nodata", tmp_path, f"runs=[{run}]")
     assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
     assert one_line(r.stderr) == f"error: {run / 'episodes.jsonl'}: not UTF-8 text (invalid byte at offset 0); expected {ROW}"
-
-
-@pytest.mark.parametrize("content, says", [
-    (b'[1, 2]\n', "line 1: not an object"),
-    (b'{"episode_id": "1", "trajectory": [[0, 0, 0]]}\n', "line 1: no SR, OS, SPL, NE, TL"),   # an inference row
-])
-def test_compare_runs_refuses_a_row_that_is_no_evaluation_row(tmp_path, content, says):
-    for name in ("a", "b"):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "episodes.jsonl").write_bytes(b'{"episode_id": "1", "SR": 1, "OS": 1, "SPL": 1, '
-                                                         b'"NE": 1, "TL": 1}\n')
-    bad = tmp_path / "b" / "episodes.jsonl"
-    bad.write_bytes(content)
-    r = subprocess.run([sys.executable, "scripts/compare_runs.py", f"a={tmp_path / 'a'}", f"b={tmp_path / 'b'}"],
-                       cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "Traceback" not in r.stderr and r.stdout == ""
-    assert one_line(r.stderr) == (f"error: {bad}, {says}; expected an evaluation row with episode_id, SR, OS, SPL, "
-                                  f"NE, TL (a mode=eval run's)")
